@@ -1,0 +1,3 @@
+"""The omnipen host: picture-to-trajectory planner, robot client and command-line interface."""
+
+from __future__ import annotations

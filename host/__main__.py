@@ -1,0 +1,7 @@
+"""``python -m host`` runs the omnipen command line."""
+
+from __future__ import annotations
+
+from host.cli import main
+
+raise SystemExit(main())

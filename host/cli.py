@@ -1,0 +1,73 @@
+"""The ``omnipen`` command line: a thin argparse layer over omnipen's typed core functions.
+
+Each sub-command lives in ``host/commands/<name>.py`` and provides ``add_arguments(parser)``
+and ``run(args) -> int``; its module docstring becomes its ``--help`` text.  Command modules
+import heavy libraries inside ``run`` so that ``omnipen --help`` stays fast.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+from collections.abc import Sequence
+from types import ModuleType
+
+from protocol.errors import OmnipenError
+
+#: Sub-commands in the order ``--help`` lists them.
+COMMANDS: tuple[str, ...] = ()
+
+
+def _load(name: str) -> ModuleType:
+    return importlib.import_module(f"host.commands.{name}")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The top-level parser with one sub-parser per entry of :data:`COMMANDS`."""
+    parser = argparse.ArgumentParser(
+        prog="omnipen",
+        description=(
+            "Plan a picture into a pen trajectory and draw it with the Shih & Lin (2017) "
+            "differential-drive robot, real (over a serial port) or emulated."
+        ),
+    )
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        ver = version("omnipen")
+    except PackageNotFoundError:  # running from a source tree without installing
+        ver = "unknown"
+    parser.add_argument("--version", action="version", version=f"omnipen {ver}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    for name in COMMANDS:
+        mod = _load(name)
+        doc = (mod.__doc__ or "").strip()
+        summary = doc.splitlines()[0] if doc else name
+        p = sub.add_parser(
+            name,
+            help=summary,
+            description=doc,
+            formatter_class=argparse.RawDescriptionHelpFormatter,
+        )
+        mod.add_arguments(p)
+        p.set_defaults(_run=mod.run)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the command line; returns the process exit code."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    run = getattr(args, "_run", None)
+    if run is None:
+        parser.print_help()
+        return 0
+    try:
+        return int(run(args) or 0)
+    except OmnipenError as err:
+        print(f"omnipen {args.command}: error: {err}", file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        print(f"omnipen {args.command}: interrupted", file=sys.stderr)
+        return 130

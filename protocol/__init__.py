@@ -1,0 +1,3 @@
+"""omnipen's versioned binary packet protocol: the single source of truth for host and device."""
+
+from __future__ import annotations
