@@ -50,9 +50,7 @@ def from_mapping(cls: type[T], data: Mapping[str, Any], *, where: str = "") -> T
             value = float(value)
         base = typing.get_origin(hint) or hint
         if isinstance(base, type) and not isinstance(value, base):
-            raise ConfigError(
-                f"{prefix}{key} must be {base.__name__}, got {type(value).__name__}"
-            )
+            raise ConfigError(f"{prefix}{key} must be {base.__name__}, got {type(value).__name__}")
         kwargs[key] = value
     try:
         return cls(**kwargs)

@@ -30,7 +30,9 @@ def test_every_error_derives_from_base() -> None:
     classes = [
         obj
         for obj in vars(errors).values()
-        if isinstance(obj, type) and issubclass(obj, Exception) and obj.__module__ == errors.__name__
+        if isinstance(obj, type)
+        and issubclass(obj, Exception)
+        and obj.__module__ == errors.__name__
     ]
     assert len(classes) > 5
     for cls in classes:
