@@ -1,0 +1,62 @@
+"""The drawing report: what one ``omnipen draw`` run did, as ``report.json``.
+
+Robot time (``duration_s``) is the device's own clock; ``wall_s`` is the host's.  On an
+emulator the error figures and ``ink_trace_sha256`` come from the emulator's SIM_REPORT (the
+true pen path); on real hardware they come from odometry telemetry and the digest is null.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+#: Bumped when a key is removed or changes meaning (adding keys keeps the version).
+REPORT_SCHEMA = 1
+
+
+@dataclass
+class Report:
+    """Figures of one drawing run; ``to_json`` gives the report.json object."""
+
+    input: str = ""
+    port: str = ""
+    completed: bool = False
+    stopped_by: str | None = None  # None, "ctrl-c" or an error message
+    duration_s: float = 0.0
+    wall_s: float = 0.0
+    estimated_duration_s: float = 0.0
+    points: int = 0
+    points_executed: int = 0
+    ink_length_mm: float = 0.0
+    travel_length_mm: float = 0.0
+    max_error_mm: float | None = None
+    rms_error_mm: float | None = None
+    error_source: str = "odometry"  # "sim" (true pen path) or "odometry"
+    frames_sent: int = 0
+    frames_retransmitted: int = 0
+    frames_received: int = 0
+    crc_errors: int = 0
+    device_crc_errors: int = 0
+    naks: int = 0
+    underruns: int = 0
+    reconnects: int = 0
+    ink_trace_sha256: str | None = None
+    device: dict[str, Any] = field(default_factory=dict)
+
+    def to_json(self) -> dict[str, Any]:
+        """A JSON-ready dict, floats rounded to the µm/µs they are meaningful to."""
+        out: dict[str, Any] = {"schema": REPORT_SCHEMA}
+        for f in dataclasses.fields(self):
+            value = getattr(self, f.name)
+            out[f.name] = round(value, 6) if isinstance(value, float) else value
+        return out
+
+
+def write_report(report: Report, path: str | Path) -> Path:
+    """Write ``report`` as indented JSON to ``path`` and return the path."""
+    p = Path(path)
+    p.write_text(json.dumps(report.to_json(), indent=2, sort_keys=False) + "\n")
+    return p

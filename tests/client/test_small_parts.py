@@ -1,0 +1,74 @@
+"""Backoff policy, report writer, progress arithmetic and the two figures."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from host.client.backoff import Backoff
+from host.client.figures import render_drawn, render_error, runs
+from host.client.progress import Progress, cumulative_ink_mm
+from host.client.report import Report, write_report
+from protocol.errors import ConfigError
+
+
+def test_backoff_grows_caps_and_respects_the_deadline() -> None:
+    waits = list(Backoff(initial_s=0.1, factor=2, max_s=0.5, total_s=2.0).delays())
+    assert waits[:4] == [0.1, 0.2, 0.4, 0.5]
+    assert all(w <= 0.5 for w in waits)
+    assert sum(waits) == pytest.approx(2.0)
+    assert list(Backoff(total_s=0).delays()) == []
+
+
+@pytest.mark.parametrize("kwargs", [{"initial_s": 0}, {"factor": 0.5}, {"max_s": 0.01}])
+def test_backoff_rejects_nonsense(kwargs: dict[str, float]) -> None:
+    with pytest.raises(ConfigError):
+        Backoff(**kwargs)
+
+
+def test_report_has_the_required_keys(tmp_path: Path) -> None:
+    rep = Report(points=3, duration_s=1.23456789, ink_trace_sha256="ab" * 32)
+    data = json.loads(write_report(rep, tmp_path / "report.json").read_text())
+    required = {
+        "duration_s", "wall_s", "points", "ink_length_mm", "travel_length_mm", "max_error_mm",
+        "rms_error_mm", "frames_sent", "frames_retransmitted", "crc_errors", "underruns",
+        "ink_trace_sha256",
+    }  # fmt: skip
+    assert required <= data.keys()
+    assert data["duration_s"] == 1.234568 and data["points"] == 3
+
+
+def test_cumulative_ink_counts_only_pen_down_segments() -> None:
+    xy = np.array([[0, 0], [3, 4], [6, 8], [6, 9], [6, 10]], float)
+    pen = np.array([True, True, False, True, True])
+    assert cumulative_ink_mm(xy, pen).tolist() == [0, 5, 5, 5, 6]
+
+
+def test_progress_is_monotone_and_clamped() -> None:
+    bar = Progress(np.arange(5.0), enabled=False)
+    bar.update(3, 0)
+    bar.update(1, 0)  # an old ACK arriving late never moves the bar back
+    assert bar.executed == 3
+    bar.update(99, 2)
+    assert bar.executed == 5
+    bar.close()
+
+
+def test_runs_split_strokes_and_transits() -> None:
+    xy = np.arange(16.0).reshape(8, 2)
+    pen = np.array([0, 1, 1, 0, 0, 1, 1, 1], bool)
+    assert [r[:, 0].tolist() for r in runs(xy, pen, True)] == [[2, 4], [10, 12, 14]]
+    assert [r[:, 0].tolist() for r in runs(xy, pen, False)] == [[0, 2], [4, 6, 8, 10]]
+
+
+def test_figures_are_png_files(tmp_path: Path) -> None:
+    t = np.linspace(0, 1, 50)
+    xy = np.c_[t * 10, t * 5]
+    pen = t > 0.2
+    a = render_drawn(tmp_path / "d.png", xy, pen, runs(xy, pen, True), title="t")
+    b = render_error(tmp_path / "e.png", t, t**2, t, title="t", pen_down=pen)
+    for p in (a, b):
+        assert p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
