@@ -1,0 +1,119 @@
+"""Planner options: the frozen :class:`PlanConfig`, loadable from a TOML table.
+
+Every knob of the picture-to-trajectory pipeline lives here, with the units in its name.
+``load_plan_config(path)`` reads the ``[plan]`` table of a TOML file (or the whole file when
+it has no such table) through :func:`protocol.tomlconfig.from_mapping`, so unknown keys and
+wrong types are reported as :class:`~protocol.errors.ConfigError`.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from pathlib import Path
+from typing import Any
+
+from protocol.errors import ConfigError
+from protocol.tomlconfig import from_mapping, load_toml
+
+#: The paper's trajectory control period Tc (s).
+TC_S_DEFAULT = 0.020
+#: Largest pen move per Tc on each axis (mm); the robot profile's default must equal this.
+D_MAX_MM_DEFAULT = 2.0
+#: Pen servo settle time after a pen up/down command (s).
+PEN_SETTLE_S_DEFAULT = 0.150
+
+ORDERS = ("greedy", "improved")
+SAMPLINGS = ("paper", "arclength")
+
+
+@dataclasses.dataclass(frozen=True)
+class PlanConfig:
+    """All planner options.  Lengths in mm unless the name says px, times in s.
+
+    ``canny_low = canny_high = 0`` selects automatic Canny thresholds from the median grey
+    level: ``(1 - canny_sigma) * median`` and ``(1 + canny_sigma) * median``.
+    """
+
+    # picture -> edges
+    blur_ksize: int = 3  # Gaussian blur kernel (odd), 0 = no blur
+    canny_low: float = 0.0
+    canny_high: float = 0.0
+    canny_sigma: float = 0.33
+    # edges -> curves -> order
+    min_curve_px: int = 2  # drop traced curves shorter than this (2 = keep all, as the paper)
+    order: str = "improved"  # "greedy" (paper) or "improved" (greedy + 2-opt/Or-opt)
+    # simplification and smoothing
+    epsilon_px: float = 1.0  # Douglas–Peucker tolerance
+    degree: int = 3  # B-spline degree, 1 or 3
+    # placement on paper: origin bottom-left of the drawing area, x right, y up
+    width_mm: float = 150.0
+    height_mm: float = 120.0
+    margin_mm: float = 5.0
+    start_x_mm: float = 0.0
+    start_y_mm: float = 0.0
+    # sampling every Tc
+    tc_s: float = TC_S_DEFAULT
+    sampling: str = "paper"  # "paper": one pixel index per Tc; "arclength": speed/accel limits
+    max_speed_mm_s: float = 20.0  # pen-down speed limit in arc-length mode
+    accel_mm_s2: float = 100.0  # acceleration limit (arc-length mode and all pen-up moves)
+    travel_speed_mm_s: float = 50.0  # pen-up transit speed limit
+    d_max_mm: float = D_MAX_MM_DEFAULT
+    pen_settle_s: float = PEN_SETTLE_S_DEFAULT
+
+    def __post_init__(self) -> None:
+        if self.blur_ksize < 0 or (self.blur_ksize and self.blur_ksize % 2 == 0):
+            raise ConfigError(f"blur_ksize must be 0 or odd, got {self.blur_ksize}")
+        if not 0.0 <= self.canny_low <= self.canny_high:
+            raise ConfigError("canny thresholds must satisfy 0 <= canny_low <= canny_high")
+        if not 0.0 < self.canny_sigma < 1.0:
+            raise ConfigError(f"canny_sigma must be in (0, 1), got {self.canny_sigma}")
+        if self.min_curve_px < 2:
+            raise ConfigError(f"min_curve_px must be >= 2, got {self.min_curve_px}")
+        if self.order not in ORDERS:
+            raise ConfigError(f"order must be one of {', '.join(ORDERS)}, got {self.order!r}")
+        if self.sampling not in SAMPLINGS:
+            raise ConfigError(
+                f"sampling must be one of {', '.join(SAMPLINGS)}, got {self.sampling!r}"
+            )
+        if self.degree not in (1, 3):
+            raise ConfigError(f"degree must be 1 or 3, got {self.degree}")
+        positive = (
+            "epsilon_px",
+            "width_mm",
+            "height_mm",
+            "tc_s",
+            "max_speed_mm_s",
+            "accel_mm_s2",
+            "travel_speed_mm_s",
+            "d_max_mm",
+        )
+        for name in positive:
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value > 0.0):
+                raise ConfigError(f"{name} must be a positive number, got {value}")
+        for name in ("margin_mm", "pen_settle_s", "start_x_mm", "start_y_mm"):
+            if not math.isfinite(getattr(self, name)):
+                raise ConfigError(f"{name} must be finite")
+        if self.margin_mm < 0 or self.pen_settle_s < 0:
+            raise ConfigError("margin_mm and pen_settle_s must be >= 0")
+        if 2 * self.margin_mm >= min(self.width_mm, self.height_mm):
+            raise ConfigError("margins leave no drawing area")
+
+    @property
+    def start_mm(self) -> tuple[float, float]:
+        """Where the pen is before the plan starts (mm)."""
+        return (self.start_x_mm, self.start_y_mm)
+
+    def to_dict(self) -> dict[str, Any]:
+        """The options as a plain TOML/JSON-compatible mapping."""
+        return dataclasses.asdict(self)
+
+
+def load_plan_config(path: str | Path) -> PlanConfig:
+    """Read a PlanConfig from the ``[plan]`` table of a TOML file (or the whole file)."""
+    data = load_toml(path)
+    table = data.get("plan", data)
+    if not isinstance(table, dict):
+        raise ConfigError(f"{path}: [plan] must be a table")
+    return from_mapping(PlanConfig, table, where=str(path))

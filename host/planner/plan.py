@@ -1,0 +1,106 @@
+"""The planner's product: a :class:`Plan`, one pen point per control period Tc.
+
+Coordinates are mm on the paper, x right, y up, origin at the bottom-left corner of the drawing
+area.  ``points_mm[0]`` is ``start_mm``, where the pen is before the job (pen up); the device
+executes ``points_mm[k]`` with pen state ``pen_down[k]`` at tick k, so a plan of N points lasts
+``N * tc_s`` seconds.  A pen state change is followed by dwell points at the same position for
+the servo settle time.  Consecutive points never differ by more than ``d_max_mm`` on either axis.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from host.planner.config import PlanConfig
+from protocol.errors import PlanError
+
+
+@dataclasses.dataclass(frozen=True)
+class PlanStats:
+    """Figures describing how a plan was made and what it will draw."""
+
+    image_width: int
+    image_height: int
+    canny_low: float
+    canny_high: float
+    edge_pixels: int  # Canny output
+    salt_removed_phase1: int  # 8-connect = 0
+    branch_removed_phase1: int  # 4-connect > 2
+    salt_removed_phase3: int  # isolated pixels left over after phases 1-2
+    short_curve_pixels_dropped: int  # pixels in curves shorter than min_curve_px
+    curve_pixels: int  # pixels assigned to a drawn curve (each exactly once)
+    curves: int
+    open_curves: int
+    closed_curves: int
+    knots: int  # Douglas–Peucker points, summed over curves
+    control_points: int  # B-spline control points, summed over curves
+    degree: int
+    fit_max_error_px: float  # max distance traced pixel -> fitted curve
+    fit_rms_error_px: float
+    travel_greedy_mm: float  # pen-up travel of the paper's greedy order
+    travel_improved_mm: float  # pen-up travel after 2-opt / Or-opt
+    order: str
+    scale_mm_per_px: float
+    samples: int  # points in the plan
+    pen_lifts: int
+    ink_length_mm: float
+    travel_length_mm: float
+    max_step_mm: float  # largest per-axis move between consecutive points
+    estimated_duration_s: float
+
+    def to_dict(self) -> dict[str, Any]:
+        """The figures as a JSON-compatible mapping."""
+        return dataclasses.asdict(self)
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class Plan:
+    """A pen trajectory sampled every ``tc_s`` (see the module docstring for conventions)."""
+
+    points_mm: NDArray[np.float64]  # (N, 2)
+    pen_down: NDArray[np.bool_]  # (N,)
+    tc_s: float
+    start_mm: tuple[float, float]
+    stats: PlanStats
+    config: PlanConfig
+
+    def __post_init__(self) -> None:
+        pts = np.array(self.points_mm, dtype=np.float64)
+        pen = np.array(self.pen_down, dtype=np.bool_)
+        if pts.ndim != 2 or pts.shape[1] != 2 or len(pts) == 0:
+            raise PlanError(f"points_mm must have shape (N, 2), N >= 1, got {pts.shape}")
+        if pen.shape != (len(pts),):
+            raise PlanError(f"pen_down must have shape ({len(pts)},), got {pen.shape}")
+        if not np.isfinite(pts).all():
+            raise PlanError("points_mm contains non-finite values")
+        if not (np.isfinite(self.tc_s) and self.tc_s > 0):
+            raise PlanError(f"tc_s must be positive, got {self.tc_s}")
+        pts.setflags(write=False)
+        pen.setflags(write=False)
+        object.__setattr__(self, "points_mm", pts)
+        object.__setattr__(self, "pen_down", pen)
+        object.__setattr__(self, "start_mm", (float(self.start_mm[0]), float(self.start_mm[1])))
+
+    @property
+    def strokes(self) -> list[NDArray[np.float64]]:
+        """The pen-down runs of ``points_mm``, one (M, 2) array per stroke, in drawing order."""
+        return [self.points_mm[a:b] for a, b in _runs(self.pen_down, True)]
+
+    @property
+    def moves(self) -> list[NDArray[np.float64]]:
+        """The pen-up runs, each including the last pen-down point before it (if any)."""
+        out = []
+        for a, b in _runs(self.pen_down, False):
+            out.append(self.points_mm[max(a - 1, 0) : b + (1 if b < len(self.pen_down) else 0)])
+        return out
+
+
+def _runs(mask: NDArray[np.bool_], value: bool) -> list[tuple[int, int]]:
+    """Half-open index ranges [a, b) where ``mask == value``."""
+    m = np.concatenate(([False], mask == value, [False]))
+    edges = np.flatnonzero(np.diff(m.astype(np.int8)))
+    return list(zip(edges[::2].tolist(), edges[1::2].tolist(), strict=True))
