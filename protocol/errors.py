@@ -14,7 +14,10 @@ this tree.  The CLI turns any ``OmnipenError`` into a one-line message and a non
     │   │   ├── CrcError       CRC-32 mismatch
     │   │   ├── FrameSizeError frame shorter than a header or longer than MAX_FRAME
     │   │   └── PayloadError   header ok, but the type/payload does not parse
-    │   └── VersionError       the peer speaks another major protocol version
+    │   ├── VersionError       the peer speaks another major protocol version
+    │   ├── EncodeError        a message field is out of its wire range (a caller bug)
+    │   ├── SessionError       a link operation that needs an open session, without one
+    │   └── CreditError        a batch with more points than the device has free slots
     ├── LinkError              the serial link as a whole
     │   ├── PortError          a port that does not exist or cannot be opened
     │   ├── LinkLostError      the port hung up and reconnecting failed
@@ -61,9 +64,31 @@ class FrameSizeError(FrameError):
 class PayloadError(FrameError):
     """The header is valid but the message type or payload does not parse."""
 
+    #: Header of the rejected frame (its CRC was good), so the link can still ack and NAK it.
+    msg_type: int = 0
+    seq: int = 0
+    flags: int = 0
+
 
 class VersionError(ProtocolError):
     """The peer speaks a different major protocol version."""
+
+    #: Version and type code seen in the foreign frame (its CRC was good).
+    peer_major: int = 0
+    peer_minor: int = 0
+    msg_type: int = 0
+
+
+class EncodeError(ProtocolError, ValueError):
+    """A message cannot be encoded: a field is out of its wire range or the lane is wrong."""
+
+
+class SessionError(ProtocolError):
+    """A link operation needs an open session and there is none."""
+
+
+class CreditError(ProtocolError):
+    """A trajectory batch would exceed the device's free buffer slots."""
 
 
 class LinkError(OmnipenError):

@@ -1,0 +1,268 @@
+"""Frames: message → bytes on the wire and back, with a streaming decoder that never raises.
+
+Wire format of one frame (docs/PROTOCOL.md, "Framing")::
+
+    COBS( header(4) | payload(0..246) | CRC-32(4, little-endian) ) | 0x00
+
+The header is version (major << 4 | minor), type, seq, flags.  The CRC is zlib's CRC-32
+(IEEE 802.3, reflected polynomial 0xEDB88320, init and final XOR 0xFFFFFFFF) over header and
+payload.  A frame body is at most 254 bytes, so COBS adds exactly one byte and a frame is at
+most :data:`MAX_WIRE_FRAME` = 256 bytes including the delimiter.
+
+:func:`encode` builds one frame.  :class:`FrameDecoder` takes arbitrary chunks of a byte
+stream and returns, per delimiter seen, a :class:`Frame` or a typed error *instance*
+(:class:`~protocol.errors.FrameError` subclass or :class:`~protocol.errors.VersionError`);
+after any error it resyncs at the next 0x00.  Empty frames (0x00 0x00) are idle fill and
+are skipped silently.
+"""
+
+from __future__ import annotations
+
+import zlib
+from dataclasses import dataclass
+
+from cobs import cobs
+from construct import Bytes, Checksum, ConstructError, GreedyBytes, Int32ul, Struct, this
+
+from protocol import messages as m
+from protocol.errors import (
+    CobsError,
+    CrcError,
+    EncodeError,
+    FrameError,
+    FrameSizeError,
+    PayloadError,
+    VersionError,
+)
+from protocol.schema import HEADER, HEADER_SIZE, PAYLOADS
+
+CRC_SIZE = 4
+#: Largest frame body (header + payload + CRC) before COBS.
+MAX_BODY = 254
+MAX_PAYLOAD = MAX_BODY - HEADER_SIZE - CRC_SIZE
+#: Largest COBS-encoded frame, without the delimiter.
+MAX_ENCODED = MAX_BODY + 1
+#: Largest frame on the wire, delimiter included.
+MAX_WIRE_FRAME = MAX_ENCODED + 1
+MIN_BODY = HEADER_SIZE + CRC_SIZE
+DELIMITER = b"\x00"
+#: Bytes a frame adds around its payload: header, CRC, COBS code byte, delimiter.
+FRAME_OVERHEAD = HEADER_SIZE + CRC_SIZE + 1 + 1
+_LANE_BITS = m.Flag.SEQ | m.Flag.PRIO
+
+
+def _crc32(data: bytes) -> int:
+    return zlib.crc32(data)
+
+
+#: The CRC trailer, checked before the header is trusted.
+SEALED = Struct(
+    "body" / Bytes(this._params.body_len),
+    "crc" / Checksum(Int32ul, _crc32, this.body),
+)
+
+_PAYLOAD_AND_REST = {t: Struct("value" / c, "rest" / GreedyBytes) for t, c in PAYLOADS.items()}
+
+
+@dataclass(frozen=True)
+class Frame:
+    """One decoded frame: the message plus the header fields the link core needs."""
+
+    message: m.Message
+    seq: int
+    flags: m.Flag
+    major: int = m.PROTO_MAJOR
+    minor: int = m.PROTO_MINOR
+
+    @property
+    def lane(self) -> m.Lane:
+        return lane_of_flags(self.flags)
+
+
+def lane_of_flags(flags: int) -> m.Lane:
+    """The lane named by the SEQ and PRIO bits; SEQ clear means CONTROL."""
+    if not flags & m.Flag.SEQ:
+        return m.Lane.CONTROL
+    return m.Lane.PRIO if flags & m.Flag.PRIO else m.Lane.BULK
+
+
+def lane_flags(lane: m.Lane) -> m.Flag:
+    """The SEQ/PRIO bits for ``lane``."""
+    if lane is m.Lane.CONTROL:
+        return m.Flag(0)
+    if lane is m.Lane.BULK:
+        return m.Flag.SEQ
+    return m.Flag.SEQ | m.Flag.PRIO
+
+
+def encode(
+    message: m.Message,
+    seq: int = 0,
+    flags: int = 0,
+    *,
+    lane: m.Lane | None = None,
+    version: tuple[int, int] = (m.PROTO_MAJOR, m.PROTO_MINOR),
+) -> bytes:
+    """One wire frame (COBS + delimiter) carrying ``message``.
+
+    The lane is ``lane`` if given, else the one ``flags``' SEQ/PRIO bits name if SEQ is set,
+    else the message's default lane; it must be one the message type allows.  ``seq`` must
+    be 0 on the CONTROL lane.  Raises :class:`~protocol.errors.EncodeError` for a field out
+    of range or a wrong lane.
+    """
+    if lane is None:
+        lane = lane_of_flags(flags) if flags & m.Flag.SEQ else m.default_lane(message)
+    if lane not in type(message).LANES:
+        raise EncodeError(f"{type(message).__name__} cannot travel on the {lane.value} lane")
+    if flags & _LANE_BITS and lane_of_flags(flags) is not lane:
+        raise EncodeError(f"flags 0x{flags:02x} contradict the {lane.value} lane")
+    if not 0 <= seq <= 255 or (lane is m.Lane.CONTROL and seq != 0):
+        raise EncodeError(f"seq {seq} invalid on the {lane.value} lane")
+    if not 0 <= flags <= 255:
+        raise EncodeError(f"flags {flags} do not fit a byte")
+    major, minor = version
+    try:
+        header = HEADER.build(
+            {
+                "version": {"major": major, "minor": minor},
+                "type": int(message.TYPE),
+                "seq": seq,
+                "flags": (flags & ~_LANE_BITS) | lane_flags(lane),
+            }
+        )
+        payload = PAYLOADS[message.TYPE].build(message)
+    except (ConstructError, TypeError, ValueError, OverflowError) as err:
+        raise EncodeError(f"cannot encode {message!r}: {err}") from err
+    if len(payload) > MAX_PAYLOAD:
+        raise EncodeError(f"payload of {len(payload)} bytes exceeds {MAX_PAYLOAD}")
+    body = header + payload
+    sealed = SEALED.build({"body": body, "crc": None}, body_len=len(body))
+    return bytes(cobs.encode(sealed)) + DELIMITER
+
+
+DecodeResult = Frame | FrameError | VersionError
+
+
+def decode_frame(
+    chunk: bytes, version: tuple[int, int] = (m.PROTO_MAJOR, m.PROTO_MINOR)
+) -> DecodeResult:
+    """Decode one COBS chunk (the bytes between two delimiters).  Never raises.
+
+    Order of checks: size, COBS, size again, CRC, version, type and lane, payload.  Nothing
+    in the header is trusted before the CRC matches.
+    """
+    if len(chunk) > MAX_ENCODED:
+        return FrameSizeError(f"frame of {len(chunk)} encoded bytes exceeds {MAX_ENCODED}")
+    try:
+        body = cobs.decode(chunk)
+    except cobs.DecodeError as err:
+        return CobsError(f"bad COBS stuffing: {err}")
+    if len(body) < MIN_BODY:
+        return FrameSizeError(f"frame body of {len(body)} bytes is shorter than {MIN_BODY}")
+    try:
+        inner = SEALED.parse(body, body_len=len(body) - CRC_SIZE).body
+    except ConstructError as err:
+        return CrcError(f"CRC-32 mismatch: {str(err).splitlines()[-1]}")
+    header = HEADER.parse(inner)
+    major, minor = header.version.major, header.version.minor
+    code, seq, flags = header.type, header.seq, header.flags
+    if major != version[0] and code != m.MsgType.VERSION_REJECT:
+        foreign = VersionError(
+            f"frame of protocol {major}.{minor}, this side speaks {version[0]}.x"
+        )
+        foreign.peer_major, foreign.peer_minor, foreign.msg_type = major, minor, code
+        return foreign
+    return _decode_payload(inner, major, minor, code, seq, flags, version)
+
+
+def _payload_error(text: str, code: int, seq: int, flags: int) -> PayloadError:
+    err = PayloadError(text)
+    err.msg_type, err.seq, err.flags = code, seq, flags
+    return err
+
+
+def _decode_payload(
+    inner: bytes,
+    major: int,
+    minor: int,
+    code: int,
+    seq: int,
+    flags: int,
+    version: tuple[int, int],
+) -> DecodeResult:
+    if flags & _LANE_BITS == m.Flag.PRIO:
+        return _payload_error(f"flags 0x{flags:02x}: PRIO without SEQ", code, seq, flags)
+    try:
+        mtype = m.MsgType(code)
+    except ValueError:
+        return _payload_error(f"unknown message type 0x{code:02x}", code, seq, flags)
+    cls = m.MESSAGE_CLASSES[mtype]
+    lane = lane_of_flags(flags)
+    if lane not in cls.LANES:
+        return _payload_error(f"{cls.__name__} on the {lane.value} lane", code, seq, flags)
+    try:
+        parsed = _PAYLOAD_AND_REST[mtype].parse(inner[HEADER_SIZE:])
+    except (ConstructError, UnicodeDecodeError) as err:
+        text = str(err).splitlines()[-1]
+        return _payload_error(f"{cls.__name__} payload: {text}", code, seq, flags)
+    # A newer minor may append fields; the same or an older one must not.
+    if parsed.rest and (major, minor) <= (version[0], version[1]):
+        return _payload_error(
+            f"{cls.__name__} payload has {len(parsed.rest)} trailing bytes", code, seq, flags
+        )
+    return Frame(parsed.value, seq, m.Flag(flags), major, minor)
+
+
+def decode(wire: bytes, version: tuple[int, int] = (m.PROTO_MAJOR, m.PROTO_MINOR)) -> Frame:
+    """Decode exactly one frame (with or without its trailing 0x00); raise its error."""
+    chunk = wire[:-1] if wire.endswith(DELIMITER) else wire
+    if DELIMITER in chunk:
+        raise FrameSizeError("more than one frame given")
+    result = decode_frame(chunk, version)
+    if isinstance(result, Frame):
+        return result
+    raise result
+
+
+class FrameDecoder:
+    """Streaming decoder: ``feed(data)`` returns one result per completed frame.
+
+    Holds at most :data:`MAX_ENCODED` bytes of an incomplete frame; a longer run without a
+    delimiter is reported as one :class:`~protocol.errors.FrameSizeError` when the
+    delimiter finally arrives.
+    """
+
+    def __init__(self, version: tuple[int, int] = (m.PROTO_MAJOR, m.PROTO_MINOR)) -> None:
+        self.version = version
+        self._buf = bytearray()
+        self._overflow = 0
+
+    @property
+    def pending(self) -> int:
+        """Bytes of an incomplete frame held (or skipped, when oversized)."""
+        return len(self._buf) + self._overflow
+
+    def feed(self, data: bytes) -> list[DecodeResult]:
+        out: list[DecodeResult] = []
+        pieces = bytes(data).split(DELIMITER)
+        for piece in pieces[:-1]:
+            out.extend(self._complete(piece))
+        self._hold(pieces[-1])
+        return out
+
+    def _hold(self, piece: bytes) -> None:
+        room = MAX_ENCODED + 1 - len(self._buf)
+        self._buf += piece[:room]
+        self._overflow += max(0, len(piece) - room)
+
+    def _complete(self, piece: bytes) -> list[DecodeResult]:
+        self._hold(piece)
+        chunk, overflow = bytes(self._buf), self._overflow
+        self._buf.clear()
+        self._overflow = 0
+        if overflow:
+            size = len(chunk) + overflow
+            return [FrameSizeError(f"frame of {size} encoded bytes exceeds {MAX_ENCODED}")]
+        if not chunk:
+            return []
+        return [decode_frame(chunk, self.version)]
