@@ -23,6 +23,7 @@ this tree.  The CLI turns any ``OmnipenError`` into a one-line message and a non
     │   ├── LinkLostError      the port hung up and reconnecting failed
     │   └── DeviceRebootedError the device came back with a new boot epoch
     ├── DeviceFaultError       the device reported a FAULT event
+    ├── ReplayError            a record file is unreadable or replays differently
     └── PlanError              the planner cannot turn this input into a plan
         └── ImageError         unreadable, empty or edge-less image
 
@@ -109,6 +110,10 @@ class DeviceRebootedError(LinkError):
 
 class DeviceFaultError(OmnipenError):
     """The device reported a FAULT event."""
+
+
+class ReplayError(OmnipenError):
+    """A record file cannot be read, or replaying it does not reproduce the recorded run."""
 
 
 class PlanError(OmnipenError):
