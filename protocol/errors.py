@@ -23,6 +23,7 @@ this tree.  The CLI turns any ``OmnipenError`` into a one-line message and a non
     │   ├── LinkLostError      the port hung up and reconnecting failed
     │   └── DeviceRebootedError the device came back with a new boot epoch
     ├── DeviceFaultError       the device reported a FAULT event
+    ├── DeviceStateError       a device-model command not allowed in the current state
     ├── ReplayError            a record file is unreadable or replays differently
     └── PlanError              the planner cannot turn this input into a plan
         └── ImageError         unreadable, empty or edge-less image
@@ -110,6 +111,10 @@ class DeviceRebootedError(LinkError):
 
 class DeviceFaultError(OmnipenError):
     """The device reported a FAULT event."""
+
+
+class DeviceStateError(OmnipenError):
+    """A command given to the firmware model is not allowed in its current state."""
 
 
 class ReplayError(OmnipenError):
