@@ -140,6 +140,9 @@ class Path:
 
     def position(self, t: ArrayLike) -> FloatArray:
         """Reference position at times ``t``, clamped to ``[0, duration]``."""
+        return self._at(t, "position")
+
+    def _at(self, t: ArrayLike, what: str) -> FloatArray:
         tt = np.clip(np.asarray(t, dtype=np.float64), 0.0, self.duration)
         starts = np.array([s.t0 for s in self.segments])
         which = np.clip(np.searchsorted(starts, tt, side="right") - 1, 0, len(self.segments) - 1)
@@ -147,8 +150,12 @@ class Path:
         for i, seg in enumerate(self.segments):
             mask = which == i
             if np.any(mask):
-                out[mask] = seg.position(tt[mask])
+                out[mask] = getattr(seg, what)(tt[mask])
         return out
+
+    def velocity(self, t: ArrayLike) -> FloatArray:
+        """Reference velocity at times ``t`` (right-continuous at segment joins)."""
+        return self._at(t, "velocity")
 
     def sample(self, period_s: float) -> FloatArray:
         """Reference positions at ``t = 0, T, 2T, …`` up to and including the end, ``(N, 2)``."""
@@ -373,6 +380,12 @@ def _constant(value: float) -> Callable[[float], float]:
 def isotropic_displacement_rad(path_length_mm: float, r_mm: float = PAPER_R_MM) -> float:
     """``Θ = √2 S / r``: the joint displacement at ρ = 1 with the pen on the path (section 6)."""
     return math.sqrt(2.0) * path_length_mm / r_mm
+
+
+def max_axis_speed_mm_s(path: Path, period_s: float = 1e-3) -> float:
+    """``m = max(|ẋ_r|, |ẏ_r|)`` of section 3.1, sampled every ``period_s`` and at the joins."""
+    t = np.concatenate([np.arange(0.0, path.duration, period_s), [s.t0 for s in path.segments]])
+    return float(np.abs(path.velocity(t)).max())
 
 
 def iss_error_bound_mm(delta_rad: float, m_mm_s: float, k: float) -> float:
