@@ -1,0 +1,151 @@
+"""The two halves of one reliable lane: a go-back-N sender and an in-order receiver.
+
+Sequence numbers are 8 bits and compared with serial arithmetic: with at most ``window``
+(≤ 127) frames unacked, a received seq ``s`` is new if ``s == expected``, a duplicate if
+``(s - expected) mod 256 >= 128`` and ahead of a gap otherwise.  Times are integer µs.
+"""
+
+from __future__ import annotations
+
+import enum
+from collections import deque
+from dataclasses import dataclass
+
+from protocol import messages as m
+
+
+def seq_add(seq: int, n: int) -> int:
+    """``seq + n`` modulo 256."""
+    return (seq + n) & 0xFF
+
+
+@dataclass
+class Outgoing:
+    """One message of a sender lane, with its sequence number."""
+
+    seq: int
+    message: m.Message
+    points: int  # trajectory points it carries (for flow control)
+    sent_at: int | None = None  # first or latest transmission; None while outside the window
+
+
+class TxLane:
+    """Sender half: queue, window, cumulative ACK, retransmission timer.
+
+    Messages beyond the window wait in the same queue (their seq is already assigned; it is
+    at most ``window - 1`` ahead of the oldest unacked one by the time it is sent).
+    """
+
+    def __init__(self, window: int, rto_us: int) -> None:
+        self.window = window
+        self.rto_us = rto_us
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget everything (new session)."""
+        self.next_seq = 0
+        self.last_acked = 0xFF
+        self.queue: deque[Outgoing] = deque()
+        self.timer_start: int | None = None
+        self.retries = 0
+
+    def push(self, message: m.Message) -> Outgoing:
+        points = len(message.points) if isinstance(message, m.TrajectoryBatch) else 0
+        item = Outgoing(self.next_seq, message, points)
+        self.next_seq = seq_add(self.next_seq, 1)
+        self.queue.append(item)
+        return item
+
+    @property
+    def in_flight(self) -> int:
+        """Transmitted, not yet acknowledged."""
+        n = 0
+        for item in self.queue:
+            if item.sent_at is None:
+                break
+            n += 1
+        return n
+
+    def due(self, now_us: int) -> list[Outgoing]:
+        """Queue entries that the window now admits for their first transmission."""
+        out: list[Outgoing] = []
+        for i, item in enumerate(self.queue):
+            if i >= self.window:
+                break
+            if item.sent_at is None:
+                item.sent_at = now_us
+                out.append(item)
+        if out and self.timer_start is None:
+            self.timer_start = now_us
+        return out
+
+    def ack(self, last_seq: int, now_us: int) -> list[Outgoing] | None:
+        """Apply a cumulative ACK.  Returns the entries it acknowledges (possibly none), or
+        None if ``last_seq`` is neither the current ack point nor inside the sent window
+        (a stale or foreign ACK, to be ignored entirely)."""
+        n = (last_seq - self.last_acked) & 0xFF
+        if n == 0:
+            return []
+        if n > self.in_flight:
+            return None
+        done = [self.queue.popleft() for _ in range(n)]
+        self.last_acked = last_seq
+        self.retries = 0
+        self.timer_start = now_us if self.in_flight else None
+        return done
+
+    def deadline(self) -> int | None:
+        return None if self.timer_start is None else self.timer_start + self.rto_us
+
+    def expire(self, now_us: int) -> list[Outgoing]:
+        """If the timer ran out, the entries to retransmit (go-back-N: every unacked one)."""
+        deadline = self.deadline()
+        if deadline is None or now_us < deadline:
+            return []
+        items = [item for item in self.queue if item.sent_at is not None]
+        for item in items:
+            item.sent_at = now_us
+        self.timer_start = now_us
+        self.retries += 1
+        return items
+
+    @property
+    def queued_points(self) -> int:
+        """Trajectory points in every message not yet acknowledged (sent or waiting)."""
+        return sum(item.points for item in self.queue)
+
+
+class Arrival(enum.Enum):
+    """How a received sequence number relates to the receiver's expectation."""
+
+    NEW = "new"
+    DUPLICATE = "duplicate"
+    AHEAD = "ahead"  # a frame before it was lost; discarded, the sender goes back
+
+
+class RxLane:
+    """Receiver half: accepts exactly the next sequence number (go-back-N receiver)."""
+
+    def __init__(self) -> None:
+        self.reset()
+
+    def reset(self) -> None:
+        self.expected = 0
+
+    @property
+    def last_seq(self) -> int:
+        """The last in-order sequence number received (255 before the first)."""
+        return seq_add(self.expected, -1)
+
+    def classify(self, seq: int) -> Arrival:
+        d = (seq - self.expected) & 0xFF
+        if d == 0:
+            return Arrival.NEW
+        return Arrival.DUPLICATE if d >= 128 else Arrival.AHEAD
+
+    def accept(self, seq: int) -> Arrival:
+        """Classify ``seq`` and, if it is the next one, consume it."""
+        arrival = self.classify(seq)
+        if arrival is Arrival.NEW:
+            self.expected = seq_add(self.expected, 1)
+        return arrival
