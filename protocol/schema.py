@@ -147,58 +147,91 @@ def _u8_enum(cls: type[enum.IntEnum]) -> IntEnumAdapter:
 
 POINT = _shape(
     m.Point,
-    Struct("x_um" / Int32sl, "y_um" / Int32sl, "pen_down" / Bit0Adapter(Int8ul)),
+    Struct(
+        "x_um" / Int32sl * "pen x, µm",
+        "y_um" / Int32sl * "pen y, µm",
+        "pen_down" / Bit0Adapter(Int8ul) * "bit 0: 1 = pen down; bits 1-7 reserved",
+    ),
 )
-POINT_SIZE = 9
+POINT_SIZE = POINT.sizeof()
 
-LIMITS = _shape(m.Limits, Struct("d_max_um" / Int32ul, "wheel_step_max" / Int32ul))
+LIMITS = _shape(
+    m.Limits,
+    Struct(
+        "d_max_um" / Int32ul * "d_max: largest pen move per Tc, µm (paper §3.2)",
+        "wheel_step_max" / Int32ul * "ΔΘmax: largest wheel step per Tc, encoder counts",
+    ),
+)
 GAINS = _shape(
     m.Gains,
     Struct(
-        "k1_q16" / Int32ul,
-        "k2_q16" / Int32ul,
-        "kp_q16" / Int32ul,
-        "ki_q16" / Int32ul,
-        "kd_q16" / Int32ul,
+        "k1_q16" / Int32ul * "k1 of eq. (8), 1/s, unsigned Q16.16",
+        "k2_q16" / Int32ul * "k2 of eq. (8), 1/s, unsigned Q16.16",
+        "kp_q16" / Int32ul * "wheel PID Kp, Q16.16, device scaling (FIXED_POINT.md)",
+        "ki_q16" / Int32ul * "wheel PID Ki, Q16.16",
+        "kd_q16" / Int32ul * "wheel PID Kd, Q16.16",
     ),
 )
 
+_INDEX_DOC = "point index being executed, -1 = none"
+
 #: Payload layout of every message type.
 PAYLOADS: dict[m.MsgType, Construct] = {
-    m.MsgType.HELLO: _shape(m.Hello, Struct("host_nonce" / Int32ul)),
+    m.MsgType.HELLO: _shape(
+        m.Hello, Struct("host_nonce" / Int32ul * "session nonce chosen by the host")
+    ),
     m.MsgType.HELLO_REPLY: _shape(
         m.HelloReply,
         Struct(
-            "proto_major" / Int8ul,
-            "proto_minor" / Int8ul,
-            "host_nonce" / Int32ul,
-            "firmware_id" / PascalString(BoundedCount(Int8ul, MAX_FIRMWARE_ID), "ascii"),
-            "boot_epoch" / Int32ul,
-            "capabilities" / IntFlagAdapter(Int32ul, m.Capability),
-            "buffer_capacity" / Int16ul,
-            "tc_us" / Int32ul,
-            "r_um" / Int32ul,
-            "l_um" / Int32ul,
-            "d_um" / Int32ul,
-            "counts_per_rev" / Int32ul,
+            "proto_major" / Int8ul * "device protocol major version",
+            "proto_minor" / Int8ul * "device protocol minor version",
+            "host_nonce" / Int32ul * "echo of HELLO.host_nonce",
+            "firmware_id"
+            / PascalString(BoundedCount(Int8ul, MAX_FIRMWARE_ID), "ascii")
+            * f"uint8 length (≤ {MAX_FIRMWARE_ID}) + ASCII firmware name",
+            "boot_epoch" / Int32ul * "random nonce, new on every device reset",
+            "capabilities" / IntFlagAdapter(Int32ul, m.Capability) * "bit 0 SIM (emulator)",
+            "buffer_capacity" / Int16ul * "trajectory buffer size, points",
+            "tc_us" / Int32ul * "control period Tc, µs",
+            "r_um" / Int32ul * "wheel radius r, µm",
+            "l_um" / Int32ul * "half wheel distance L, µm",
+            "d_um" / Int32ul * "pen offset D, µm",
+            "counts_per_rev" / Int32ul * "encoder counts per wheel revolution",
         ),
     ),
     m.MsgType.VERSION_REJECT: _shape(
         m.VersionReject,
-        Struct("major" / Int8ul, "minor" / Int8ul, "peer_major" / Int8ul, "peer_minor" / Int8ul),
+        Struct(
+            "major" / Int8ul * "rejecting side's major version",
+            "minor" / Int8ul * "rejecting side's minor version",
+            "peer_major" / Int8ul * "major version of the rejected frame",
+            "peer_minor" / Int8ul * "minor version of the rejected frame",
+        ),
     ),
     m.MsgType.CONFIGURE: _shape(
-        m.Configure, Struct("limits" / LIMITS, "gains" / GAINS, "watchdog_ms" / Int16ul)
+        m.Configure,
+        Struct(
+            "limits" / LIMITS * "Limits (8 bytes)",
+            "gains" / GAINS * "Gains (20 bytes)",
+            "watchdog_ms" / Int16ul * "watchdog timeout, ms, 0 = off",
+        ),
     ),
     m.MsgType.SET_POSE: _shape(
-        m.SetPose, Struct("x_um" / Int32sl, "y_um" / Int32sl, "theta_bam" / Int32ul)
+        m.SetPose,
+        Struct(
+            "x_um" / Int32sl * "pen tip x of eq. (3), µm",
+            "y_um" / Int32sl * "pen tip y, µm",
+            "theta_bam" / Int32ul * "yaw θ, binary angle (2^32 = one turn)",
+        ),
     ),
     m.MsgType.TRAJECTORY_BATCH: _shape(
         m.TrajectoryBatch,
         Struct(
-            "first_index" / Int32ul,
-            "end_of_job" / Bit0Adapter(Int8ul),
-            "points" / TupleAdapter(PrefixedArray(BoundedCount(Int8ul, m.MAX_BATCH_POINTS), POINT)),
+            "first_index" / Int32ul * "index of the first point in the job",
+            "end_of_job" / Bit0Adapter(Int8ul) * "bit 0: the last point ends the job",
+            "points"
+            / TupleAdapter(PrefixedArray(BoundedCount(Int8ul, m.MAX_BATCH_POINTS), POINT))
+            * f"uint8 count (≤ {m.MAX_BATCH_POINTS}) + count × Point (9 bytes)",
         ),
     ),
     m.MsgType.PAUSE: _shape(m.Pause, EMPTY),
@@ -209,51 +242,56 @@ PAYLOADS: dict[m.MsgType, Construct] = {
     m.MsgType.ACK: _shape(
         m.Ack,
         Struct(
-            "last_seq" / Int8ul,
-            "last_prio_seq" / Int8ul,
-            "executing_index" / Int32sl,
-            "free_slots" / Int16ul,
+            "last_seq" / Int8ul * "last in-order BULK seq received (255 = none yet)",
+            "last_prio_seq" / Int8ul * "last in-order PRIO seq received (255 = none yet)",
+            "executing_index" / Int32sl * f"{_INDEX_DOC} (host sends -1)",
+            "free_slots" / Int16ul * "free trajectory slots after last_seq (host sends 0)",
         ),
     ),
     m.MsgType.NAK: _shape(
-        m.Nak, Struct("reason" / _u8_enum(m.NakReason), "msg_type" / Int8ul, "seq" / Int8ul)
+        m.Nak,
+        Struct(
+            "reason" / _u8_enum(m.NakReason) * "NakReason",
+            "msg_type" / Int8ul * "type code of the rejected frame",
+            "seq" / Int8ul * "its seq (0 if unsequenced)",
+        ),
     ),
     m.MsgType.STATUS: _shape(
         m.Status,
         Struct(
-            "tick" / Int32ul,
-            "state" / _u8_enum(m.DeviceState),
-            "pen_down" / Bit0Adapter(Int8ul),
-            "x_um" / Int32sl,
-            "y_um" / Int32sl,
-            "theta_bam" / Int32ul,
-            "wheel1" / Int32sl,
-            "wheel2" / Int32sl,
-            "buffer_level" / Int16ul,
-            "executing_index" / Int32sl,
-            "crc_errors" / Int32ul,
-            "frame_errors" / Int32ul,
-            "duplicates" / Int32ul,
-            "retransmits" / Int32ul,
+            "tick" / Int32ul * "Tc ticks since reset",
+            "state" / _u8_enum(m.DeviceState) * "DeviceState",
+            "pen_down" / Bit0Adapter(Int8ul) * "bit 0: pen is down",
+            "x_um" / Int32sl * "odometry pen tip x, µm",
+            "y_um" / Int32sl * "odometry pen tip y, µm",
+            "theta_bam" / Int32ul * "odometry yaw, binary angle",
+            "wheel1" / Int32sl * "wheel 1 position, encoder counts",
+            "wheel2" / Int32sl * "wheel 2 position, encoder counts",
+            "buffer_level" / Int16ul * "points buffered",
+            "executing_index" / Int32sl * _INDEX_DOC,
+            "crc_errors" / Int32ul * "frames rejected by CRC since reset",
+            "frame_errors" / Int32ul * "frames rejected otherwise (COBS, size, payload, version)",
+            "duplicates" / Int32ul * "duplicate sequenced frames suppressed",
+            "retransmits" / Int32ul * "frames the device retransmitted",
         ),
     ),
     m.MsgType.EVENT: _shape(
         m.Event,
         Struct(
-            "kind" / _u8_enum(m.EventKind),
-            "reason" / Int16ul,
-            "index" / Int32sl,
-            "tick" / Int32ul,
+            "kind" / _u8_enum(m.EventKind) * "EventKind",
+            "reason" / Int16ul * "FaultReason code (open set: accept unknown codes)",
+            "index" / Int32sl * _INDEX_DOC,
+            "tick" / Int32ul * "Tc tick when it happened",
         ),
     ),
     m.MsgType.SIM_REPORT: _shape(
         m.SimReport,
         Struct(
-            "ink_sha256" / Bytes(32),
-            "ink_length_um" / Int32ul,
-            "max_error_um" / Int32ul,
-            "rms_error_um" / Int32ul,
-            "samples" / Int32ul,
+            "ink_sha256" / Bytes(32) * "SHA-256 of the pen-down true path (ARCHITECTURE.md)",
+            "ink_length_um" / Int32ul * "pen-down true path length, µm",
+            "max_error_um" / Int32ul * "largest true tracking error, µm",
+            "rms_error_um" / Int32ul * "RMS true tracking error, µm",
+            "samples" / Int32ul * "samples behind the error figures",
         ),
     ),
 }
