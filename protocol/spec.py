@@ -20,8 +20,8 @@ from construct import (
     FormatField,
     Renamed,
     SizeofError,
-    Struct,
     StringEncoded,
+    Struct,
 )
 
 from protocol import framing, schema
