@@ -262,15 +262,16 @@ def render() -> str:
         out += ["", f"### 0x{mtype:02x} {mtype.name}", "", summary, ""]
         out += field_table(schema.PAYLOADS[mtype])
     out += ["", "## Code tables", ""]
-    for cls, title in (
+    tables: tuple[tuple[type[enum.Enum], str], ...] = (
         (m.Flag, "Header flags"),
         (m.Capability, "HELLO_REPLY capabilities"),
         (m.DeviceState, "STATUS state"),
         (m.EventKind, "EVENT kind"),
         (m.FaultReason, "EVENT reason"),
         (m.NakReason, "NAK reason"),
-    ):
-        out += _enum_table(cls, title)
+    )
+    for table, title in tables:
+        out += _enum_table(table, title)
     out += [
         "## Golden vectors",
         "",
