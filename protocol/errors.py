@@ -20,6 +20,7 @@ this tree.  The CLI turns any ``OmnipenError`` into a one-line message and a non
     │   └── CreditError        a batch with more points than the device has free slots
     ├── LinkError              the serial link as a whole
     │   ├── PortError          a port that does not exist or cannot be opened
+    │   ├── NoAnswerError      the port opened, but no omnipen device answered HELLO
     │   ├── LinkLostError      the port hung up and reconnecting failed
     │   └── DeviceRebootedError the device came back with a new boot epoch
     ├── DeviceFaultError       the device reported a FAULT event
@@ -99,6 +100,10 @@ class LinkError(OmnipenError):
 
 class PortError(LinkError):
     """A port does not exist or cannot be opened."""
+
+
+class NoAnswerError(LinkError):
+    """The port opened, but no omnipen device answered HELLO in time."""
 
 
 class LinkLostError(LinkError):
