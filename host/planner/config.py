@@ -46,6 +46,7 @@ class PlanConfig:
     # simplification and smoothing
     epsilon_px: float = 1.0  # Douglas–Peucker tolerance
     degree: int = 3  # B-spline degree, 1 or 3
+    fit_tolerance_px: float = 1.0  # add knots where |y_t - x_t| exceeds this; 0 = DP knots only
     # placement on paper: origin bottom-left of the drawing area, x right, y up
     width_mm: float = 150.0
     height_mm: float = 120.0
@@ -92,11 +93,11 @@ class PlanConfig:
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0.0):
                 raise ConfigError(f"{name} must be a positive number, got {value}")
-        for name in ("margin_mm", "pen_settle_s", "start_x_mm", "start_y_mm"):
+        for name in ("margin_mm", "pen_settle_s", "start_x_mm", "start_y_mm", "fit_tolerance_px"):
             if not math.isfinite(getattr(self, name)):
                 raise ConfigError(f"{name} must be finite")
-        if self.margin_mm < 0 or self.pen_settle_s < 0:
-            raise ConfigError("margin_mm and pen_settle_s must be >= 0")
+        if self.margin_mm < 0 or self.pen_settle_s < 0 or self.fit_tolerance_px < 0:
+            raise ConfigError("margin_mm, pen_settle_s and fit_tolerance_px must be >= 0")
         if 2 * self.margin_mm >= min(self.width_mm, self.height_mm):
             raise ConfigError("margins leave no drawing area")
 

@@ -37,6 +37,7 @@ class PlanStats:
     open_curves: int
     closed_curves: int
     knots: int  # Douglas–Peucker points, summed over curves
+    knots_added: int  # extra knots from fit refinement (fit_tolerance_px)
     control_points: int  # B-spline control points, summed over curves
     degree: int
     fit_max_error_px: float  # max distance traced pixel -> fitted curve

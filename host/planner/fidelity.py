@@ -1,0 +1,59 @@
+"""How faithfully the fitted B-splines follow the traced pixels (distances in pixels).
+
+For each traced pixel the distance to its own curve's fitted spline is measured: the spline is
+sampled densely (``per_unit`` points per unit parameter, i.e. per pixel step), the nearest
+sample of the same curve is found with a KD-tree, and the exact distance to the two polyline
+segments next to that sample is taken.  This is never below the true distance to the dense
+polyline, so the reported maximum is conservative.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy.spatial import cKDTree
+
+from host.planner.bspline import SplineBatch
+
+
+@dataclasses.dataclass(frozen=True)
+class Fidelity:
+    """Distances from traced pixels to the fitted curves."""
+
+    max_px: float
+    rms_px: float
+    per_point: NDArray[np.float64]
+
+
+def fit_fidelity(
+    points: NDArray[np.float64], offsets: NDArray[np.int64], spline: SplineBatch, per_unit: int = 4
+) -> Fidelity:
+    """Max/RMS distance from ``points`` (curves as fitted) to ``spline``'s curves."""
+    if len(points) == 0:
+        return Fidelity(0.0, 0.0, np.zeros(0))
+    curve, dense = spline.evaluate_dense(per_unit)
+    # a third coordinate far apart per curve keeps every nearest sample on the pixel's own curve
+    sep = 4.0 * (np.abs(points).max() + np.abs(dense).max() + 1.0)
+    tree = cKDTree(np.column_stack([dense, curve * sep]))
+    pix_curve = np.repeat(np.arange(len(offsets) - 1), np.diff(offsets))
+    _, idx = tree.query(np.column_stack([points, pix_curve * sep]))
+    counts = np.bincount(curve, minlength=spline.count)
+    first = (np.cumsum(counts) - counts)[pix_curve]
+    last = first + counts[pix_curve] - 1
+    best = np.hypot(*(points - dense[idx]).T)
+    for nxt in (np.maximum(idx - 1, first), np.minimum(idx + 1, last)):
+        best = np.minimum(best, _segment_distance(points, dense[idx], dense[nxt]))
+    return Fidelity(float(best.max()), float(np.sqrt(np.mean(best**2))), best)
+
+
+def _segment_distance(
+    p: NDArray[np.float64], a: NDArray[np.float64], b: NDArray[np.float64]
+) -> NDArray[np.float64]:
+    ab = b - a
+    den = np.einsum("ij,ij->i", ab, ab)
+    t = np.einsum("ij,ij->i", p - a, ab) / np.where(den > 0, den, 1.0)
+    t = np.clip(np.where(den > 0, t, 0.0), 0.0, 1.0)
+    closest = a + t[:, None] * ab
+    return np.asarray(np.hypot(*(p - closest).T))
