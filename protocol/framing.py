@@ -22,7 +22,7 @@ import zlib
 from dataclasses import dataclass
 
 from cobs import cobs
-from construct import Bytes, Checksum, ConstructError, GreedyBytes, Int32ul, Struct, this
+from construct import Bytes, Checksum, ConstructError, Int32ul, Struct, this
 
 from protocol import messages as m
 from protocol.errors import (
@@ -34,7 +34,7 @@ from protocol.errors import (
     PayloadError,
     VersionError,
 )
-from protocol.schema import HEADER, HEADER_SIZE, PAYLOADS
+from protocol.schema import BODY, HEADER, HEADER_SIZE
 
 CRC_SIZE = 4
 #: Largest frame body (header + payload + CRC) before COBS.
@@ -60,8 +60,6 @@ SEALED = Struct(
     "body" / Bytes(this._params.body_len),
     "crc" / Checksum(Int32ul, _crc32, this.body),
 )
-
-_PAYLOAD_AND_REST = {t: Struct("value" / c, "rest" / GreedyBytes) for t, c in PAYLOADS.items()}
 
 
 @dataclass(frozen=True)
@@ -121,21 +119,18 @@ def encode(
     if not 0 <= flags <= 255:
         raise EncodeError(f"flags {flags} do not fit a byte")
     major, minor = version
+    header = {
+        "version": {"major": major, "minor": minor},
+        "type": int(message.TYPE),
+        "seq": seq,
+        "flags": (flags & ~_LANE_BITS) | lane_flags(lane),
+    }
     try:
-        header = HEADER.build(
-            {
-                "version": {"major": major, "minor": minor},
-                "type": int(message.TYPE),
-                "seq": seq,
-                "flags": (flags & ~_LANE_BITS) | lane_flags(lane),
-            }
-        )
-        payload = PAYLOADS[message.TYPE].build(message)
+        body = BODY.build({"header": header, "payload": message, "rest": b""})
     except (ConstructError, TypeError, ValueError, OverflowError) as err:
         raise EncodeError(f"cannot encode {message!r}: {err}") from err
-    if len(payload) > MAX_PAYLOAD:
-        raise EncodeError(f"payload of {len(payload)} bytes exceeds {MAX_PAYLOAD}")
-    body = header + payload
+    if len(body) - HEADER_SIZE > MAX_PAYLOAD:
+        raise EncodeError(f"payload of {len(body) - HEADER_SIZE} bytes exceeds {MAX_PAYLOAD}")
     sealed = SEALED.build({"body": body, "crc": None}, body_len=len(body))
     return bytes(cobs.encode(sealed)) + DELIMITER
 
@@ -159,10 +154,10 @@ def decode_frame(
         return CobsError(f"bad COBS stuffing: {err}")
     if len(body) < MIN_BODY:
         return FrameSizeError(f"frame body of {len(body)} bytes is shorter than {MIN_BODY}")
-    try:
-        inner = SEALED.parse(body, body_len=len(body) - CRC_SIZE).body
-    except ConstructError as err:
-        return CrcError(f"CRC-32 mismatch: {str(err).splitlines()[-1]}")
+    inner, trailer = body[:-CRC_SIZE], int.from_bytes(body[-CRC_SIZE:], "little")
+    computed = zlib.crc32(inner)  # the same check as SEALED's Checksum, without construct
+    if computed != trailer:
+        return CrcError(f"CRC-32 mismatch: frame says 0x{trailer:08x}, computed 0x{computed:08x}")
     header = HEADER.parse(inner)
     major, minor = header.version.major, header.version.minor
     code, seq, flags = header.type, header.seq, header.flags
@@ -201,7 +196,7 @@ def _decode_payload(
     if lane not in cls.LANES:
         return _payload_error(f"{cls.__name__} on the {lane.value} lane", code, seq, flags)
     try:
-        parsed = _PAYLOAD_AND_REST[mtype].parse(inner[HEADER_SIZE:])
+        parsed = BODY.parse(inner)
     except (ConstructError, UnicodeDecodeError) as err:
         text = str(err).splitlines()[-1]
         return _payload_error(f"{cls.__name__} payload: {text}", code, seq, flags)
@@ -210,7 +205,7 @@ def _decode_payload(
         return _payload_error(
             f"{cls.__name__} payload has {len(parsed.rest)} trailing bytes", code, seq, flags
         )
-    return Frame(parsed.value, seq, m.Flag(flags), major, minor)
+    return Frame(parsed.payload, seq, m.Flag(flags), major, minor)
 
 
 def decode(wire: bytes, version: tuple[int, int] = (m.PROTO_MAJOR, m.PROTO_MINOR)) -> Frame:

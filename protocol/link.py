@@ -150,7 +150,9 @@ class Link:
 
     def set_credit(self, executing_index: int, free_slots: int) -> None:
         """Device: the trajectory buffer state to report in ACKs.  Call after handling the
-        delivered messages and before :meth:`data_to_send`."""
+        delivered messages and before :meth:`data_to_send`.  Until it is called, the link
+        subtracts every delivered batch's points from the last reported ``free_slots``, so
+        the credit it advertises is never too high."""
         if free_slots >= self._advertised_free + self.config.credit_step:
             self._ack_due = True
         self._executing_index = executing_index
@@ -290,6 +292,9 @@ class Link:
         arrival = self._rx[lane].accept(frame.seq)
         self._ack_due = True
         if arrival is Arrival.NEW:
+            if self.role is Role.DEVICE and isinstance(frame.message, m.TrajectoryBatch):
+                # Conservative until the app calls set_credit: these points may occupy slots.
+                self._free_slots = max(0, self._free_slots - len(frame.message.points))
             return [Delivered(frame.message, lane, frame.seq)]
         if arrival is Arrival.DUPLICATE:
             self.stats.duplicates += 1

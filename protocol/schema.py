@@ -2,7 +2,8 @@
 
 All integers are little-endian.  Each payload ``Struct`` is wrapped in :class:`DataclassAdapter`
 so that parsing yields the dataclass of :mod:`protocol.messages` directly and building takes
-one.  :data:`PAYLOADS` maps type codes to layouts; :data:`HEADER` is the 4-byte frame header.
+one.  :data:`PAYLOADS` maps type codes to layouts; :data:`HEADER` is the 4-byte frame header
+and :data:`BODY` the header plus the payload selected (``Switch``) by its type code.
 """
 
 from __future__ import annotations
@@ -18,6 +19,8 @@ from construct import (
     Bytes,
     Construct,
     Enum,
+    Error,
+    GreedyBytes,
     Int8ul,
     Int16ul,
     Int32sl,
@@ -26,7 +29,9 @@ from construct import (
     PascalString,
     PrefixedArray,
     Struct,
+    Switch,
     ValidationError,
+    this,
 )
 
 from protocol import messages as m
@@ -296,3 +301,11 @@ PAYLOADS: dict[m.MsgType, Construct] = {
     ),
 }
 assert set(PAYLOADS) == set(m.MsgType)
+
+#: A frame body without its CRC: the header, then the payload its type code selects, then
+#: any fields a newer minor version appended (``rest``; must be empty at the same minor).
+BODY = Struct(
+    "header" / HEADER,
+    "payload" / Switch(this.header.type, {int(t): c for t, c in PAYLOADS.items()}, default=Error),
+    "rest" / GreedyBytes,
+)

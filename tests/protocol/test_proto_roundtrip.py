@@ -2,14 +2,18 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 from proto_strategies import MESSAGES, framed
 
-from protocol import framing
+from protocol import framing, schema
 from protocol import messages as m
+from protocol.errors import EncodeError
 from protocol.framing import Frame, FrameDecoder, decode, encode
+from protocol.spec import SAMPLES
 
 
 def test_strategies_cover_every_type() -> None:
@@ -48,8 +52,8 @@ def test_stream_round_trip_in_arbitrary_chunks(
 
 @pytest.mark.parametrize("mtype", list(m.MsgType), ids=lambda t: t.name)
 def test_framing_overhead_is_ten_bytes(mtype: m.MsgType) -> None:
-    message = MESSAGES[mtype].example()
-    payload = framing.PAYLOADS[mtype].build(message)
+    message = SAMPLES[mtype]
+    payload = schema.PAYLOADS[mtype].build(message)
     assert len(encode(message)) - len(payload) == framing.FRAME_OVERHEAD <= 10
 
 
@@ -64,6 +68,32 @@ def test_sixteen_points_fit_one_frame() -> None:
 
 
 def test_largest_messages_fit_max_body() -> None:
-    reply = MESSAGES[m.MsgType.HELLO_REPLY].example()
-    longest = m.HelloReply(**{**reply.__dict__, "firmware_id": "x" * 32})
+    reply = SAMPLES[m.MsgType.HELLO_REPLY]
+    longest = dataclasses.replace(reply, firmware_id="x" * schema.MAX_FIRMWARE_ID)
     assert len(encode(longest)) <= framing.MAX_WIRE_FRAME
+    with pytest.raises(EncodeError):
+        encode(dataclasses.replace(reply, firmware_id="x" * (schema.MAX_FIRMWARE_ID + 1)))
+
+
+@pytest.mark.parametrize(
+    ("message", "kwargs", "match"),
+    [
+        (m.SetPose(2**31, 0, 0), {"seq": 1}, "cannot encode"),
+        (m.SetPose(0, 0, -1), {"seq": 1}, "cannot encode"),
+        (m.TrajectoryBatch(0, (m.Point(0, 0, True),) * 17), {"seq": 1}, "count 17 > 16"),
+        (
+            m.HelloReply(**{**SAMPLES[m.MsgType.HELLO_REPLY].__dict__, "firmware_id": "é"}),
+            {},
+            "encode",
+        ),
+        (m.Ack(0, 0, 0, 0), {"seq": 3}, "seq 3 invalid on the control lane"),
+        (m.Pause(), {"lane": m.Lane.BULK}, "cannot travel on the bulk lane"),
+        (m.Pause(), {"flags": m.Flag.SEQ, "lane": m.Lane.PRIO}, "contradict"),
+        (m.Pause(), {"seq": 256}, "seq 256"),
+    ],
+)
+def test_encode_rejects_out_of_range(
+    message: m.Message, kwargs: dict[str, object], match: str
+) -> None:
+    with pytest.raises(EncodeError, match=match):
+        encode(message, **kwargs)  # type: ignore[arg-type]

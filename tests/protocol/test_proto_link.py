@@ -1,0 +1,364 @@
+"""The sans-I/O link core: sessions, versions, reliability, priority lane and credit."""
+
+from __future__ import annotations
+
+import dataclasses
+import zlib
+from collections.abc import Callable
+
+import pytest
+from cobs import cobs
+
+from protocol import framing, schema
+from protocol import messages as m
+from protocol.errors import CreditError, EncodeError, PayloadError, SessionError
+from protocol.events import (
+    Acked,
+    Connected,
+    Delivered,
+    FrameDropped,
+    LinkConfig,
+    LinkEvent,
+    LinkStalled,
+    SessionLost,
+    SessionOpened,
+    VersionMismatch,
+    VersionRejected,
+)
+from protocol.link import Link, LinkState, Role
+from protocol.spec import SAMPLES
+
+IDENTITY = dataclasses.replace(SAMPLES[m.MsgType.HELLO_REPLY], host_nonce=0)
+CFG = LinkConfig(rto_us=50_000, window=4, hello_interval_us=80_000, ack_interval_us=30_000)
+Filter = Callable[[framing.Frame], bool]
+
+
+def frames_of(data: bytes) -> list[framing.Frame]:
+    out = framing.FrameDecoder((1, 15)).feed(data)
+    assert all(isinstance(f, framing.Frame) for f in out), out
+    return [f for f in out if isinstance(f, framing.Frame)]
+
+
+def _filtered(data: bytes, drop: Filter | None) -> bytes:
+    if drop is None:
+        return data
+    kept = bytearray()
+    for chunk in data.split(b"\x00")[:-1]:
+        result = framing.decode_frame(chunk, (1, 15)) if chunk else None
+        if isinstance(result, framing.Frame) and drop(result):
+            continue
+        kept += chunk + b"\x00"
+    return bytes(kept)
+
+
+class Pair:
+    """Host and device links joined by a lossless wire with optional frame filters."""
+
+    def __init__(
+        self,
+        host_version: tuple[int, int] = (1, 0),
+        device_version: tuple[int, int] = (1, 0),
+    ) -> None:
+        self.host = Link(Role.HOST, CFG, version=host_version)
+        self.device = Link(Role.DEVICE, CFG, identity=IDENTITY, version=device_version)
+        self.now = 0
+        self.host_events: list[LinkEvent] = []
+        self.device_events: list[LinkEvent] = []
+
+    def step(self, *, drop_h2d: Filter | None = None, drop_d2h: Filter | None = None) -> None:
+        self.host_events += self.host.tick(self.now)
+        self.device_events += self.device.tick(self.now)
+        h2d = _filtered(self.host.data_to_send(), drop_h2d)
+        self.device_events += self.device.receive(h2d, self.now)
+        d2h = _filtered(self.device.data_to_send(), drop_d2h)
+        self.host_events += self.host.receive(d2h, self.now)
+
+    def settle(self, **kw: Filter | None) -> None:
+        for _ in range(4):
+            self.step(**kw)
+
+    def advance(self, us: int, **kw: Filter | None) -> None:
+        self.now += us
+        self.settle(**kw)
+
+    def connect(self) -> None:
+        self.host.connect(self.now, nonce=0xC0FFEE)
+        self.settle()
+        assert self.host.state is LinkState.OPEN
+
+    def delivered(self, side: str = "device") -> list[m.Message]:
+        events = self.device_events if side == "device" else self.host_events
+        return [e.message for e in events if isinstance(e, Delivered)]
+
+
+def is_type(cls: type) -> Filter:
+    seen: list[int] = []
+
+    def once(frame: framing.Frame) -> bool:
+        if isinstance(frame.message, cls) and not seen:
+            seen.append(1)
+            return True
+        return False
+
+    return once
+
+
+def test_handshake_opens_session_and_advertises_credit() -> None:
+    pair = Pair()
+    pair.connect()
+    [connected] = [e for e in pair.host_events if isinstance(e, Connected)]
+    assert connected.reply == dataclasses.replace(IDENTITY, host_nonce=0xC0FFEE)
+    assert [type(e) for e in pair.device_events] == [SessionOpened]
+    assert pair.host.peer == connected.reply
+    assert pair.host.credit == IDENTITY.buffer_capacity
+
+
+def test_hello_is_retried_until_answered() -> None:
+    pair = Pair()
+    pair.host.connect(0, nonce=7)
+    pair.settle(drop_h2d=is_type(m.Hello))
+    assert pair.host.state is LinkState.CONNECTING
+    assert pair.host.next_deadline() == CFG.hello_interval_us
+    pair.advance(CFG.hello_interval_us - 1)
+    assert pair.host.state is LinkState.CONNECTING  # not yet retried
+    pair.advance(1)
+    assert pair.host.state is LinkState.OPEN
+
+
+def test_reply_to_an_older_hello_is_ignored() -> None:
+    host = Link(Role.HOST, CFG)
+    host.connect(0, nonce=1)
+    stale = dataclasses.replace(IDENTITY, host_nonce=99)
+    assert host.receive(framing.encode(stale), 0) == []
+    assert host.state is LinkState.CONNECTING
+
+
+def test_repeated_hello_does_not_reset_the_session() -> None:
+    pair = Pair()
+    pair.connect()
+    pair.host.send(m.SetPose(1, 2, 3), pair.now)
+    pair.settle()
+    again = pair.device.receive(framing.encode(m.Hello(0xC0FFEE)), pair.now)
+    assert again == [SessionOpened(m.Hello(0xC0FFEE), new=False)]
+    pair.host.send(m.SetPose(4, 5, 6), pair.now)
+    pair.settle()
+    assert pair.delivered() == [m.SetPose(1, 2, 3), m.SetPose(4, 5, 6)]
+
+
+@pytest.mark.parametrize(("host_v", "device_v"), [((1, 0), (1, 7)), ((1, 7), (1, 0))])
+def test_same_major_any_minor_interoperates(
+    host_v: tuple[int, int], device_v: tuple[int, int]
+) -> None:
+    pair = Pair(host_v, device_v)
+    pair.connect()
+    assert pair.host.peer is not None
+    assert (pair.host.peer.proto_major, pair.host.peer.proto_minor) == device_v
+    pair.host.send(SAMPLES[m.MsgType.TRAJECTORY_BATCH], pair.now)
+    pair.device.send(SAMPLES[m.MsgType.STATUS], pair.now)
+    pair.settle()
+    assert pair.delivered() == [SAMPLES[m.MsgType.TRAJECTORY_BATCH]]
+    assert pair.delivered("host") == [SAMPLES[m.MsgType.STATUS]]
+
+
+@pytest.mark.parametrize(("host_v", "device_v"), [((2, 0), (1, 0)), ((1, 0), (2, 3))])
+def test_other_major_gets_an_explicit_version_reject(
+    host_v: tuple[int, int], device_v: tuple[int, int]
+) -> None:
+    pair = Pair(host_v, device_v)
+    pair.host.connect(0, nonce=5)
+    pair.step()
+    [mismatch] = [e for e in pair.device_events if isinstance(e, VersionMismatch)]
+    assert (mismatch.error.peer_major, mismatch.error.msg_type) == (host_v[0], m.MsgType.HELLO)
+    [rejected] = [e for e in pair.host_events if isinstance(e, VersionRejected)]
+    assert rejected.reject == m.VersionReject(device_v[0], device_v[1], host_v[0], host_v[1])
+    assert pair.host.state is LinkState.REJECTED
+    assert pair.device.state is LinkState.IDLE
+    pair.advance(10 * CFG.hello_interval_us)
+    assert pair.host.next_deadline() is None  # gave up: no more HELLOs
+
+
+def test_duplicate_frames_are_delivered_once() -> None:
+    pair = Pair()
+    pair.connect()
+    pair.host.send(m.SetPose(1, 2, 3), pair.now)
+    wire = pair.host.data_to_send()
+    events = pair.device.receive(wire + wire + wire, pair.now)
+    assert [e.message for e in events if isinstance(e, Delivered)] == [m.SetPose(1, 2, 3)]
+    assert pair.device.stats.duplicates == 2
+
+
+def test_lost_frame_is_retransmitted_after_rto_and_delivered_once() -> None:
+    pair = Pair()
+    pair.connect()
+    batch = SAMPLES[m.MsgType.TRAJECTORY_BATCH]
+    sent_at = pair.now
+    pair.host.send(batch, pair.now)
+    pair.settle(drop_h2d=is_type(m.TrajectoryBatch))
+    assert pair.delivered() == []
+    pair.host.tick(sent_at + CFG.rto_us - 1)
+    assert [f for f in frames_of(pair.host.data_to_send()) if f.lane is m.Lane.BULK] == []
+    pair.now = sent_at + CFG.rto_us
+    pair.host_events += pair.host.tick(pair.now)
+    [retx] = [f for f in frames_of(pair.host.data_to_send()) if f.lane is m.Lane.BULK]
+    assert retx.message == batch and retx.flags & m.Flag.RETX
+    pair.device_events += pair.device.receive(framing.encode(batch, retx.seq, retx.flags), pair.now)
+    pair.settle()
+    assert pair.delivered() == [batch]
+    assert pair.host.stats.retransmits == 1
+    assert [e.message for e in pair.host_events if isinstance(e, Acked)] == [batch]
+
+
+def test_lost_ack_retransmission_is_idempotent() -> None:
+    pair = Pair()
+    pair.connect()
+    pair.host.send(SAMPLES[m.MsgType.CONFIGURE], pair.now)
+    pair.settle(drop_d2h=lambda f: isinstance(f.message, m.Ack))
+    assert pair.host.unacked() == 1
+    pair.advance(CFG.rto_us)
+    assert pair.host.unacked() == 0
+    assert pair.delivered() == [SAMPLES[m.MsgType.CONFIGURE]]
+    assert pair.device.stats.duplicates >= 1
+
+
+def test_priority_lane_is_not_held_behind_a_bulk_gap() -> None:
+    pair = Pair()
+    pair.connect()
+    pair.host.send(m.SetPose(1, 1, 1), pair.now)
+    pair.host.send(m.SetPose(2, 2, 2), pair.now)
+    pair.host.send(m.Estop(), pair.now)
+    pair.settle(drop_h2d=is_type(m.SetPose))
+    assert pair.delivered() == [m.Estop()]  # SET_POSE 1 lost, 2 discarded as ahead of a gap
+    pair.advance(CFG.rto_us)
+    assert pair.delivered() == [m.Estop(), m.SetPose(1, 1, 1), m.SetPose(2, 2, 2)]
+
+
+def test_priority_lane_is_in_order_within_itself() -> None:
+    pair = Pair()
+    pair.connect()
+    pair.host.send(m.Pause(), pair.now)
+    pair.host.send(m.Resume(), pair.now)
+    pair.settle(drop_h2d=is_type(m.Pause))
+    assert pair.delivered() == []
+    pair.advance(CFG.rto_us)
+    assert pair.delivered() == [m.Pause(), m.Resume()]
+    assert {e.lane for e in pair.device_events if isinstance(e, Delivered)} == {m.Lane.PRIO}
+
+
+def test_credit_bounds_points_in_flight() -> None:
+    pair = Pair()
+    pair.connect()
+    pair.device.set_credit(m.NO_INDEX, 20)
+    pair.advance(CFG.ack_interval_us)  # keepalive ACK carries the new credit
+    assert pair.host.credit == 20
+    full = m.TrajectoryBatch(0, tuple(m.Point(i, i, True) for i in range(16)))
+    pair.host.send(full, pair.now)
+    assert pair.host.credit == 4  # not yet acked: counted against the credit
+    with pytest.raises(CreditError, match="batch of 16 points, credit is 4"):
+        pair.host.send(m.TrajectoryBatch(16, full.points), pair.now)
+    # The device link counts delivered points against its credit until the app reports.
+    pair.device.receive(pair.host.data_to_send(), pair.now)
+    pair.host.receive(pair.device.data_to_send(), pair.now)
+    assert pair.host.credit == 4 and pair.host.unacked() == 0
+    pair.device.set_credit(m.NO_INDEX, 4)  # the app buffered the 16 points
+    pair.settle()
+    assert pair.host.credit == 4
+    pair.device.set_credit(3, 4 + CFG.credit_step)  # execution freed slots: ACK at once
+    pair.step()
+    assert pair.host.credit == 4 + CFG.credit_step
+    assert pair.host.last_ack is not None and pair.host.last_ack.executing_index == 3
+
+
+def test_device_reset_is_reported_as_session_lost() -> None:
+    pair = Pair()
+    pair.connect()
+    pair.device = Link(Role.DEVICE, CFG, identity=IDENTITY)  # the device rebooted
+    pair.host.send(m.SetPose(1, 2, 3), pair.now)
+    pair.settle()
+    [lost] = [e for e in pair.host_events if isinstance(e, SessionLost)]
+    assert lost.nak == m.Nak(m.NakReason.NO_SESSION, m.MsgType.SET_POSE, 0)
+    assert pair.host.state is LinkState.IDLE
+    with pytest.raises(SessionError):
+        pair.host.send(m.SetPose(1, 2, 3), pair.now)
+
+
+def _raw_frame(code: int, seq: int, flags: int, payload: bytes, minor: int = 1) -> bytes:
+    body = bytes([0x10 | minor, code, seq, flags]) + payload
+    return cobs.encode(body + zlib.crc32(body).to_bytes(4, "little")) + b"\x00"
+
+
+def test_unknown_type_from_newer_minor_is_acked_and_nakked() -> None:
+    pair = Pair()
+    pair.connect()
+    events = pair.device.receive(_raw_frame(0x06, 0, m.Flag.SEQ, b"\x01\x02"), pair.now)
+    [dropped] = [e for e in events if isinstance(e, FrameDropped)]
+    assert isinstance(dropped.error, PayloadError) and dropped.error.msg_type == 0x06
+    out = frames_of(pair.device.data_to_send())
+    assert m.Nak(m.NakReason.UNKNOWN_TYPE, 0x06, 0) in [f.message for f in out]
+    assert [f.message.last_seq for f in out if isinstance(f.message, m.Ack)] == [0]
+
+
+def test_newer_minor_may_append_fields_same_minor_may_not() -> None:
+    payload = schema.PAYLOADS[m.MsgType.SET_POSE].build(m.SetPose(1, 2, 3)) + b"\xaa\xbb"
+    newer = framing.decode(_raw_frame(m.MsgType.SET_POSE, 0, m.Flag.SEQ, payload, minor=1))
+    assert newer.message == m.SetPose(1, 2, 3) and newer.minor == 1
+    with pytest.raises(PayloadError, match="2 trailing bytes"):
+        framing.decode(_raw_frame(m.MsgType.SET_POSE, 0, m.Flag.SEQ, payload, minor=0))
+
+
+def test_stall_is_reported_once_after_the_configured_retries() -> None:
+    pair = Pair()
+    pair.connect()
+    pair.host.send(m.SetPose(1, 2, 3), pair.now)
+    for _ in range(CFG.stall_retries + 3):
+        pair.advance(CFG.rto_us, drop_h2d=lambda f: True)
+    stalls = [e for e in pair.host_events if isinstance(e, LinkStalled)]
+    assert stalls == [LinkStalled(m.Lane.BULK, CFG.stall_retries)]
+    assert pair.host.stats.retransmits >= CFG.stall_retries
+
+
+def test_idle_link_sends_keepalive_acks() -> None:
+    pair = Pair()
+    pair.connect()
+    start = pair.host.stats.acks_sent
+    assert pair.host.next_deadline() == pair.now + CFG.ack_interval_us
+    pair.advance(CFG.ack_interval_us - 1)
+    assert pair.host.stats.acks_sent == start
+    pair.advance(1)
+    assert pair.host.stats.acks_sent == start + 1
+    assert pair.device.last_rx_us == pair.now
+
+
+def test_sequence_numbers_wrap_without_loss() -> None:
+    pair = Pair()
+    pair.connect()
+    sent = [m.SetPose(i, -i, i) for i in range(600)]
+    queue = list(sent)
+    while queue or not pair.host.idle:
+        while queue and pair.host.unacked() < CFG.window:
+            pair.host.send(queue.pop(0), pair.now)
+        pair.step(drop_h2d=lambda f: f.seq % 97 == 13 and not f.flags & m.Flag.RETX)
+        pair.now += CFG.rto_us
+    assert pair.delivered() == sent
+
+
+def test_misuse_is_refused() -> None:
+    with pytest.raises(ValueError, match="identity"):
+        Link(Role.DEVICE, CFG)
+    host = Link(Role.HOST, CFG)
+    with pytest.raises(SessionError):
+        host.send(m.SetPose(0, 0, 0), 0)
+    with pytest.raises(EncodeError):
+        host.send(m.Ack(0, 0, 0, 0), 0)
+    host.connect(0, nonce=3)
+    with pytest.raises(ValueError, match="new nonce"):
+        host.connect(1, nonce=3)
+
+
+def test_stale_ack_is_ignored() -> None:
+    pair = Pair()
+    pair.connect()
+    before = pair.host.last_ack
+    pair.host.send(m.SetPose(1, 2, 3), pair.now)
+    bogus = m.Ack(last_seq=100, last_prio_seq=255, executing_index=0, free_slots=9999)
+    assert pair.host.receive(framing.encode(bogus), pair.now) == []
+    assert pair.host.last_ack == before and pair.host.unacked() == 1
