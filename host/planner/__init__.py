@@ -19,25 +19,64 @@ the pen starts at ``start_mm`` (default (0, 0)) and the plan's first point is th
 Public API (stable)::
 
     PlanConfig                 frozen options; load_plan_config(path) reads TOML [plan]
-    plan_image(source, config) -> Plan     source: path or uint8 gray/BGR array
+    plan_image(source, config=None) -> Plan     source: path or uint8 gray/BGR/BGRA array
+    plan_stages(source, config=None) -> Stages  every intermediate result + stage timings
     Plan, PlanStats            frozen results (points_mm, pen_down, tc_s, start_mm, stats, strokes)
     save_plan(plan, path), load_plan(path) -> Plan
     write_svg(plan, path)
     douglas_peucker(points, epsilon) -> knot indices
-    fit_bspline(points, knots, degree) -> control points; eval_bspline(...)
+    fit_bspline(points, knots, degree=3) -> control points (n + d - 1, 2)
+    eval_bspline(ctrl, knots, degree, u) -> points; open_knot_vector(knots, degree)
+
+``Plan``, ``PlanConfig``, ``load_plan`` and ``save_plan`` import with numpy only; the rest
+loads numba, SciPy and OpenCV on first use.
 """
 
 from __future__ import annotations
+
+import importlib
+from typing import TYPE_CHECKING, Any
 
 from host.planner.config import PlanConfig, load_plan_config
 from host.planner.plan import Plan, PlanStats
 from host.planner.planfile import load_plan, save_plan
 
+if TYPE_CHECKING:
+    from host.planner.bspline import eval_bspline, fit_bspline, open_knot_vector
+    from host.planner.pipeline import plan_image, plan_stages
+    from host.planner.simplify import douglas_peucker
+    from host.planner.svg import write_svg
+
+# heavy (numba, OpenCV, SciPy) parts load on first use, so reading plans stays light
+_LAZY = {
+    "eval_bspline": "host.planner.bspline",
+    "fit_bspline": "host.planner.bspline",
+    "open_knot_vector": "host.planner.bspline",
+    "plan_image": "host.planner.pipeline",
+    "plan_stages": "host.planner.pipeline",
+    "douglas_peucker": "host.planner.simplify",
+    "write_svg": "host.planner.svg",
+}
+
+
+def __getattr__(name: str) -> Any:
+    if name in _LAZY:
+        return getattr(importlib.import_module(_LAZY[name]), name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
 __all__ = [
     "Plan",
     "PlanConfig",
     "PlanStats",
+    "douglas_peucker",
+    "eval_bspline",
+    "fit_bspline",
     "load_plan",
     "load_plan_config",
+    "open_knot_vector",
+    "plan_image",
+    "plan_stages",
     "save_plan",
+    "write_svg",
 ]

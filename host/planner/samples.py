@@ -171,72 +171,129 @@ def natural_scene(width: int = 1024, height: int = 768, seed: int = 1) -> NDArra
 
 
 def portrait(width: int = 280, height: int = 210, seed: int = 2) -> NDArray[np.uint8]:
-    """A photo-like head and shoulders with shading, hair strands and noise."""
+    """A photo-like head and shoulders: textured wall, hair strands, shaded face, knit sweater."""
     rng = np.random.default_rng(seed)
     h, w = height, width
-    yy, xx = np.mgrid[0:h, 0:w].astype(np.float32)
-    img = 170.0 + 40.0 * (xx / w) + 10.0 * _smooth_noise(rng, h, w, 8)
-    cx, cy = 0.5 * w, 0.45 * h
-    ax, ay = 0.17 * w, 0.3 * h
-    r = ((xx - cx) / ax) ** 2 + ((yy - cy) / ay) ** 2
-    face = r < 1.0
-    shade = 190.0 - 45.0 * ((xx - cx) / ax + 0.3).clip(0, 2) - 15.0 * r
-    img = np.where(face, shade, img)
-    shoulders = (yy > 0.78 * h) & (np.abs(xx - cx) < 0.38 * w - 0.2 * (h - yy))
-    img = np.where(shoulders, 80.0 + 10.0 * _smooth_noise(rng, h, w, 12), img)
-    out = img.astype(np.float32)
     s = min(w, h) / 210.0
-    for k in range(140):  # hair strands across the top of the head
-        a0 = rng.uniform(np.pi * 1.05, np.pi * 1.95)
+    area = (w * h) / (280 * 210)
+    yy, xx = np.mgrid[0:h, 0:w].astype(np.float32)
+    img = 165.0 + 30.0 * (xx / w) + 30.0 * _fractal(rng, h, w, max(8, min(w, h) // 5), gain=0.8)
+    cx, cy = 0.5 * w, 0.47 * h
+    ax, ay = 0.15 * w, 0.3 * h
+    # hair mass behind the head
+    hair = ((xx - cx) / (1.35 * ax)) ** 2 + ((yy - cy + 0.12 * ay) / (1.2 * ay)) ** 2 < 1.0
+    img = np.where(hair, 60.0 + 15.0 * _smooth_noise(rng, h, w, 16), img)
+    # shoulders with a knit sweater
+    shoulders = (yy > 0.8 * h) & (np.abs(xx - cx) < 0.42 * w - 0.25 * (h - yy))
+    img = np.where(shoulders, 95.0 + 8.0 * _smooth_noise(rng, h, w, 12), img)
+    out = img.astype(np.float32)
+    t1 = max(1, round(s))
+    row = max(3, round(5 * s))
+    for y in range(int(0.82 * h), h, row):
+        xs = np.arange(int(cx - 0.42 * w), int(cx + 0.42 * w), row)
+        zig = np.stack([xs, y + (row // 2) * (np.arange(len(xs)) % 2)], 1).astype(np.int32)
+        cv2.polylines(out, [zig], False, 60.0, t1, _AA)
+    out = np.where(shoulders, out, img).astype(np.float32)
+    # neck, ears and face with side lighting
+    cv2.rectangle(
+        out,
+        (int(cx - 0.45 * ax), int(cy + 0.8 * ay)),
+        (int(cx + 0.45 * ax), int(0.84 * h)),
+        150.0,
+        cv2.FILLED,
+        _AA,
+    )
+    for side in (-1, 1):
+        cv2.ellipse(
+            out,
+            (int(cx + side * ax), int(cy)),
+            (int(0.16 * ax), int(0.18 * ay)),
+            0,
+            0,
+            360,
+            165.0,
+            cv2.FILLED,
+            _AA,
+        )
+    r = ((xx - cx) / ax) ** 2 + ((yy - cy) / ay) ** 2
+    shade = 205.0 - 50.0 * ((xx - cx) / ax + 0.3).clip(0, 2) - 20.0 * r
+    out = np.where(r < 1.0, shade + 4.0 * _smooth_noise(rng, h, w, 30), out).astype(np.float32)
+    for k in range(int(260 * area)):  # hair strands over the crown
+        a0 = rng.uniform(np.pi * 0.95, np.pi * 2.05)
+        bend = rng.uniform(-0.25, 0.25)
+        rr0 = rng.uniform(0.9, 1.25)
         pts = []
-        for j in range(12):
-            a = a0 + 0.02 * j * (1 if k % 2 else -1)
-            rr = 1.0 + 0.08 * j / 11 + rng.normal(0, 0.01)
-            pts.append((cx + ax * 1.05 * rr * np.cos(a), cy + ay * 1.02 * rr * np.sin(a)))
+        for j in range(10):
+            a = a0 + bend * j / 9
+            rr = rr0 + 0.12 * j / 9
+            pts.append((cx + ax * 1.1 * rr * np.cos(a), cy - 0.1 * ay + ay * 1.05 * rr * np.sin(a)))
         cv2.polylines(
             out,
             [np.rint(np.array(pts)).astype(np.int32)],
             False,
-            float(rng.uniform(20, 70)),
-            max(1, round(s)),
+            float(rng.uniform(15, 140)),
+            t1,
             _AA,
         )
-    for side in (-1, 1):  # eyes, brows
-        ex, ey = int(cx + side * 0.38 * ax), int(cy - 0.15 * ay)
+    for side in (-1, 1):  # eyes with iris and pupil, brows
+        ex, ey = int(cx + side * 0.4 * ax), int(cy - 0.12 * ay)
         cv2.ellipse(
-            out, (ex, ey), (int(0.18 * ax), int(0.07 * ay)), 0, 0, 360, 235.0, cv2.FILLED, _AA
+            out, (ex, ey), (int(0.2 * ax), int(0.08 * ay)), 0, 0, 360, 240.0, cv2.FILLED, _AA
         )
-        cv2.circle(out, (ex, ey), int(0.06 * ay), 40.0, cv2.FILLED, _AA)
+        cv2.circle(out, (ex, ey), max(2, int(0.07 * ay)), 110.0, cv2.FILLED, _AA)
+        cv2.circle(out, (ex, ey), max(1, int(0.035 * ay)), 20.0, cv2.FILLED, _AA)
         cv2.ellipse(
             out,
-            (ex, ey - int(0.14 * ay)),
-            (int(0.22 * ax), int(0.05 * ay)),
+            (ex, ey - int(0.16 * ay)),
+            (int(0.24 * ax), int(0.05 * ay)),
             0,
             190,
             350,
-            60.0,
-            max(1, round(2 * s)),
+            50.0,
+            max(1, round(3 * s)),
             _AA,
         )
     cv2.ellipse(
         out,
-        (int(cx), int(cy + 0.45 * ay)),
-        (int(0.35 * ax), int(0.09 * ay)),
+        (int(cx), int(cy + 0.5 * ay)),
+        (int(0.32 * ax), int(0.07 * ay)),
         0,
-        10,
-        170,
-        90.0,
-        max(1, round(2 * s)),
+        0,
+        360,
+        120.0,
+        cv2.FILLED,
         _AA,
-    )
+    )  # lips
     cv2.line(
         out,
-        (int(cx), int(cy)),
-        (int(cx - 0.08 * ax), int(cy + 0.22 * ay)),
-        120.0,
-        max(1, round(s)),
+        (int(cx - 0.3 * ax), int(cy + 0.5 * ay)),
+        (int(cx + 0.3 * ax), int(cy + 0.5 * ay)),
+        70.0,
+        t1,
         _AA,
     )
+    cv2.ellipse(
+        out,
+        (int(cx + 0.05 * ax), int(cy + 0.22 * ay)),
+        (int(0.12 * ax), int(0.06 * ay)),
+        0,
+        0,
+        180,
+        120.0,
+        t1,
+        _AA,
+    )  # nose
+    cv2.line(
+        out,
+        (int(cx), int(cy - 0.05 * ay)),
+        (int(cx + 0.08 * ax), int(cy + 0.2 * ay)),
+        140.0,
+        t1,
+        _AA,
+    )
+    for _ in range(int(25 * area)):  # freckles
+        fx, fy = cx + rng.normal(0, 0.35 * ax), cy + 0.15 * ay + rng.normal(0, 0.1 * ay)
+        cv2.circle(out, (int(fx), int(fy)), max(1, round(s)), 140.0, cv2.FILLED, _AA)
     return _finish(out, rng, noise=3.0)
 
 
