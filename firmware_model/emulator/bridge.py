@@ -1,0 +1,256 @@
+"""The adapter between protocol messages and the firmware model's :class:`DeviceCore`.
+
+:class:`CoreLike` is the whole surface :class:`~firmware_model.emulator.device.EmulatedDevice`
+needs from a device model; :class:`CoreBridge` implements it on
+:class:`firmware_model.device.DeviceCore`:
+
+============================ ==========================================================
+message                      DeviceCore call (NAK reason if refused)
+============================ ==========================================================
+TRAJECTORY_BATCH             ``push_points`` (BAD_STATE in ESTOP/FAULT; BUFFER_FULL if
+                             the in-order part did not fit)
+PAUSE / RESUME / ESTOP       ``pause`` / ``resume`` / ``estop`` (BAD_STATE)
+CONFIGURE                    ``configure(d_max_mm, wheel_step_max_rad, pid_kp/ki/kd,
+                             watchdog_ms)`` (BAD_STATE while running, BAD_VALUE);
+                             ``k1``/``k2`` are not used by the discrete law (eqs. 10-13)
+SET_POSE                     ``set_pose`` (BAD_STATE while running or paused)
+a new session (HELLO)        ``clear_fault`` if the device is in ESTOP or FAULT
+every CRC-valid frame        ``kick_watchdog``
+============================ ==========================================================
+
+Units: µm and binary angles pass straight through; Q16.16 gains become floats at
+configuration time only (the core turns them into its own fixed-point constants).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Protocol
+
+import numpy as np
+from numpy.typing import NDArray
+
+from firmware_model.device import TICK_FIELDS, DeviceCore
+from firmware_model.profile import RobotProfile
+from protocol import messages as m
+from protocol.errors import ConfigError, DeviceStateError
+
+S = m.DeviceState
+_Q16 = 65536.0
+
+
+class CoreLike(Protocol):
+    """What the emulated device needs from a device model (all times in cycles)."""
+
+    @property
+    def state(self) -> m.DeviceState: ...
+    @property
+    def executing_index(self) -> int: ...
+    @property
+    def free_slots(self) -> int: ...
+    @property
+    def points_executed(self) -> int: ...
+
+    def run_until(self, cycle: int) -> None: ...
+    def push(self, batch: m.TrajectoryBatch) -> m.NakReason | None: ...
+    def pause(self) -> m.NakReason | None: ...
+    def resume(self) -> m.NakReason | None: ...
+    def estop(self) -> m.NakReason | None: ...
+    def configure(self, msg: m.Configure) -> m.NakReason | None: ...
+    def set_pose(self, msg: m.SetPose) -> m.NakReason | None: ...
+    def new_session(self) -> None: ...
+    def feed_watchdog(self, cycle: int) -> None: ...
+    def pop_events(self) -> list[m.Event]: ...
+    def status(
+        self, *, crc_errors: int, frame_errors: int, duplicates: int, retransmits: int
+    ) -> m.Status: ...
+    def sim_report(self) -> m.SimReport: ...
+    def ink_digest(self) -> bytes: ...
+    def host_deadline(self, now: int) -> int | None: ...
+    def busy(self) -> bool: ...
+    def ink_strokes(self) -> list[NDArray[np.float64]]: ...
+    def trace(self) -> dict[str, NDArray[np.float64]]: ...
+
+
+class CoreBridge:
+    """:class:`CoreLike` on the fixed-point DeviceCore (see the module docstring)."""
+
+    def __init__(self, profile: RobotProfile, *, seed: int = 0, record: bool = False) -> None:
+        self.core = DeviceCore(profile, seed=seed, record=record)
+        self._last_kick = 0
+
+    # ----------------------------------------------------------------- read-outs
+
+    @property
+    def state(self) -> m.DeviceState:
+        return self.core.status_state()
+
+    @property
+    def executing_index(self) -> int:
+        return self.core.status().executing_index
+
+    @property
+    def free_slots(self) -> int:
+        return self.core.free_slots
+
+    @property
+    def points_executed(self) -> int:
+        """Points of this job taken up for execution (indices run 0, 1, 2, ...)."""
+        return self.core.status().executing_index + 1
+
+    # ----------------------------------------------------------------- time
+
+    def run_until(self, cycle: int) -> None:
+        self.core.run_until(cycle)
+
+    # ----------------------------------------------------------------- commands
+
+    def push(self, batch: m.TrajectoryBatch) -> m.NakReason | None:
+        before = self.core.state
+        pts = [(p.x_um, p.y_um, p.pen_down) for p in batch.points]
+        try:
+            self.core.push_points(batch.first_index, pts, batch.end_of_job)
+        except DeviceStateError:
+            return m.NakReason.BAD_STATE
+        if before is not S.RUNNING and self.core.state is S.RUNNING:
+            self._last_kick = self.core.cycle  # a new job restarts the watchdog
+        after = self.core.status().next_index
+        if batch.first_index <= after < batch.first_index + len(pts):
+            return m.NakReason.BUFFER_FULL  # in-order points were left out: no free slots
+        return None
+
+    def pause(self) -> m.NakReason | None:
+        return self._call(self.core.pause)
+
+    def resume(self) -> m.NakReason | None:
+        reason = self._call(self.core.resume)
+        if reason is None:
+            self._last_kick = self.core.cycle
+        return reason
+
+    def estop(self) -> m.NakReason | None:
+        return self._call(self.core.estop)
+
+    def configure(self, msg: m.Configure) -> m.NakReason | None:
+        p = self.core.profile
+        changes = {
+            "d_max_mm": msg.limits.d_max_um / 1000.0,
+            "wheel_step_max_rad": msg.limits.wheel_step_max * 2 * math.pi / p.counts_per_wheel_rev,
+            "pid_kp": msg.gains.kp_q16 / _Q16,
+            "pid_ki": msg.gains.ki_q16 / _Q16,
+            "pid_kd": msg.gains.kd_q16 / _Q16,
+            "watchdog_ms": msg.watchdog_ms,
+        }
+        try:
+            self.core.configure(**changes)
+        except DeviceStateError:
+            return m.NakReason.BAD_STATE
+        except ConfigError:
+            return m.NakReason.BAD_VALUE
+        return None
+
+    def set_pose(self, msg: m.SetPose) -> m.NakReason | None:
+        return self._call(lambda: self.core.set_pose(msg.x_um, msg.y_um, msg.theta_bam))
+
+    def new_session(self) -> None:
+        if self.core.state in (S.ESTOP, S.FAULT):
+            self.core.clear_fault()
+
+    def feed_watchdog(self, cycle: int) -> None:
+        self.core.kick_watchdog()
+        self._last_kick = cycle
+
+    @staticmethod
+    def _call(fn: object) -> m.NakReason | None:
+        try:
+            fn()  # type: ignore[operator]
+        except DeviceStateError:
+            return m.NakReason.BAD_STATE
+        return None
+
+    # ----------------------------------------------------------------- messages
+
+    def pop_events(self) -> list[m.Event]:
+        return [
+            m.Event(ev.kind, int(ev.reason), ev.index, ev.tick & 0xFFFF_FFFF)
+            for ev in self.core.pop_events()
+        ]
+
+    def status(
+        self, *, crc_errors: int, frame_errors: int, duplicates: int, retransmits: int
+    ) -> m.Status:
+        st = self.core.status()
+        return m.Status(
+            tick=st.tick & 0xFFFF_FFFF,
+            state=st.state,
+            pen_down=st.pen_down,
+            x_um=st.x_um,
+            y_um=st.y_um,
+            theta_bam=st.theta_bam,
+            wheel1=_s32(st.wheel1),
+            wheel2=_s32(st.wheel2),
+            buffer_level=st.buffer_level,
+            executing_index=st.executing_index,
+            crc_errors=crc_errors & 0xFFFF_FFFF,
+            frame_errors=frame_errors & 0xFFFF_FFFF,
+            duplicates=duplicates & 0xFFFF_FFFF,
+            retransmits=retransmits & 0xFFFF_FFFF,
+        )
+
+    def sim_report(self) -> m.SimReport:
+        err = self.core.tracking_error()
+        return m.SimReport(
+            ink_sha256=self.core.ink_digest(),
+            ink_length_um=min(self.core.ink_length_um(), 0xFFFF_FFFF),
+            max_error_um=min(err.max_um, 0xFFFF_FFFF),
+            rms_error_um=min(err.rms_um, 0xFFFF_FFFF),
+            samples=err.samples,
+        )
+
+    def ink_digest(self) -> bytes:
+        return self.core.ink_digest()
+
+    # ----------------------------------------------------------------- hold support
+
+    def host_deadline(self, now: int) -> int | None:
+        """Earliest underrun tick (one point per Tc at most) or watchdog expiry, or None."""
+        core = self.core
+        if core.state is not S.RUNNING:
+            return None
+        st = core.status()
+        tc = core.profile.tc_cycles
+        out: list[int] = []
+        if core._buffer.end_index is None:
+            next_tick = (now // tc + 1) * tc
+            out.append(next_tick + st.buffer_level * tc)
+        wd = core.profile.cycles(core.profile.watchdog_ms)
+        if wd:
+            out.append(self._last_kick + wd)
+        return min(out) if out else None
+
+    def busy(self) -> bool:
+        return self.core.state is S.RUNNING
+
+    # ----------------------------------------------------------------- outputs
+
+    def ink_strokes(self) -> list[NDArray[np.float64]]:
+        return self.core.ink_strokes()
+
+    def trace(self) -> dict[str, NDArray[np.float64]]:
+        """Per-tick columns ``tick_<field>`` (TICK_FIELDS) and the 1 ms path ``path_*``
+        (empty unless the bridge was built with ``record=True``)."""
+        rows = self.core.tick_records()
+        out = {f"tick_{name}": rows[:, i] for i, name in enumerate(TICK_FIELDS)}
+        cycles, path = self.core.true_path()
+        clock = self.core.profile.clock_hz
+        out["tick_t_s"] = rows[:, 0] / clock
+        out["path_t_s"] = cycles / clock
+        out["path_x_mm"] = path[:, 0]
+        out["path_y_mm"] = path[:, 1]
+        out["path_contact"] = path[:, 2]
+        return out
+
+
+def _s32(v: int) -> int:
+    v &= 0xFFFF_FFFF
+    return v - (1 << 32) if v & 0x8000_0000 else v

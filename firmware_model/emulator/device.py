@@ -1,0 +1,371 @@
+"""The emulated device, sans I/O: host bytes in at virtual cycles, device bytes out at cycles.
+
+:class:`EmulatedDevice` is everything behind the pty except the pty: the two directions of
+the serial line (:mod:`~firmware_model.emulator.line`, with seeded faults), the protocol's
+device-side link core (:class:`protocol.link.Link`), the message adapter
+(:mod:`~firmware_model.emulator.bridge`) and the firmware model it drives.  Tests run it
+directly::
+
+    dev = EmulatedDevice(DeviceConfig())
+    dev.host_write(frame_bytes)          # the host writes at dev.now
+    dev.run_until(dev.now + 50_000_000)  # one virtual second
+    reply = dev.host_read()              # what has reached the host by dev.now
+
+Scheduling.  :meth:`run_until` advances in steps that end at the earliest of: the target,
+the next trajectory tick (every ``Tc`` cycles, where the firmware may consume a point,
+emit an event or free credit), the arrival of the next frame delimiter (a frame completes,
+so the link core decodes it and the adapter acts on it at that exact cycle), the link
+core's next timer (retransmission, keepalive ACK) and the next telemetry STATUS.  Bytes
+that are not delimiters have no effect before their frame completes, so they are handed
+to the decoder in runs.  Everything the device sends is put on the device-to-host line at
+the cycle it was produced; its bytes reach the host at the cycles the line computes.
+
+Determinism.  Nothing here reads a clock: the same host bytes at the same cycles, with the
+same configuration and fault seed, give the same output bytes at the same cycles and the
+same ink.  :meth:`digest` hashes every byte the device transmitted (before the line's
+faults) with its cycle, plus the ink digest, so two runs can be compared bit for bit.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import struct
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from firmware_model.emulator.bridge import CoreBridge, CoreLike
+from firmware_model.emulator.faults import FaultInjector, FaultSpec
+from firmware_model.emulator.line import SerialLine
+from firmware_model.emulator.record import Recorder
+from firmware_model.emulator.timing import Timing
+from firmware_model.profile import DEFAULT_PROFILE, RobotProfile
+from protocol import messages as m
+from protocol.errors import SessionError
+from protocol.events import (
+    Delivered,
+    FrameDropped,
+    LinkConfig,
+    SessionOpened,
+    VersionMismatch,
+)
+from protocol.link import Link, LinkState, Role
+
+FIRMWARE_ID = "omnipen-emulator/0.1"
+
+
+@dataclass(frozen=True)
+class DeviceConfig:
+    """Everything that determines the emulated device's behaviour (recorded for replay)."""
+
+    profile: RobotProfile = DEFAULT_PROFILE
+    status_hz: float = 10.0  # unsolicited STATUS rate; 0 = only on STATUS_REQUEST
+    boot_epoch: int = 1  # uint32, HELLO_REPLY nonce of this "power-on"
+    plant_seed: int = 0  # encoder phases of the plant (firmware_model.plant)
+    firmware_id: str = FIRMWARE_ID
+    link: LinkConfig = field(default_factory=LinkConfig)
+
+    def __post_init__(self) -> None:
+        if not 0 <= self.status_hz <= 1000:
+            raise ValueError("status_hz must be in [0, 1000]")
+        if not 0 <= self.boot_epoch <= 0xFFFF_FFFF:
+            raise ValueError("boot_epoch must fit uint32")
+
+    def to_json(self) -> dict[str, Any]:
+        return {
+            "profile": dataclasses.asdict(self.profile),
+            "status_hz": self.status_hz,
+            "boot_epoch": self.boot_epoch,
+            "plant_seed": self.plant_seed,
+            "firmware_id": self.firmware_id,
+            "link": dataclasses.asdict(self.link),
+        }
+
+    @classmethod
+    def from_json(cls, data: dict[str, Any]) -> DeviceConfig:
+        return cls(
+            profile=RobotProfile(**data["profile"]),
+            status_hz=float(data["status_hz"]),
+            boot_epoch=int(data["boot_epoch"]),
+            plant_seed=int(data["plant_seed"]),
+            firmware_id=str(data["firmware_id"]),
+            link=LinkConfig(**data["link"]),
+        )
+
+
+@dataclass
+class DeviceCounters:
+    """Link-level counters not kept by the link core."""
+
+    bytes_received: int = 0
+    bytes_sent: int = 0
+    frames_executed: int = 0  # messages delivered to the adapter and acted upon
+    naks: int = 0
+    status_sent: int = 0
+    events_sent: int = 0
+    events_lost: int = 0  # events raised with no open session
+    lost_in_flight: int = 0  # bytes lost on the line by drop_link
+
+
+class EmulatedDevice:
+    """The device side of the serial link in virtual time (see the module docstring)."""
+
+    def __init__(
+        self,
+        config: DeviceConfig | None = None,
+        *,
+        faults: FaultSpec | None = None,
+        seed: int = 0,
+        recorder: Recorder | None = None,
+        trace: bool = False,
+        core: CoreLike | None = None,
+    ) -> None:
+        self.config = config or DeviceConfig()
+        p = self.config.profile
+        self.timing = Timing.of(p)
+        self.core: CoreLike = (
+            core if core is not None else CoreBridge(p, seed=self.config.plant_seed, record=trace)
+        )
+        identity = m.HelloReply(
+            proto_major=m.PROTO_MAJOR,
+            proto_minor=m.PROTO_MINOR,
+            host_nonce=0,
+            firmware_id=self.config.firmware_id,
+            boot_epoch=self.config.boot_epoch,
+            capabilities=m.Capability.SIM,
+            buffer_capacity=p.buffer_capacity,
+            tc_us=p.tc_ms * 1000,
+            r_um=round(p.r_mm * 1000),
+            l_um=round(p.l_mm * 1000),
+            d_um=round(p.d_mm * 1000),
+            counts_per_rev=p.counts_per_wheel_rev,
+        )
+        self.link = Link(Role.DEVICE, self.config.link, identity=identity)
+        clock = self.timing.clock_hz
+        b, ready = self.timing.byte_cycles, self.timing.ready_cycles
+        faults = faults or FaultSpec()
+        self.faults = faults
+        self.rx = SerialLine(
+            b,
+            FaultInjector(faults, seed, "host_to_device", clock) if faults.active else None,
+            ready_cycles=ready,
+        )
+        self.tx = SerialLine(
+            b,
+            FaultInjector(faults, seed, "device_to_host", clock) if faults.active else None,
+            ready_cycles=ready,
+        )
+        self.recorder = recorder
+        self.counters = DeviceCounters()
+        self.now = 0
+        self.event_log: list[dict[str, Any]] = []
+        self._digest = hashlib.sha256()
+        self._status_period = (
+            round(clock / self.config.status_hz) if self.config.status_hz > 0 else 0
+        )
+        self._next_status = self._status_period or None
+        self._last_rx_us: int | None = None
+        self._sync_link()
+
+    # ----------------------------------------------------------------- host side
+
+    def host_write(self, data: bytes, cycle: int | None = None) -> None:
+        """The host writes ``data`` at ``cycle`` (default: now; must not be in the past)."""
+        at = self.now if cycle is None else cycle
+        if at < self.now:
+            raise ValueError(f"cannot write at cycle {at}, virtual time is at {self.now}")
+        self.rx.send(data, at)
+
+    def inject_arrivals(self, cycles: NDArray[np.int64], data: bytes) -> None:
+        """Replay: bytes that reach the device's UART at the given cycles (no line, no faults)."""
+        self.rx.inject(cycles, data)
+
+    def host_read(self, cycle: int | None = None) -> bytes:
+        """Bytes that have reached the host by ``cycle`` (default: now)."""
+        return self.tx.pop_until(self.now if cycle is None else cycle)[1]
+
+    def next_host_byte(self) -> int | None:
+        """Cycle at which the next device byte reaches the host."""
+        return self.tx.next_arrival()
+
+    def drop_link(self) -> None:
+        """The link broke: bytes in flight in both directions are lost; the device lives on."""
+        self.counters.lost_in_flight += self.rx.clear() + self.tx.clear()
+
+    # ----------------------------------------------------------------- time
+
+    def run_until(self, target: int) -> None:
+        """Advance virtual time to ``target`` (inclusive), handling everything due on the way."""
+        t = self.timing
+        while self.now < target:
+            step = min(target, (self.now // t.tc_cycles + 1) * t.tc_cycles)
+            delim = self.rx.next_arrival_of(0)
+            if delim is not None:
+                step = min(step, max(delim, self.now + 1))
+            deadline = self.link.next_deadline()
+            if deadline is not None:
+                step = min(step, max(t.cycle_of_us(deadline), self.now + 1))
+            if self._next_status is not None:
+                step = min(step, max(self._next_status, self.now + 1))
+            self._step(step)
+
+    def _step(self, cycle: int) -> None:
+        self.core.run_until(cycle)
+        self.now = cycle
+        now_us = self.timing.us(cycle)
+        for ev in self.core.pop_events():
+            self._raise_event(ev, now_us)
+        cycles, data = self.rx.pop_until(cycle)
+        if data:
+            self.counters.bytes_received += len(data)
+            if self.recorder is not None:
+                self.recorder.add(cycles, data)
+            for lev in self.link.receive(data, now_us):
+                self._on_link_event(lev, now_us)
+            if self.link.last_rx_us != self._last_rx_us:
+                self._last_rx_us = self.link.last_rx_us
+                self.core.feed_watchdog(cycle)
+        deadline = self.link.next_deadline()
+        if deadline is not None and deadline <= now_us:
+            self.link.tick(now_us)
+        if self._next_status is not None and cycle >= self._next_status:
+            self._next_status += self._status_period
+            if self.link.state is LinkState.OPEN and self.link.unacked() < self.link.config.window:
+                self._send(self._status(), now_us)
+        self._sync_link()
+
+    def _sync_link(self) -> None:
+        self.link.set_credit(self.core.executing_index, self.core.free_slots)
+        out = self.link.data_to_send()
+        if out:
+            self.counters.bytes_sent += len(out)
+            self._digest.update(struct.pack("<QI", self.now, len(out)))
+            self._digest.update(out)
+            self.tx.send(out, self.now)
+
+    # ----------------------------------------------------------------- protocol adapter
+
+    def _on_link_event(self, ev: object, now_us: int) -> None:
+        if isinstance(ev, Delivered):
+            self._execute(ev.message, ev.seq, now_us)
+        elif isinstance(ev, SessionOpened):
+            if ev.new:
+                self.core.new_session()
+        elif isinstance(ev, FrameDropped | VersionMismatch):
+            pass  # counted by the link core (stats) and answered by it
+
+    def _execute(self, msg: m.Message, seq: int, now_us: int) -> None:
+        """Map one delivered message onto the firmware model (the adapter proper)."""
+        reason: m.NakReason | None
+        if isinstance(msg, m.StatusRequest):
+            reason = None
+            self._send(self._status(), now_us)
+        elif isinstance(msg, m.SimReportRequest):
+            reason = None
+            self._send(self.core.sim_report(), now_us)
+        elif isinstance(msg, m.TrajectoryBatch):
+            reason = self.core.push(msg)
+        elif isinstance(msg, m.Pause):
+            reason = self.core.pause()
+        elif isinstance(msg, m.Resume):
+            reason = self.core.resume()
+        elif isinstance(msg, m.Estop):
+            reason = self.core.estop()
+        elif isinstance(msg, m.Configure):
+            reason = self.core.configure(msg)
+        elif isinstance(msg, m.SetPose):
+            reason = self.core.set_pose(msg)
+        elif isinstance(msg, m.Nak | m.Ack):
+            return  # the host's NAK of a device frame: nothing to undo
+        else:
+            reason = m.NakReason.BAD_STATE  # a device-to-host message sent to the device
+        self.counters.frames_executed += 1
+        for ev in self.core.pop_events():  # e.g. ESTOP raises its event at once
+            self._raise_event(ev, now_us)
+        if reason is not None:
+            self.counters.naks += 1
+            self._send(m.Nak(reason, int(msg.TYPE), seq), now_us)
+
+    def _raise_event(self, ev: m.Event, now_us: int) -> None:
+        self.event_log.append(
+            {
+                "kind": ev.kind.name.lower(),
+                "reason": int(ev.reason),
+                "index": ev.index,
+                "tick": ev.tick,
+                "cycle": self.now,
+            }
+        )
+        if self.link.state is LinkState.OPEN:
+            self._send(ev, now_us)
+            self.counters.events_sent += 1
+        else:
+            self.counters.events_lost += 1
+
+    def _send(self, msg: m.Message, now_us: int) -> None:
+        try:
+            self.link.send(msg, now_us)
+        except SessionError:
+            return
+        if isinstance(msg, m.Status):
+            self.counters.status_sent += 1
+
+    def _status(self) -> m.Status:
+        s = self.link.stats
+        return self.core.status(
+            crc_errors=s.crc_errors,
+            frame_errors=s.frame_errors + s.version_errors,
+            duplicates=s.duplicates,
+            retransmits=s.retransmits,
+        )
+
+    # ----------------------------------------------------------------- hold support
+
+    def host_deadline(self) -> int | None:
+        """First cycle at which the device's behaviour depends on the host having sent more
+        (underrun tick or watchdog expiry), or None.  See :mod:`firmware_model.emulator.hold`."""
+        return self.core.host_deadline(self.now)
+
+    def line_busy_until(self) -> int | None:
+        """Cycle of the last byte now in flight in either direction, or None if both idle."""
+        ends = [c for c in (self.rx.last_arrival(), self.tx.last_arrival()) if c is not None]
+        return max(ends) if ends else None
+
+    def busy(self) -> bool:
+        """True while a job is running (points to draw without any help from the host)."""
+        return self.core.busy()
+
+    # ----------------------------------------------------------------- results
+
+    def digest(self) -> str:
+        """SHA-256 (hex) of every transmitted byte with its cycle, and of the ink digest."""
+        h = self._digest.copy()
+        h.update(self.core.ink_digest())
+        return h.hexdigest()
+
+    def summary(self) -> dict[str, Any]:
+        """Counters, state and digests, JSON-ready."""
+        s = self.link.stats
+        rep = self.core.sim_report()
+        return {
+            "cycle": self.now,
+            "ticks": self.now // self.timing.tc_cycles,
+            "virtual_s": self.now / self.timing.clock_hz,
+            "state": self.core.state.name.lower(),
+            "ink_sha256": rep.ink_sha256.hex(),
+            "ink_length_mm": rep.ink_length_um / 1000,
+            "max_error_mm": rep.max_error_um / 1000,
+            "rms_error_mm": rep.rms_error_um / 1000,
+            "points_executed": self.core.points_executed,
+            "run_digest": self.digest(),
+            "events": list(self.event_log),
+            "link": dataclasses.asdict(s),
+            "device": dataclasses.asdict(self.counters),
+            "faults": {
+                d: dataclasses.asdict(line.faults.counts) if line.faults else None
+                for d, line in (("host_to_device", self.rx), ("device_to_host", self.tx))
+            },
+        }

@@ -1,0 +1,96 @@
+"""Record files: every host byte with the virtual cycle it arrived at the device's UART.
+
+``--record FILE`` stores what the device *received*, after the line and its faults, so a
+replay needs neither the fault generator nor the host: it feeds the same bytes at the same
+cycles into a fresh device built from the same configuration and must end in the same
+state, bit for bit (see :mod:`firmware_model.emulator.replay`).
+
+The file is a NumPy ``.npz`` archive (written at exit, compressed):
+
+=========== ========= ==========================================================
+array       dtype     meaning
+=========== ========= ==========================================================
+``cycle``   uint64    arrival cycle of each received byte, non-decreasing
+``data``    uint8     the byte
+``meta``    str       JSON: format version, :class:`DeviceConfig` fields, options
+``result``  str       JSON: end cycle and the digests the live run ended with
+=========== ========= ==========================================================
+"""
+
+from __future__ import annotations
+
+import json
+import zipfile
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from protocol.errors import ReplayError
+
+FORMAT = "omnipen-record/1"
+
+
+@dataclass
+class Recorder:
+    """Collects received bytes in memory; :meth:`save` writes the archive."""
+
+    _cycles: list[NDArray[np.int64]] = field(default_factory=list)
+    _data: list[bytes] = field(default_factory=list)
+    count: int = 0
+
+    def add(self, cycles: NDArray[np.int64], data: bytes) -> None:
+        if len(data):
+            self._cycles.append(np.asarray(cycles, dtype=np.int64))
+            self._data.append(bytes(data))
+            self.count += len(data)
+
+    def save(self, path: str | Path, meta: dict[str, Any], result: dict[str, Any]) -> Path:
+        cyc = (
+            np.concatenate(self._cycles).astype(np.uint64)
+            if self._cycles
+            else np.zeros(0, np.uint64)
+        )
+        data = np.frombuffer(b"".join(self._data), dtype=np.uint8)
+        p = Path(path)
+        with p.open("wb") as fh:
+            np.savez_compressed(
+                fh,
+                cycle=cyc,
+                data=data,
+                meta=np.array(json.dumps({"format": FORMAT, **meta}, sort_keys=True)),
+                result=np.array(json.dumps(result, sort_keys=True)),
+            )
+        return p
+
+
+@dataclass(frozen=True)
+class Recording:
+    """A loaded record file."""
+
+    cycles: NDArray[np.int64]
+    data: bytes
+    meta: dict[str, Any]
+    result: dict[str, Any]
+
+
+def load_recording(path: str | Path) -> Recording:
+    """Read a record file; raises :class:`ReplayError` if it is missing or not one."""
+    p = Path(path)
+    try:
+        with np.load(p, allow_pickle=False) as z:
+            cycles = z["cycle"].astype(np.int64)
+            data = z["data"].astype(np.uint8).tobytes()
+            meta = json.loads(str(z["meta"]))
+            result = json.loads(str(z["result"]))
+    except FileNotFoundError as err:
+        raise ReplayError(f"{p}: no such file") from err
+    except (OSError, KeyError, ValueError, zipfile.BadZipFile) as err:
+        raise ReplayError(f"{p}: not an omnipen record file ({err})") from err
+    if meta.get("format") != FORMAT:
+        raise ReplayError(f"{p}: unsupported record format {meta.get('format')!r}")
+    if len(cycles) != len(data) or (len(cycles) and np.any(np.diff(cycles) < 0)):
+        raise ReplayError(f"{p}: corrupt record (cycles and bytes disagree)")
+    return Recording(cycles, data, meta, result)

@@ -1,0 +1,161 @@
+"""The emulator's main loop: pace an :class:`EmulatedDevice` against a host on a wall clock.
+
+:class:`Runner` is the only place where virtual time meets wall time.  It talks to the host
+through an :class:`Endpoint` (the pty in :mod:`~firmware_model.emulator.frontend`, or a
+simulated host with a simulated wall clock in tests), so the loop itself is tested without
+a pty.  One :meth:`Runner.step`:
+
+1. reads what the host wrote and puts it on the host-to-device line *at the cycle virtual
+   time stands at* (``device.now``);
+2. decides how far virtual time may go:
+
+   * ``--speed 1`` or ``N``: to the :class:`~firmware_model.emulator.pacing.Pacer` target,
+     ``cycle0 + (wall - wall0) * 50 MHz * N``;
+   * ``--speed max``: as far as the device can be computed in one slice while it is busy
+     (drawing) or bytes are in flight; when it is idle, paused or finished with the line
+     quiet, it is paced at 1x, so telemetry keeps its nominal rate and an idle emulator
+     does not spin;
+   * in every mode, never past the hold limit of
+     :class:`~firmware_model.emulator.hold.HoldGate` (off by default at speed 1);
+
+3. runs the device there and writes to the host every byte that has reached it;
+4. waits on the wall clock (for host bytes, the next byte due to the host, or 2 ms).
+
+Whenever virtual time stood still (a hold) or the pacing mode changed, the pacer is
+re-anchored at the current cycle, so held time is not "caught up" afterwards.
+"""
+
+from __future__ import annotations
+
+import enum
+from dataclasses import dataclass
+from typing import Protocol
+
+from firmware_model.emulator.device import EmulatedDevice
+from firmware_model.emulator.hold import HoldGate, HoldPolicy
+from firmware_model.emulator.pacing import Pacer
+
+#: Longest wall-clock wait per step while virtual time is paced (bounds output latency).
+WAIT_QUANTUM_S = 0.002
+#: Virtual cycles computed per step at --speed max before looking at the host again.
+MAX_SLICE_TICKS = 5
+
+
+class Endpoint(Protocol):
+    """The host side as the runner sees it."""
+
+    def now(self) -> float:
+        """Wall clock, seconds (monotonic)."""
+        ...
+
+    def read(self) -> bytes:
+        """Host bytes available now (never blocks)."""
+        ...
+
+    def write(self, data: bytes) -> None:
+        """Deliver device bytes to the host."""
+        ...
+
+    def wait(self, timeout: float) -> None:
+        """Block up to ``timeout`` s, returning early when the host may have written."""
+        ...
+
+
+class Mode(enum.Enum):
+    PACED = "paced"  # finite speed, or max while idle (1x)
+    FREE = "free"  # max, busy
+    HELD = "held"  # waiting for the host at a hold
+
+
+@dataclass
+class RunnerStats:
+    steps: int = 0
+    wall_waits: int = 0
+    host_bytes: int = 0
+    device_bytes: int = 0
+
+
+class Runner:
+    """Drives one device for one host endpoint (see the module docstring)."""
+
+    def __init__(
+        self,
+        device: EmulatedDevice,
+        endpoint: Endpoint,
+        *,
+        speed: float | None,
+        hold: HoldPolicy,
+    ) -> None:
+        self.device = device
+        self.endpoint = endpoint
+        self.speed = speed
+        clock = device.timing.clock_hz
+        self.pacer = Pacer(speed, clock, wall=endpoint.now)
+        self.idle_pacer = Pacer(1.0, clock, wall=endpoint.now)
+        self.gate = HoldGate(hold, wall=endpoint.now)
+        self.stats = RunnerStats()
+        self._mode: Mode | None = None
+        self._slice = MAX_SLICE_TICKS * device.timing.tc_cycles
+        self.pacer.anchor(device.now)
+
+    def _set_mode(self, mode: Mode) -> None:
+        if mode is not self._mode:
+            self._mode = mode
+            self.pacer.anchor(self.device.now)
+            self.idle_pacer.anchor(self.device.now)
+
+    @property
+    def mode(self) -> Mode | None:
+        return self._mode
+
+    def step(self) -> None:
+        """One iteration of the loop (see the module docstring)."""
+        dev = self.device
+        ep = self.endpoint
+        self.stats.steps += 1
+        data = ep.read()
+        if data:
+            self.stats.host_bytes += len(data)
+            self.gate.host_wrote()
+            dev.host_write(data)
+        busy_line = dev.line_busy_until()
+        gate = self.gate.gate(dev.now, dev.host_deadline(), busy_line)
+        if gate.waiting:
+            self._set_mode(Mode.HELD)
+            self._flush()
+            self.stats.wall_waits += 1
+            ep.wait(min(self.gate.remaining(), 0.05))
+            return
+        line_active = busy_line is not None and busy_line > dev.now
+        if self.speed is None and (dev.busy() or line_active):
+            self._set_mode(Mode.FREE)
+            limit = dev.now + self._slice
+            pacer = None
+        else:
+            self._set_mode(Mode.PACED)
+            pacer = self.pacer if self.speed is not None else self.idle_pacer
+            target = pacer.target(dev.now)
+            assert target is not None
+            limit = target
+        if gate.limit is not None:
+            limit = min(limit, gate.limit)
+        if limit > dev.now:
+            dev.run_until(limit)
+        self._flush()
+        if pacer is None:
+            ep.wait(0.0)
+            return
+        timeout = WAIT_QUANTUM_S
+        nxt = dev.next_host_byte()
+        if nxt is not None:
+            timeout = min(timeout, pacer.wall_at(nxt) - ep.now())
+        if gate.limit is not None and gate.limit <= dev.now:
+            timeout = min(timeout, 0.0)
+        self.stats.wall_waits += 1
+        ep.wait(max(0.0, timeout))
+
+    def _flush(self) -> None:
+        out = self.device.host_read()
+        if out:
+            self.stats.device_bytes += len(out)
+            self.endpoint.write(out)

@@ -1,0 +1,194 @@
+"""Start an emulator as a child process and learn its port: the API for host-side code.
+
+::
+
+    from firmware_model.emulator import spawn
+
+    with spawn(speed="max", faults="flip=0.01", seed=3, paper=["out/ink.png"]) as emu:
+        port = serial.serial_for_url(emu.port)      # a symlink to the child's /dev/pts/N
+        ...
+        emu.drop_link()                             # hang up; reopen emu.port to resume
+    emu.summary["ink_sha256"]                       # written by the child at exit
+
+The child is ``python -m firmware_model.emulator`` with the same options as
+``omnipen emulator``.  It writes a JSON *ready file* once its pty is open (``port``,
+``pty``, ``pid``, ``boot_epoch``) and a JSON *summary* when it exits (see
+:func:`firmware_model.emulator.frontend.Frontend.summary`); its stdout and stderr go to
+``log``.  :meth:`EmulatorProcess.stop` sends SIGTERM, which makes the child finish its
+outputs (paper, trace, record) and exit 0; it then reads the summary and log and removes the
+child's private directory.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import shutil
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+from collections.abc import Sequence
+from pathlib import Path
+from types import TracebackType
+from typing import Any
+
+from protocol.errors import PortError
+
+
+class EmulatorProcess:
+    """A running emulator child process."""
+
+    def __init__(self, proc: subprocess.Popen[bytes], workdir: Path, ready: dict[str, Any]) -> None:
+        self._proc = proc
+        self.workdir = workdir
+        self.port: str = ready["port"]
+        self.pty: str = ready["pty"]
+        self.pid: int = proc.pid
+        self.boot_epoch: int = int(ready.get("boot_epoch", 0))
+        self.summary: dict[str, Any] = {}
+        self.log_text = ""
+        self.returncode: int | None = None
+
+    @property
+    def log(self) -> Path:
+        """The child's combined stdout/stderr (``log_text`` keeps it after :meth:`stop`)."""
+        return self.workdir / "emulator.log"
+
+    def running(self) -> bool:
+        return self._proc.poll() is None
+
+    def drop_link(self) -> None:
+        """Make the emulator hang up on the host and open a fresh pty behind ``port``."""
+        if self.running():
+            self._proc.send_signal(signal.SIGUSR1)
+
+    def stop(self, timeout: float = 30.0) -> dict[str, Any]:
+        """Stop the child (SIGTERM, then SIGKILL after ``timeout``); returns its summary."""
+        if self.running():
+            self._proc.send_signal(signal.SIGTERM)
+            try:
+                self._proc.wait(timeout)
+            except subprocess.TimeoutExpired:
+                self._proc.kill()
+                self._proc.wait()
+        if self.returncode is None:
+            self.returncode = self._proc.returncode
+            path = self.workdir / "summary.json"
+            if path.exists():
+                self.summary = json.loads(path.read_text(encoding="utf-8"))
+            if self.log.exists():
+                self.log_text = self.log.read_text(errors="replace")
+            shutil.rmtree(self.workdir, ignore_errors=True)
+        return self.summary
+
+    def __enter__(self) -> EmulatorProcess:
+        return self
+
+    def __exit__(
+        self,
+        exc_type: type[BaseException] | None,
+        exc: BaseException | None,
+        tb: TracebackType | None,
+    ) -> None:
+        self.stop()
+
+
+def emulator_args(
+    *,
+    speed: float | str = "max",
+    faults: str = "",
+    seed: int = 0,
+    paper: Sequence[str | Path] = (),
+    trace: str | Path | None = None,
+    record: str | Path | None = None,
+    link: str | Path | None = None,
+    status_hz: float | None = None,
+    hold_grace: float | None = None,
+    profile: str | Path | None = None,
+    boot_epoch: int | None = None,
+) -> list[str]:
+    """The command-line options for these settings (shared by spawn and tests)."""
+    args = ["--speed", str(speed), "--seed", str(seed)]
+    if faults:
+        args += ["--faults", str(faults)]
+    for p in paper:
+        args += ["--paper", str(p)]
+    optional = {
+        "--trace": trace,
+        "--record": record,
+        "--link": link,
+        "--status-hz": status_hz,
+        "--hold-grace": hold_grace,
+        "--profile": profile,
+        "--boot-epoch": boot_epoch,
+    }
+    for flag, value in optional.items():
+        if value is not None:
+            args += [flag, str(value)]
+    return args
+
+
+def spawn(
+    *,
+    speed: float | str = "max",
+    faults: str = "",
+    seed: int = 0,
+    paper: Sequence[str | Path] = (),
+    trace: str | Path | None = None,
+    record: str | Path | None = None,
+    link: str | Path | None = None,
+    status_hz: float | None = None,
+    hold_grace: float | None = None,
+    profile: str | Path | None = None,
+    boot_epoch: int | None = None,
+    extra_args: Sequence[str] = (),
+    startup_timeout: float = 60.0,
+) -> EmulatorProcess:
+    """Start ``python -m firmware_model.emulator`` and wait until its pty is open.
+
+    ``link`` defaults to a symlink in a private temporary directory, so ``.port`` is stable
+    across :meth:`EmulatorProcess.drop_link`.  Raises :class:`PortError` if the child fails
+    to start (with the last line it printed).
+    """
+    workdir = Path(tempfile.mkdtemp(prefix="omnipen-emu-"))
+    link = link if link is not None else workdir / "omnipen0"
+    args = emulator_args(
+        speed=speed,
+        faults=faults,
+        seed=seed,
+        paper=paper,
+        trace=trace,
+        record=record,
+        link=link,
+        status_hz=status_hz,
+        hold_grace=hold_grace,
+        profile=profile,
+        boot_epoch=boot_epoch,
+    )
+    ready_file = workdir / "ready.json"
+    args += ["--ready-file", str(ready_file), "--summary", str(workdir / "summary.json")]
+    args += list(extra_args)
+    log = (workdir / "emulator.log").open("wb")
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "firmware_model.emulator", *args],
+        stdin=subprocess.DEVNULL,
+        stdout=log,
+        stderr=subprocess.STDOUT,
+        start_new_session=True,
+    )
+    log.close()
+    deadline = time.monotonic() + startup_timeout
+    while not ready_file.exists():
+        if proc.poll() is not None or time.monotonic() > deadline:
+            with contextlib.suppress(ProcessLookupError):
+                proc.kill()
+            proc.wait()
+            text = (workdir / "emulator.log").read_text(errors="replace").strip()
+            last = text.splitlines()[-1] if text else "no output"
+            shutil.rmtree(workdir, ignore_errors=True)
+            raise PortError(f"emulator did not start: {last}")
+        time.sleep(0.01)
+    ready = json.loads(ready_file.read_text(encoding="utf-8"))
+    return EmulatorProcess(proc, workdir, ready)

@@ -1,0 +1,76 @@
+"""Pacing against a fake wall clock, and the hold rule's decisions."""
+
+from __future__ import annotations
+
+import pytest
+
+from firmware_model.emulator.hold import HoldGate, HoldPolicy
+from firmware_model.emulator.pacing import Pacer
+
+CLOCK = 50_000_000
+
+
+class FakeWall:
+    def __init__(self) -> None:
+        self.t = 100.0
+
+    def __call__(self) -> float:
+        return self.t
+
+
+def test_pacer_targets_are_absolute_so_jitter_does_not_accumulate() -> None:
+    wall = FakeWall()
+    p = Pacer(2.0, CLOCK, wall=wall)
+    p.anchor(1000)
+    elapsed = 0.0
+    for dt in (0.013, 0.0005, 0.2, 0.0071) * 50:
+        wall.t += dt
+        elapsed += dt
+        assert p.target(10**15) == 1000 + round((wall.t - 100.0) * CLOCK * 2)
+    assert p.target(10**15) == pytest.approx(1000 + elapsed * CLOCK * 2, abs=2)
+    assert p.wall_at(1000 + CLOCK) == pytest.approx(100.5)
+
+
+def test_pacer_slips_instead_of_bursting_after_a_long_stall() -> None:
+    wall = FakeWall()
+    p = Pacer(1.0, CLOCK, wall=wall, max_lag_s=0.5)
+    p.anchor(0)
+    wall.t += 0.4
+    assert p.target(0) == round(0.4 * CLOCK) and p.slips == 0
+    wall.t += 5.0
+    assert p.target(123) == 123 and p.slips == 1
+    wall.t += 0.1
+    assert p.target(123) == 123 + round(0.1 * CLOCK)
+
+
+def test_max_speed_has_no_target() -> None:
+    p = Pacer(None, CLOCK)
+    assert p.unbounded and p.target(5) is None
+    with pytest.raises(ValueError):
+        Pacer(0.0, CLOCK)
+
+
+def test_hold_runs_free_until_margin_then_delivers_line_then_waits() -> None:
+    wall = FakeWall()
+    g = HoldGate(HoldPolicy(True, margin_cycles=1000, grace_s=2.0), wall=wall)
+    assert g.gate(0, None, None).limit is None
+    assert g.gate(0, 5000, None).limit == 4000
+    # Inside the margin with bytes in flight: deliver them, never reach the deadline.
+    assert g.gate(4200, 5000, 4800).limit == 4800
+    assert g.gate(4200, 5000, 9000).limit == 4999
+    gate = g.gate(4800, 5000, None)
+    assert gate.waiting and gate.limit == 4800 and g.holds == 1
+    wall.t += 1.5
+    assert g.gate(4800, 5000, None).waiting and g.remaining() == pytest.approx(0.5)
+    wall.t += 0.6
+    gate = g.gate(4800, 5000, None)
+    assert not gate.waiting and gate.limit is None and g.silent and g.expired == 1
+    # Silent host: no more holds until it writes again.
+    assert g.gate(4800, 7000, None).limit is None
+    g.host_wrote()
+    assert g.gate(6500, 7000, None).waiting
+
+
+def test_disabled_hold_never_limits() -> None:
+    g = HoldGate(HoldPolicy(enabled=False))
+    assert g.gate(10, 11, None).limit is None
