@@ -26,7 +26,7 @@ def draw_house() -> NDArray[np.uint8]:
     img = np.full((HEIGHT, WIDTH), 235, np.uint8)  # sky
     line = cv2.LINE_8
     cv2.rectangle(img, (0, 200), (WIDTH - 1, HEIGHT - 1), 150, cv2.FILLED, line)  # ground
-    cv2.circle(img, (270, 48), 24, 180, cv2.FILLED, line)  # sun
+    cv2.circle(img, (270, 48), 24, 130, cv2.FILLED, line)  # sun
     cv2.rectangle(img, (70, 110), (190, 200), 120, cv2.FILLED, line)  # walls
     roof = np.array([[55, 112], [130, 50], [205, 112]], np.int32)
     cv2.rectangle(img, (160, 55), (178, 95), 60, cv2.FILLED, line)  # chimney, behind the roof

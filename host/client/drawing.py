@@ -1,0 +1,115 @@
+"""``draw(request)``: the whole main job, from a Plan to the four output files.
+
+With ``port == "emu"`` an emulator child process is started on a pty (through
+:func:`firmware_model.emulator.spawn.spawn`) and stopped afterwards; its ``--trace`` archive
+gives the true ink for drawn.png and error.png and is kept as ``trace.npz``.  Any other port
+is opened as it is: the same :class:`~host.client.session.Session` and
+:class:`~host.client.job.DrawJob` drive a robot and an emulator alike.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import math
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import IO, Any
+
+import numpy as np
+
+from host.client.job import DrawJob, JobOptions, JobResult
+from host.client.outputs import write_outputs
+from host.client.report import Report
+from host.client.session import Session
+from protocol.events import LinkConfig
+
+EMU = "emu"
+
+
+@dataclass(frozen=True)
+class DrawRequest:
+    """Everything ``omnipen draw`` needs after parsing its options."""
+
+    plan: Any  # host.planner.Plan
+    port: str = EMU
+    out_dir: Path = Path("omnipen-out")
+    input_name: str = "plan"
+    speed: str = "1"  # emulator only
+    faults: str = ""  # emulator only
+    seed: int = 0  # emulator only
+    emulator_args: tuple[str, ...] = ()  # emulator only: extra command-line options
+    theta0_deg: float = 0.0
+    restart_on_reboot: bool = False
+    progress: bool = True
+    progress_file: IO[str] | None = None
+    link: LinkConfig = field(default_factory=LinkConfig)
+
+
+@dataclass
+class DrawOutcome:
+    """The report, the files written and the raw job result."""
+
+    report: Report
+    paths: dict[str, Path]
+    result: JobResult
+    emulator_summary: dict[str, Any] = field(default_factory=dict)
+
+
+@contextlib.contextmanager
+def _device(
+    request: DrawRequest, trace: Path
+) -> Iterator[tuple[str, Callable[[], dict[str, Any]]]]:
+    """The port to open, and a function that stops the emulator (if we started one)."""
+    if request.port != EMU:
+        yield request.port, dict
+        return
+    from firmware_model.emulator.spawn import spawn
+
+    emu = spawn(
+        speed=request.speed,
+        faults=request.faults,
+        seed=request.seed,
+        trace=trace,
+        extra_args=request.emulator_args,
+    )
+    try:
+        yield emu.port, emu.stop
+    finally:
+        emu.stop()
+
+
+def draw(request: DrawRequest, *, say: Callable[[str], None] = print) -> DrawOutcome:
+    """Draw ``request.plan`` and write plan.svg, drawn.png, error.png and report.json."""
+    out = Path(request.out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    trace_path = out / "trace.npz"
+    trace_path.unlink(missing_ok=True)
+    plan = request.plan
+    options = JobOptions(
+        theta0_rad=math.radians(request.theta0_deg),
+        restart_on_reboot=request.restart_on_reboot,
+        progress=request.progress,
+        progress_file=request.progress_file,
+    )
+    summary: dict[str, Any] = {}
+    with _device(request, trace_path) as (port, stop):
+        session = Session(port, link_config=request.link)
+        job = DrawJob(session, plan.points_mm, plan.pen_down, plan.tc_s, options, say=say)
+        result = job.run()
+        summary = stop()
+    trace = None
+    if trace_path.exists():
+        with np.load(trace_path) as npz:
+            trace = {k: npz[k] for k in npz.files}
+    report, paths = write_outputs(
+        out,
+        plan,
+        result,
+        input_name=request.input_name,
+        port=request.port,
+        trace=trace,
+    )
+    if trace is not None:
+        paths["trace"] = trace_path
+    return DrawOutcome(report, paths, result, summary)

@@ -1,0 +1,380 @@
+"""Draw one plan on a connected robot: prepare, stream, survive link loss, finish or stop.
+
+:class:`DrawJob` runs the whole job on a :class:`~host.client.session.Session`:
+
+1. handshake (version checked by the session), check the device's Tc against the plan's;
+2. CONFIGURE (if given), SET_POSE to the plan's start point, STATUS_REQUEST for the start tick;
+3. stream the points under credit (:class:`~host.client.stream.Streamer`) until EVENT done,
+   updating the progress bar from the device's executing index;
+4. on a port hang-up (or a link stalled for ``stall_timeout_s``, or a device that forgot the
+   session) reconnect with backoff.  Same boot epoch: ask STATUS, then stream on from the
+   first unacknowledged point.  New epoch: the device lost the drawing; raise
+   DeviceRebootedError, or with ``restart_on_reboot`` start the drawing over;
+5. on an emulator, ask SIM_REPORT (ink digest, true tracking error).
+
+Ctrl-C (KeyboardInterrupt) while drawing sends ESTOP on the priority lane and waits until a
+STATUS shows the pen up, then returns a result with ``stopped_by="ctrl-c"``.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import IO
+
+import numpy as np
+from numpy.typing import NDArray
+
+from host.client.linkio import PortHangup
+from host.client.progress import Progress, cumulative_ink_mm
+from host.client.session import DeviceInfo, Session
+from host.client.stream import Streamer, to_wire_points
+from host.client.telemetry import Telemetry
+from protocol import messages as m
+from protocol.errors import (
+    ConfigError,
+    DeviceFaultError,
+    DeviceRebootedError,
+    LinkError,
+    ProtocolError,
+)
+from protocol.events import Acked, Delivered, LinkEvent, LinkStalled, LinkStats, SessionLost
+
+_BAM_PER_RAD = 2**32 / (2 * np.pi)
+
+
+@dataclass(frozen=True)
+class JobOptions:
+    """How a drawing is run (all times are host wall-clock seconds)."""
+
+    theta0_rad: float = 0.0  # robot yaw at the start point (SET_POSE)
+    configure: m.Configure | None = None
+    restart_on_reboot: bool = False
+    progress: bool = True
+    progress_file: IO[str] | None = None
+    stall_timeout_s: float = 5.0  # no byte from the device this long → reconnect
+    command_timeout_s: float = 5.0  # CONFIGURE/SET_POSE/STATUS/SIM_REPORT answers
+    estop_timeout_s: float = 3.0
+
+
+@dataclass
+class JobResult:
+    """What happened (the figures of report.json come from here)."""
+
+    device: DeviceInfo
+    points: int
+    completed: bool = False
+    stopped_by: str | None = None
+    points_executed: int = 0
+    start_tick: int | None = None
+    done_tick: int | None = None
+    wall_s: float = 0.0
+    telemetry: Telemetry = field(default_factory=Telemetry)
+    sim_report: m.SimReport | None = None
+    naks: list[m.Nak] = field(default_factory=list)
+    reconnects: int = 0
+    reboots: int = 0
+    link: LinkStats = field(default_factory=LinkStats)
+
+    @property
+    def duration_s(self) -> float:
+        """Robot time from the start of the job to EVENT done (or the last STATUS)."""
+        end = self.done_tick
+        if end is None and self.telemetry.last is not None:
+            end = self.telemetry.last.tick
+        if end is None or self.start_tick is None:
+            return 0.0
+        return (end - self.start_tick) * self.device.tc_s
+
+    @property
+    def underruns(self) -> int:
+        return self.telemetry.count(m.EventKind.UNDERRUN)
+
+
+class DrawJob:
+    """One drawing (see the module docstring)."""
+
+    def __init__(
+        self,
+        session: Session,
+        points_mm: NDArray[np.float64],
+        pen_down: NDArray[np.bool_],
+        tc_s: float,
+        options: JobOptions | None = None,
+        *,
+        say: Callable[[str], None] = print,
+        clock: Callable[[], float] = time.monotonic,
+    ) -> None:
+        self.session = session
+        self.xy = np.asarray(points_mm, np.float64)
+        self.pen = np.asarray(pen_down, bool)
+        self.tc_s = tc_s
+        self.options = options or JobOptions()
+        self.say = say
+        self.clock = clock
+        self.streamer = Streamer(to_wire_points(self.xy, self.pen))
+        self.telemetry = Telemetry()
+        self.naks: list[m.Nak] = []
+        self.report: m.SimReport | None = None
+        self.done_tick: int | None = None
+        self.fault: m.Event | None = None
+        self.executed = 0
+        self.reboots = 0
+        self._acked: set[m.MsgType] = set()
+        self._session_lost = False
+        self._stalled = False
+        self._bar: Progress | None = None
+        session.on_event = self._on_event
+
+    # ----------------------------------------------------------------- events
+
+    def _on_event(self, ev: LinkEvent) -> None:
+        if isinstance(ev, Acked):
+            self.streamer.on_acked(ev.message)
+            self._acked.add(ev.message.TYPE)
+            self._stalled = False
+        elif isinstance(ev, Delivered):
+            self._on_message(ev.message)
+        elif isinstance(ev, SessionLost):
+            self._session_lost = True
+        elif isinstance(ev, LinkStalled):
+            self._stalled = True
+
+    def _on_message(self, msg: m.Message) -> None:
+        if isinstance(msg, m.Status):
+            self.telemetry.add_status(msg)
+            if msg.executing_index >= 0:
+                self._advance(msg.executing_index)
+        elif isinstance(msg, m.Event):
+            self.telemetry.add_event(msg)
+            if msg.kind is m.EventKind.DONE and self.started:
+                self.done_tick = msg.tick
+                self._advance(self.streamer.total)
+            elif msg.kind in (m.EventKind.FAULT, m.EventKind.WATCHDOG):
+                self.fault = msg
+        elif isinstance(msg, m.Nak):
+            self.naks.append(msg)
+        elif isinstance(msg, m.SimReport):
+            self.report = msg
+
+    def _advance(self, executed: int) -> None:
+        self.executed = min(max(self.executed, executed), self.streamer.total)
+
+    @property
+    def started(self) -> bool:
+        return self.streamer.batches_sent > 0
+
+    # ----------------------------------------------------------------- running
+
+    def run(self) -> JobResult:
+        info = self.session.open()
+        self.say(f"connected to {self.session.url}: {info.describe()}")
+        if abs(info.tc_s - self.tc_s) > 1e-9:
+            raise ConfigError(
+                f"the plan is sampled at Tc = {self.tc_s * 1000:g} ms but the device runs "
+                f"Tc = {info.tc_s * 1000:g} ms: plan again with --tc-s {info.tc_s:g}"
+            )
+        result = JobResult(device=info, points=self.streamer.total)
+        self._prepare()
+        result.start_tick = self._start_tick
+        t0 = self.clock()
+        self._bar = Progress(
+            cumulative_ink_mm(self.xy, self.pen),
+            enabled=self.options.progress,
+            file=self.options.progress_file,
+        )
+        try:
+            self._stream()
+            result.completed = True
+            self._bar.update(self.executed, self.session.link.stats.retransmits)
+            result.wall_s = self.clock() - t0
+            self._bar.close()
+            self._finish(info)
+        except KeyboardInterrupt:
+            result.wall_s = self.clock() - t0
+            self._bar.close()
+            result.stopped_by = self._estop()
+        finally:
+            self._bar.close()
+            self.session.close()
+        result.points_executed = self.executed
+        result.done_tick = self.done_tick
+        result.telemetry = self.telemetry
+        result.sim_report = self.report
+        result.naks = self.naks
+        result.reconnects = self.session.reconnects
+        result.reboots = self.reboots
+        result.link = self.session.link.stats
+        result.device = self.session.device or info
+        return result
+
+    def _prepare(self) -> None:
+        """CONFIGURE, SET_POSE at the plan's start, and a STATUS for the start tick."""
+        s = self.session
+        self._acked.clear()
+        wanted = {m.MsgType.SET_POSE, m.MsgType.STATUS_REQUEST}
+        if self.options.configure is not None:
+            s.send(self.options.configure)
+            wanted.add(m.MsgType.CONFIGURE)
+        x, y = self.streamer.points[0].x_um, self.streamer.points[0].y_um
+        theta = round(self.options.theta0_rad * _BAM_PER_RAD) & 0xFFFF_FFFF
+        s.send(m.SetPose(x, y, theta))
+        n = len(self.telemetry.statuses)
+        s.send(m.StatusRequest())
+        s.wait_until(
+            lambda: wanted <= self._acked and len(self.telemetry.statuses) > n,
+            self.options.command_timeout_s,
+            "accept the job set-up (CONFIGURE, SET_POSE, STATUS)",
+        )
+        refused = [k for k in self.naks if k.msg_type in {int(t) for t in wanted}]
+        if refused:
+            nak = refused[-1]
+            raise DeviceFaultError(
+                f"the device refused {m.MsgType(nak.msg_type).name} ({nak.reason.name}); "
+                "is it still drawing, or stopped? power-cycle or reset it and try again"
+            )
+        last = self.telemetry.statuses[-1]
+        self._start_tick = last.tick
+
+    def _stream(self) -> None:
+        s = self.session
+        last_heard = self.clock()
+        rx = s.link.stats.frames_received
+        while self.done_tick is None:
+            try:
+                s.pump()
+                self.streamer.fill(s.link, s.now_us())
+                s.flush()
+            except PortHangup as err:
+                self._recover(f"port hung up: {err}")
+                last_heard = self.clock()
+                continue
+            if s.link.stats.frames_received != rx:
+                rx = s.link.stats.frames_received
+                last_heard = self.clock()
+            if self._session_lost:
+                self._session_lost = False
+                self._recover("the device forgot the session", reopen=False)
+                last_heard = self.clock()
+            elif self.clock() - last_heard > self.options.stall_timeout_s:
+                self._recover(f"nothing heard for {self.options.stall_timeout_s:g} s")
+                last_heard = self.clock()
+            self._check_fault()
+            self._check_naks()
+            assert self._bar is not None
+            self._bar.update(self.executed, s.link.stats.retransmits)
+
+    def _check_fault(self) -> None:
+        if self.fault is None:
+            return
+        ev = self.fault
+        try:
+            reason = m.FaultReason(ev.reason).name
+        except ValueError:
+            reason = f"reason {ev.reason}"
+        kind = "watchdog" if ev.kind is m.EventKind.WATCHDOG else "fault"
+        raise DeviceFaultError(
+            f"the device stopped with a {kind} ({reason}) at point {max(ev.index, 0)}"
+            f"/{self.streamer.total}; the pen is up"
+        )
+
+    def _check_naks(self) -> None:
+        for nak in self.naks:
+            if nak.msg_type == m.MsgType.TRAJECTORY_BATCH:
+                raise DeviceFaultError(
+                    f"the device refused a trajectory batch ({nak.reason.name}) at point "
+                    f"{self.executed}/{self.streamer.total}"
+                )
+
+    def _recover(self, why: str, *, reopen: bool = True) -> None:
+        """Reconnect after a lost link, then resume or (new boot epoch) restart or stop."""
+        s = self.session
+        self._write(f"link lost ({why}); reconnecting to {s.url} ...")
+        old = s.first_epoch
+        if reopen:
+            info, rebooted = s.reconnect()
+        else:
+            info = s.handshake()
+            rebooted = info.boot_epoch != old
+        if rebooted:
+            self.reboots += 1
+            lost_at = f"{self.executed}/{self.streamer.total}"
+            if not self.options.restart_on_reboot:
+                raise DeviceRebootedError(
+                    f"the device rebooted (boot epoch {old:08x} -> {info.boot_epoch:08x}) and "
+                    f"lost the drawing at point {lost_at}; run again with --restart to start "
+                    "the drawing over"
+                )
+            self._write(f"the device rebooted (was at point {lost_at}): restarting the drawing")
+            s.first_epoch = info.boot_epoch
+            self.executed = 0
+            self.done_tick = None
+            self.fault = None
+            self._prepare()
+            self.streamer.rewind(0)
+            return
+        # Same epoch: the device kept its buffer and pose.  Ask where it is before resuming,
+        # since events raised while the link was down were not delivered.
+        n = len(self.telemetry.statuses)
+        s.send(m.StatusRequest())
+        s.wait_until(
+            lambda: len(self.telemetry.statuses) > n,
+            self.options.command_timeout_s,
+            "report its status after reconnecting",
+        )
+        st = self.telemetry.statuses[-1]
+        if st.state is m.DeviceState.DONE and self.streamer.all_queued:
+            self.done_tick = st.tick
+            self._advance(self.streamer.total)
+        elif st.state in (m.DeviceState.FAULT, m.DeviceState.ESTOP):
+            raise DeviceFaultError(
+                f"the device stopped ({st.state.name.lower()}) while the link was down, at "
+                f"point {max(st.executing_index, 0)}/{self.streamer.total}; the pen is up"
+            )
+        self.streamer.rewind()
+        self._write(
+            f"reconnected (same boot epoch {info.boot_epoch:08x}): device at point "
+            f"{max(st.executing_index, 0)}, resuming the stream at point {self.streamer.next_index}"
+        )
+
+    def _finish(self, info: DeviceInfo) -> None:
+        """After DONE: the emulator's SIM_REPORT and a last STATUS (final counters)."""
+        s = self.session
+        n = len(self.telemetry.statuses)
+        s.send(m.StatusRequest())
+        if info.simulated:
+            s.send(m.SimReportRequest())
+        s.wait_until(
+            lambda: (
+                len(self.telemetry.statuses) > n and (self.report is not None or not info.simulated)
+            ),
+            self.options.command_timeout_s,
+            "send its final report",
+        )
+
+    def _estop(self) -> str:
+        """Ctrl-C: ESTOP, wait for the pen to be up; returns the stop description."""
+        s = self.session
+        at = f"{self.executed}/{self.streamer.total}"
+        try:
+            n = len(self.telemetry.statuses)
+            s.send(m.Estop())
+            s.send(m.StatusRequest())
+
+            def stopped() -> bool:
+                new = self.telemetry.statuses[n:]
+                return any(x.state is m.DeviceState.ESTOP and not x.pen_down for x in new)
+
+            s.wait_until(stopped, self.options.estop_timeout_s, "confirm the ESTOP")
+        except (PortHangup, LinkError, ProtocolError) as err:
+            return f"ctrl-c at point {at}: ESTOP not confirmed ({err})"
+        except KeyboardInterrupt:
+            return f"ctrl-c at point {at}: ESTOP sent, not confirmed (interrupted again)"
+        return f"ctrl-c at point {at}: ESTOP sent, pen up"
+
+    def _write(self, text: str) -> None:
+        if self._bar is not None and self.options.progress:
+            self._bar.write(text)
+        else:
+            self.say(text)

@@ -1,0 +1,183 @@
+"""The four files of a drawing run: plan.svg, drawn.png, error.png and report.json.
+
+Where the figures come from:
+
+* an emulator we started (``trace`` given: the emulator's ``--trace`` archive): the true
+  pen-down path it drew and its per-tick true tracking error and yaw;
+* any other device: the odometry trace from STATUS telemetry, and the tracking error of each
+  sample against the reference segment being executed (:mod:`host.client.telemetry`).
+
+Error figures in report.json prefer the device's SIM_REPORT (emulators), else odometry.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from host.client.figures import render_drawn, render_error
+from host.client.job import JobResult
+from host.client.report import Report, write_report
+
+Arrays = Mapping[str, NDArray[Any]]
+
+
+def trace_ink(trace: Arrays) -> list[NDArray[np.float64]]:
+    """The true pen-down strokes of an emulator trace archive (keys ink_xy_mm, ink_stroke)."""
+    xy = np.asarray(trace["ink_xy_mm"], np.float64).reshape(-1, 2)
+    ids = np.asarray(trace["ink_stroke"])
+    if len(xy) == 0:
+        return []
+    cuts = np.flatnonzero(np.diff(ids)) + 1
+    return [s for s in np.split(xy, cuts) if len(s)]
+
+
+def trace_error(trace: Arrays) -> tuple[NDArray[np.float64], NDArray[np.float64], Any] | None:
+    """(t_s, error_mm, yaw_rad or None) of an emulator trace, if it has the per-tick columns."""
+    keys = set(trace)
+    if not {"t_s", "error_mm"} <= keys:
+        return None
+    t = np.asarray(trace["t_s"], np.float64)
+    e = np.asarray(trace["error_mm"], np.float64)
+    yaw = next(
+        (np.asarray(trace[k], np.float64) for k in ("true_yaw", "yaw_rad") if k in keys), None
+    )
+    ok = np.isfinite(e)
+    return t[ok], e[ok], None if yaw is None else yaw[ok]
+
+
+def build_report(
+    result: JobResult,
+    *,
+    input_name: str,
+    port: str,
+    plan_stats: Any,
+    odometry_error: NDArray[np.float64],
+    odometry_ink_mm: float,
+) -> Report:
+    """The report of ``result`` (see :class:`~host.client.report.Report` for the keys)."""
+    rep = Report(
+        input=input_name,
+        port=port,
+        completed=result.completed,
+        stopped_by=result.stopped_by,
+        duration_s=result.duration_s,
+        wall_s=result.wall_s,
+        estimated_duration_s=float(plan_stats.estimated_duration_s),
+        points=result.points,
+        points_executed=result.points_executed,
+        travel_length_mm=float(plan_stats.travel_length_mm),
+        frames_sent=result.link.frames_sent,
+        frames_retransmitted=result.link.retransmits,
+        frames_received=result.link.frames_received,
+        crc_errors=result.link.crc_errors,
+        naks=len(result.naks),
+        underruns=result.underruns,
+        reconnects=result.reconnects,
+    )
+    last = result.telemetry.last
+    if last is not None:
+        rep.device_crc_errors = last.crc_errors
+    d = result.device
+    rep.device = {
+        "firmware_id": d.firmware_id,
+        "protocol": f"{d.proto_major}.{d.proto_minor}",
+        "boot_epoch": f"{d.boot_epoch:08x}",
+        "simulated": d.simulated,
+        "tc_s": d.tc_s,
+        "buffer_capacity": d.buffer_capacity,
+        "reboots": result.reboots,
+    }
+    sim = result.sim_report
+    if sim is not None:
+        rep.error_source = "sim"
+        rep.ink_length_mm = sim.ink_length_um / 1000
+        rep.max_error_mm = sim.max_error_um / 1000
+        rep.rms_error_mm = sim.rms_error_um / 1000
+        rep.ink_trace_sha256 = sim.ink_sha256.hex()
+    else:
+        rep.error_source = "odometry"
+        rep.ink_length_mm = odometry_ink_mm
+        if len(odometry_error):
+            rep.max_error_mm = float(odometry_error.max())
+            rep.rms_error_mm = float(np.sqrt(np.mean(odometry_error**2)))
+    return rep
+
+
+def write_outputs(
+    out_dir: str | Path,
+    plan: Any,
+    result: JobResult,
+    *,
+    input_name: str,
+    port: str,
+    trace: Arrays | None = None,
+) -> tuple[Report, dict[str, Path]]:
+    """Write the four outputs into ``out_dir``; returns the report and the paths."""
+    from host.planner.svg import write_svg
+
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    paths = {
+        "plan": out / "plan.svg",
+        "drawn": out / "drawn.png",
+        "error": out / "error.png",
+        "report": out / "report.json",
+    }
+    write_svg(plan, paths["plan"])
+    tel = result.telemetry
+    tick, odo_err = tel.tracking_error(plan.points_mm)
+    odo_ink = tel.ink()
+    odo_len = float(sum(np.hypot(*np.diff(s, axis=0).T).sum() for s in odo_ink if len(s) > 1))
+    report = build_report(
+        result,
+        input_name=input_name,
+        port=port,
+        plan_stats=plan.stats,
+        odometry_error=odo_err,
+        odometry_ink_mm=odo_len,
+    )
+    write_report(report, paths["report"])
+
+    true_err = trace_error(trace) if trace is not None else None
+    if trace is not None and "ink_xy_mm" in trace:
+        ink, label = trace_ink(trace), "drawn (emulator: true pen path)"
+    else:
+        ink, label = odo_ink, "drawn (odometry)"
+    err_text = f"max error {report.max_error_mm:.3f} mm" if report.max_error_mm is not None else ""
+    status = "complete" if result.completed else f"stopped ({result.stopped_by})"
+    render_drawn(
+        paths["drawn"],
+        plan.points_mm,
+        plan.pen_down,
+        ink,
+        title=(
+            f"{input_name}: {status}, {result.points_executed}/{result.points} points, "
+            f"{report.ink_length_mm:.0f} mm ink, {err_text}"
+        ),
+        ink_label=label,
+        y_down=False,
+    )
+    if true_err is not None:
+        t, e, yaw = true_err
+        source = "true pen tip vs reference (emulator)"
+    else:
+        t0 = result.start_tick or 0
+        t = (tick - t0) * result.device.tc_s
+        e = odo_err
+        a = tel.arrays()
+        keep = np.isin(a["tick"], tick)
+        yaw = a["theta_rad"][keep] if keep.any() else None
+        source = "odometry vs reference segment"
+    render_error(
+        paths["error"],
+        t,
+        e,
+        yaw,
+        title=f"tracking error ({source}): {err_text}",
+    )
+    return report, paths

@@ -1,0 +1,248 @@
+"""Draw a picture with the robot: the emulator by default, or a real robot over a serial port.
+
+INPUT is a picture (PNG, JPEG, ...; planned with the options below, as `omnipen plan` does) or
+a plan file written by `omnipen plan -o`.  Before drawing, the plan statistics and the
+estimated drawing time are printed; while drawing, a progress bar shows the points the robot
+has executed, the mm of ink drawn, the ETA and the retransmitted frames.
+
+--port emu (the default) starts the emulator on a pseudo-terminal in a child process and stops
+it afterwards (--speed, --faults and --seed are passed to it).  Any other PORT is a device
+path (/dev/rfcomm0, /dev/ttyUSB0, an emulator's /dev/pts/N) or a pyserial URL
+(socket://host:port, spy:///dev/rfcomm0 for a hexdump): the same client drives it.
+
+Outputs in --out DIR (default omnipen-out/<INPUT name>):
+  plan.svg      the planned strokes (solid) and pen-up moves (dotted)
+  drawn.png     what was drawn (emulator: its true pen path; a robot: odometry) over the plan
+  error.png     tracking error and yaw angle against robot time (cf. the paper's Fig. 7b)
+  report.json   duration_s (robot time), wall_s, points, ink/travel length, max/RMS error,
+                frames sent/retransmitted, CRC errors, underruns, ink_trace_sha256 (emulator)
+  trace.npz     (emulator only) the emulator's per-tick trace
+
+If the link drops (port hang-up, Bluetooth out of range) the client reconnects with backoff;
+if the device kept its state (same boot epoch) the drawing resumes where the device is, with
+no stroke drawn twice or skipped.  If it rebooted, the client stops (or, with --restart,
+starts the drawing over).  Ctrl-C sends an emergency stop (pen up) and exits.
+
+Examples:
+  omnipen draw examples/house.png --speed 10
+  omnipen draw photo.jpg --width-mm 200 --height-mm 150 --port /dev/rfcomm0
+  omnipen draw house.plan.json --port emu --speed max --faults flip=0.01,drop=0.005
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import math
+import sys
+from pathlib import Path
+from typing import Any
+
+from protocol.errors import ConfigError
+
+EMU = "emu"
+PLAN_SUFFIXES = (".json",)
+
+
+def _positive(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+    if not (value > 0 and math.isfinite(value)):
+        raise argparse.ArgumentTypeError(f"must be a positive number: {text!r}")
+    return value
+
+
+def _non_negative(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+    if not (value >= 0 and math.isfinite(value)):
+        raise argparse.ArgumentTypeError(f"must be a number >= 0: {text!r}")
+    return value
+
+
+def _finite(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"must be finite: {text!r}")
+    return value
+
+
+def _speed(text: str) -> str:
+    if text == "max":
+        return text
+    _positive(text)
+    return text
+
+
+def _seed(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"must be >= 0: {text!r}")
+    return value
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("input", type=Path, metavar="INPUT", help="picture or plan file (.json)")
+    parser.add_argument(
+        "--port",
+        default=EMU,
+        metavar="PORT",
+        help="'emu' (default: start the emulator), a device path or a pyserial URL",
+    )
+    parser.add_argument(
+        "--out", type=Path, metavar="DIR", help="output folder (default omnipen-out/<INPUT name>)"
+    )
+    parser.add_argument(
+        "--theta0",
+        type=_finite,
+        default=0.0,
+        metavar="DEG",
+        help="the robot's yaw at the start point, degrees (default 0)",
+    )
+    parser.add_argument(
+        "--restart",
+        action="store_true",
+        help="if the device reboots mid-drawing, start the drawing over instead of stopping",
+    )
+    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+    g = parser.add_argument_group("emulator (--port emu)")
+    g.add_argument(
+        "--speed",
+        type=_speed,
+        default="1",
+        metavar="S",
+        help="virtual time speed: 1 = real time (default), N = N times faster, max",
+    )
+    g.add_argument(
+        "--faults",
+        default="",
+        metavar="SPEC",
+        help="link faults, e.g. flip=0.01,drop=0.005,dup=0.001",
+    )
+    g.add_argument("--seed", type=_seed, default=0, help="fault seed (default 0)")
+    _add_plan_options(parser)
+
+
+def _add_plan_options(parser: argparse.ArgumentParser) -> None:
+    """The planner's options (as `omnipen plan`; its --speed is --pen-speed here)."""
+    g = parser.add_argument_group("planning (picture INPUT only; see `omnipen plan --help`)")
+    g.add_argument("--config", type=Path, metavar="TOML", help="planner options ([plan] table)")
+    g.add_argument("--width-mm", type=_positive, metavar="MM", help="drawing width (150)")
+    g.add_argument("--height-mm", type=_positive, metavar="MM", help="drawing height (120)")
+    g.add_argument("--margin-mm", type=_non_negative, metavar="MM", help="margin (5)")
+    g.add_argument("--epsilon", type=_positive, metavar="PX", help="Douglas-Peucker ε (1)")
+    g.add_argument("--degree", type=int, choices=(1, 3), help="B-spline degree (3)")
+    g.add_argument("--order", choices=("greedy", "improved"), help="curve order (improved)")
+    g.add_argument(
+        "--sampling", choices=("paper", "arclength"), help="one pixel per Tc (paper) or arclength"
+    )
+    g.add_argument(
+        "--pen-speed", type=_positive, metavar="MM_S", help="pen-down speed, arclength (20)"
+    )
+    g.add_argument("--tc-ms", type=_positive, metavar="MS", help="control period Tc (20)")
+
+
+_PLAN_FIELDS = {
+    "width_mm": "width_mm",
+    "height_mm": "height_mm",
+    "margin_mm": "margin_mm",
+    "epsilon": "epsilon_px",
+    "degree": "degree",
+    "order": "order",
+    "sampling": "sampling",
+    "pen_speed": "max_speed_mm_s",
+}
+
+
+def plan_config(args: argparse.Namespace) -> Any:
+    """The PlanConfig from --config and the planning options given."""
+    from host.planner.config import PlanConfig, load_plan_config
+
+    config = load_plan_config(args.config) if args.config else PlanConfig()
+    changes: dict[str, Any] = {
+        f: getattr(args, opt) for opt, f in _PLAN_FIELDS.items() if getattr(args, opt) is not None
+    }
+    if args.tc_ms is not None:
+        changes["tc_s"] = args.tc_ms / 1000
+    return dataclasses.replace(config, **changes)
+
+
+def load_input(args: argparse.Namespace) -> Any:
+    """The Plan: read from a plan file, or planned from a picture."""
+    from host.planner import load_plan
+    from host.planner.pipeline import plan_image
+
+    path: Path = args.input
+    if not path.exists():
+        raise ConfigError(f"{path}: no such file")
+    if path.suffix.lower() in PLAN_SUFFIXES:
+        return load_plan(path)
+    return plan_image(path, plan_config(args))
+
+
+def _print_plan(plan: Any, args: argparse.Namespace) -> None:
+    s = plan.stats
+    speed = args.speed if args.port == EMU else "1"
+    at = ""
+    if speed == "max":
+        at = " (emulator at --speed max: as fast as it can compute)"
+    elif float(speed) != 1:
+        at = f" (~{s.estimated_duration_s / float(speed):.1f} s at --speed {speed})"
+    print(
+        f"plan: {s.curves} curves, {s.control_points} control points, {s.samples} points "
+        f"(Tc {plan.tc_s * 1000:g} ms), {s.pen_lifts} pen lifts\n"
+        f"      ink {s.ink_length_mm:.1f} mm, pen-up travel {s.travel_length_mm:.1f} mm, "
+        f"size {plan.config.width_mm:g} x {plan.config.height_mm:g} mm\n"
+        f"estimated drawing time: {s.estimated_duration_s:.1f} s of robot time{at}",
+        flush=True,
+    )
+
+
+def run(args: argparse.Namespace) -> int:
+    from host.client.drawing import DrawRequest, draw
+
+    if args.port != EMU and (args.faults or args.speed != "1"):
+        raise ConfigError("--speed and --faults apply to the emulator only (--port emu)")
+    plan = load_input(args)
+    _print_plan(plan, args)
+    out = args.out or Path("omnipen-out") / args.input.stem
+    request = DrawRequest(
+        plan=plan,
+        port=args.port,
+        out_dir=out,
+        input_name=args.input.name,
+        speed=args.speed,
+        faults=args.faults,
+        seed=args.seed,
+        theta0_deg=args.theta0,
+        restart_on_reboot=args.restart,
+        progress=not args.no_progress,
+    )
+    outcome = draw(request)
+    rep = outcome.report
+    err = "n/a" if rep.max_error_mm is None else f"{rep.max_error_mm:.3f}"
+    rms = "n/a" if rep.rms_error_mm is None else f"{rep.rms_error_mm:.3f}"
+    print(
+        f"drew {rep.points_executed}/{rep.points} points in {rep.duration_s:.2f} s robot time "
+        f"({rep.wall_s:.2f} s wall): ink {rep.ink_length_mm:.1f} mm, error max {err} mm "
+        f"RMS {rms} mm ({rep.error_source}), frames {rep.frames_sent} sent / "
+        f"{rep.frames_retransmitted} retransmitted, CRC errors {rep.crc_errors}, "
+        f"underruns {rep.underruns}, reconnects {rep.reconnects}"
+    )
+    if rep.ink_trace_sha256:
+        print(f"ink trace sha256 {rep.ink_trace_sha256}")
+    print("wrote " + ", ".join(str(p) for p in outcome.paths.values()))
+    if not rep.completed:
+        print(f"omnipen draw: stopped: {rep.stopped_by}", file=sys.stderr)
+        return 130
+    return 0
