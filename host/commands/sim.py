@@ -17,6 +17,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -75,7 +76,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--delta-deg",
         type=_number("finite"),
         metavar="DEG",
-        help="continuous law: orientation estimate error δ = θ̂ − θ (degrees, default 0)",
+        help="orientation estimate error δ = θ̂ − θ at the start (degrees, default 0)",
     )
     parser.add_argument(
         "--dt-ms",
@@ -86,6 +87,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--float", dest="use_float", action="store_true", help="discrete law: float reference"
     )
+    parser.add_argument("--profile", metavar="TOML", help="robot profile (default: the paper's)")
     parser.add_argument("--json", action="store_true", help="print one JSON object")
 
 
@@ -100,6 +102,7 @@ def run(args: argparse.Namespace) -> int:
         delta_deg=args.delta_deg,
         dt_ms=args.dt_ms,
         use_float=args.use_float,
+        profile_path=args.profile,
     )
     if args.json:
         print(json.dumps(summary, sort_keys=True))
@@ -108,6 +111,17 @@ def run(args: argparse.Namespace) -> int:
         for key, value in summary.items():
             print(f"{key:<{width}}  {value}")
     return 0
+
+
+@dataclass(frozen=True)
+class PathInput:
+    """A path to track: the continuous-time curve, and its points and pen states every Tc."""
+
+    name: str
+    curve: Any  # firmware_model.continuous.Path
+    xy: Any  # (N, 2) mm, one point per Tc
+    pen_down: Any  # (N,) bool
+    tc_s: float
 
 
 def simulate_path(
@@ -121,74 +135,146 @@ def simulate_path(
     delta_deg: float | None = None,
     dt_ms: float | None = None,
     use_float: bool = False,
+    profile_path: str | None = None,
 ) -> dict[str, Any]:
     """Run one simulation and return the figures ``--json`` prints (ConfigError on bad input)."""
-
-    from firmware_model import continuous
-
     if law not in LAWS:
         raise ConfigError(f"law must be one of {', '.join(LAWS)}, got {law!r}")
     if law == "discrete":
-        for name, value in (("--k", k), ("--delta-deg", delta_deg), ("--dt-ms", dt_ms)):
+        for name, value in (("--k", k), ("--dt-ms", dt_ms)):
             if value is not None:
                 raise ConfigError(f"{name} applies to --law continuous only")
     elif use_float:
         raise ConfigError("--float applies to --law discrete only (the continuous law is float)")
-    ref = _reference(path, speed_mm_s)
-    D = DEFAULT_D_MM if D_mm is None else D_mm
+    profile = robot_profile(D_mm, profile_path)
+    target = load_path(path, speed_mm_s, profile.tc_ms / 1000.0)
     summary: dict[str, Any] = {
         "path": path,
         "law": law,
-        "D_mm": D,
+        "D_mm": profile.d_mm,
         "theta0_deg": theta0_deg,
-        "path_length_mm": ref.length,
-        "duration_s": ref.duration,
+        "delta_deg": delta_deg or 0.0,
+        "path_length_mm": target.curve.length,
     }
     if law == "continuous":
-        gain = continuous.PAPER_K if k is None else k
-        res = continuous.simulate_continuous(
-            ref,
-            D_mm=D,
-            theta0_rad=math.radians(theta0_deg),
-            k=gain,
-            delta=math.radians(delta_deg or 0.0),
-            dt=(dt_ms or 1.0) / 1000.0,
-        )
         summary.update(
-            k=gain,
-            delta_deg=delta_deg or 0.0,
-            dt_ms=dt_ms or 1.0,
-            integrator="rk4-fixed-step",
-            joint_displacement_rad=float(res.joint_displacement_rad),
-            isotropic_displacement_rad=continuous.isotropic_displacement_rad(
-                ref.length, continuous.PAPER_R_MM
-            ),
-            max_error_mm=float(res.max_error_mm),
-            rms_error_mm=float(res.rms_error_mm),
-            max_abs_e1_mm=float(res.max_abs_error_xy_mm[0]),
-            max_abs_e2_mm=float(res.max_abs_error_xy_mm[1]),
-            final_yaw_deg=math.degrees(float(res.final_yaw_rad)),
+            continuous_summary(target, profile, theta0_deg, k, delta_deg or 0.0, dt_ms or 1.0)
         )
-        if delta_deg:
-            m = continuous.max_axis_speed_mm_s(ref)
-            summary["iss_bound_mm"] = continuous.iss_error_bound_mm(
-                math.radians(delta_deg), m, gain
-            )
-        return summary
-    raise ConfigError("the discrete law needs firmware_model.sim, which is not available yet")
+    else:
+        from firmware_model.sim import simulate
+
+        res = simulate(
+            reference_of(target),
+            profile,
+            fixed=not use_float,
+            theta0=math.radians(theta0_deg),
+            delta=math.radians(delta_deg or 0.0),
+        )
+        summary.update(discrete_summary(res))
+    return summary
 
 
-def _reference(path: str, speed_mm_s: float | None) -> Any:
+def robot_profile(D_mm: float | None, profile_path: str | None = None) -> Any:
+    """The paper's robot profile (or ``profile_path``'s), with D replaced if given."""
+    from firmware_model.profile import DEFAULT_PROFILE, load_profile
+
+    profile = DEFAULT_PROFILE if profile_path is None else load_profile(profile_path)
+    return profile if D_mm is None else profile.replace(d_mm=D_mm)
+
+
+def continuous_summary(
+    target: PathInput,
+    profile: Any,
+    theta0_deg: float,
+    k: float | None,
+    delta_deg: float,
+    dt_ms: float,
+) -> dict[str, Any]:
+    """Figures of the continuous law (eq. 8) along ``target.curve``."""
+    from firmware_model import continuous
+
+    gain = continuous.PAPER_K if k is None else k
+    curve = target.curve
+    res = continuous.simulate_continuous(
+        curve,
+        D_mm=profile.d_mm,
+        theta0_rad=math.radians(theta0_deg),
+        r_mm=profile.r_mm,
+        L_mm=profile.l_mm,
+        k=gain,
+        delta=math.radians(delta_deg),
+        dt=dt_ms / 1000.0,
+    )
+    out: dict[str, Any] = {
+        "k": gain,
+        "dt_ms": dt_ms,
+        "integrator": "rk4-fixed-step",
+        "duration_s": curve.duration,
+        "joint_displacement_rad": float(res.joint_displacement_rad),
+        "isotropic_displacement_rad": continuous.isotropic_displacement_rad(
+            curve.length, profile.r_mm
+        ),
+        "max_error_mm": float(res.max_error_mm),
+        "rms_error_mm": float(res.rms_error_mm),
+        "max_abs_e1_mm": float(res.max_abs_error_xy_mm[0]),
+        "max_abs_e2_mm": float(res.max_abs_error_xy_mm[1]),
+        "final_yaw_deg": math.degrees(float(res.final_yaw_rad)),
+    }
+    if delta_deg:
+        m = continuous.max_axis_speed_mm_s(curve)
+        out["iss_bound_mm"] = continuous.iss_error_bound_mm(math.radians(delta_deg), m, gain)
+    return out
+
+
+def discrete_summary(res: Any) -> dict[str, Any]:
+    """Figures of a :class:`firmware_model.sim.SimResult`.
+
+    Θ here is the sum over Tc ticks of ‖(Δθ1, Δθ2)‖ of the true wheel angles.
+    """
+    import numpy as np
+
+    if not res.done:
+        raise ConfigError("the simulation did not finish (no EVENT done within the tick limit)")
+    steps = np.diff(res.wheel_rad, axis=0)
+    return {
+        "fixed_point": res.fixed,
+        "duration_s": float(res.t_s[-1] - res.t_s[0]),
+        "ticks": len(res.t_s),
+        "joint_displacement_rad": float(np.hypot(steps[:, 0], steps[:, 1]).sum()),
+        "max_error_mm": res.max_error_mm,
+        "rms_error_mm": res.rms_error_mm,
+        "path_deviation_mm": res.path_deviation_mm(),
+        "final_yaw_deg": math.degrees(float(res.true_yaw[-1])),
+        "dmax_steps": res.dmax_steps,
+        "clamp_steps": res.clamp_steps,
+        "overflow_flags": res.overflow_flags,
+        "ink_digest": res.ink_digest,
+    }
+
+
+def reference_of(target: PathInput) -> Any:
+    """The per-Tc :class:`firmware_model.reference.Reference` of ``target``."""
+    from firmware_model.reference import Reference
+
+    return Reference.from_xy(target.xy, target.pen_down)
+
+
+def load_path(path: str, speed_mm_s: float | None, tc_s: float) -> PathInput:
+    """``circle``/``square`` at ``speed_mm_s`` (default 50), or a plan file (ConfigError if
+    missing, unreadable, or made for another Tc)."""
     import numpy as np
 
     from firmware_model import continuous
 
     if speed_mm_s is not None and not (math.isfinite(speed_mm_s) and speed_mm_s > 0):
         raise ConfigError(f"--speed-mm-s must be > 0, got {speed_mm_s}")
-    if path == "circle":
-        return continuous.circle(50.0, speed_mm_s or DEFAULT_SPEED_MM_S)
-    if path == "square":
-        return continuous.square(100.0, speed_mm_s or DEFAULT_SPEED_MM_S)
+    if path in PATH_NAMES:
+        speed = speed_mm_s or DEFAULT_SPEED_MM_S
+        curve = (
+            continuous.circle(50.0, speed) if path == "circle" else continuous.square(100.0, speed)
+        )
+        xy = curve.sample(tc_s)
+        return PathInput(path, curve, xy, np.ones(len(xy), bool), tc_s)
     if speed_mm_s is not None:
         raise ConfigError("--speed-mm-s applies to circle and square only (a plan has its timing)")
     from host.planner import load_plan
@@ -199,5 +285,10 @@ def _reference(path: str, speed_mm_s: float | None) -> Any:
     plan = load_plan(p)
     if len(plan.points_mm) < 2:
         raise ConfigError(f"{path}: the plan has fewer than two points")
+    if not math.isclose(plan.tc_s, tc_s, rel_tol=1e-9):
+        raise ConfigError(
+            f"{path}: the plan is sampled every {plan.tc_s} s, the robot's Tc is {tc_s} s"
+        )
     times = np.arange(len(plan.points_mm)) * plan.tc_s
-    return continuous.timed_polyline(plan.points_mm, times)
+    curve = continuous.timed_polyline(plan.points_mm, times)
+    return PathInput(path, curve, np.array(plan.points_mm), np.array(plan.pen_down), plan.tc_s)

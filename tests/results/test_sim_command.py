@@ -4,11 +4,17 @@ from __future__ import annotations
 
 import json
 import math
+from pathlib import Path
+from typing import Any
 
+import cv2
+import numpy as np
 import pytest
 
 from firmware_model.continuous import PAPER_R_MM
 from host.cli import main
+from host.planner import PlanConfig, save_plan
+from host.planner.pipeline import plan_image
 
 REQUIRED = (
     "joint_displacement_rad",
@@ -19,11 +25,11 @@ REQUIRED = (
 )
 
 
-def _json(capsys: pytest.CaptureFixture[str], argv: list[str]) -> dict[str, object]:
+def _json(capsys: pytest.CaptureFixture[str], argv: list[str]) -> dict[str, Any]:
     assert main(argv) == 0
     out = capsys.readouterr().out
     assert out.count("\n") == 1
-    result: dict[str, object] = json.loads(out)
+    result: dict[str, Any] = json.loads(out)
     return result
 
 
@@ -41,11 +47,11 @@ def test_speed_and_gain_change_the_run(capsys: pytest.CaptureFixture[str]) -> No
     base = ["sim", "circle", "--law", "continuous", "--D", "50", "--json", "--dt-ms", "4"]
     slow = _json(capsys, [*base, "--speed-mm-s", "25", "--delta-deg", "5"])
     fast = _json(capsys, [*base, "--speed-mm-s", "100", "--delta-deg", "5", "--k", "40"])
-    assert slow["duration_s"] == pytest.approx(4 * float(fast["duration_s"]))  # type: ignore[arg-type]
+    assert slow["duration_s"] == pytest.approx(4 * float(fast["duration_s"]))
     # section 3.1: error ∝ speed / gain, so 4x speed and 2x gain doubles it
-    ratio = float(fast["max_error_mm"]) / float(slow["max_error_mm"])  # type: ignore[arg-type]
+    ratio = float(fast["max_error_mm"]) / float(slow["max_error_mm"])
     assert ratio == pytest.approx(2.0, rel=0.02)
-    assert float(slow["max_abs_e1_mm"]) == pytest.approx(float(slow["iss_bound_mm"]), rel=0.02)  # type: ignore[arg-type]
+    assert float(slow["max_abs_e1_mm"]) == pytest.approx(float(slow["iss_bound_mm"]), rel=0.02)
 
 
 def test_text_output(capsys: pytest.CaptureFixture[str]) -> None:
@@ -87,3 +93,45 @@ def test_user_errors_are_one_line(
     assert main(["sim", *argv]) == 1
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and message in err
+
+
+@pytest.mark.parametrize("path", ["circle", "square"])
+def test_discrete_law_tracks_within_half_a_millimetre(
+    capsys: pytest.CaptureFixture[str], path: str
+) -> None:
+    out = _json(capsys, ["sim", path, "--D", "50", "--speed-mm-s", "50", "--json"])
+    for key in REQUIRED:
+        assert isinstance(out[key], float)
+    assert out["fixed_point"] is True and out["overflow_flags"] == 0
+    assert 0.0 < float(out["max_error_mm"]) <= 0.5
+    ref = _json(capsys, ["sim", path, "--D", "50", "--float", "--json"])
+    assert ref["fixed_point"] is False
+    assert ref["ink_digest"] != out["ink_digest"]
+    assert float(ref["max_error_mm"]) == pytest.approx(float(out["max_error_mm"]), abs=0.02)
+
+
+def test_discrete_and_continuous_joint_displacement_agree(
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    base = ["sim", "circle", "--D", "30", "--theta0", "60", "--json"]
+    disc = _json(capsys, base)
+    cont = _json(capsys, [*base, "--law", "continuous", "--dt-ms", "4"])
+    theta_d = float(disc["joint_displacement_rad"])
+    theta_c = float(cont["joint_displacement_rad"])
+    assert theta_d == pytest.approx(theta_c, rel=0.03)
+
+
+def test_plan_file(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    img = np.full((80, 120), 255, np.uint8)
+    cv2.rectangle(img, (20, 20), (100, 60), 0, 3)
+    plan = plan_image(img, PlanConfig(width_mm=60.0, height_mm=40.0))
+    path = tmp_path / "rect.json"
+    save_plan(plan, path)
+    out = _json(capsys, ["sim", str(path), "--json"])
+    assert out["duration_s"] == pytest.approx((len(plan.points_mm) - 1) * plan.tc_s, abs=1.0)
+    assert float(out["max_error_mm"]) < 0.5
+    cont = _json(capsys, ["sim", str(path), "--law", "continuous", "--dt-ms", "5", "--json"])
+    steps = np.diff(plan.points_mm, axis=0)
+    assert cont["path_length_mm"] == pytest.approx(float(np.hypot(*steps.T).sum()))
+    assert main(["sim", str(path), "--speed-mm-s", "20"]) == 1
+    assert "applies to circle and square only" in capsys.readouterr().err
