@@ -1,0 +1,155 @@
+"""Hand-written golden frames, checked against an independent CRC-32 and COBS written here.
+
+Each body below is typed byte by byte from docs/PROTOCOL.md (header, then payload fields,
+little-endian).  The reference CRC (bitwise, as in the document's C snippet) and COBS
+encoder in this file share no code with the implementation.
+"""
+
+from __future__ import annotations
+
+import hashlib
+
+import pytest
+from cobs import cobs
+
+from protocol import framing
+from protocol import messages as m
+
+
+def ref_crc32(data: bytes) -> int:
+    c = 0xFFFFFFFF
+    for byte in data:
+        c ^= byte
+        for _ in range(8):
+            c = (c >> 1) ^ (0xEDB88320 if c & 1 else 0)
+    return c ^ 0xFFFFFFFF
+
+
+def ref_cobs(data: bytes) -> bytes:
+    out, block = bytearray(), bytearray()
+    full = False  # the last block was a 254-byte run (code 0xFF, no implied zero)
+    for byte in data:
+        full = False
+        if byte == 0:
+            out += bytes([len(block) + 1]) + block
+            block.clear()
+        else:
+            block.append(byte)
+            if len(block) == 254:
+                out += b"\xff" + block
+                block.clear()
+                full = True
+    if full:
+        return bytes(out)
+    return bytes(out + bytes([len(block) + 1]) + block)
+
+
+def wire(body_hex: str) -> bytes:
+    body = bytes.fromhex(body_hex)
+    return ref_cobs(body + ref_crc32(body).to_bytes(4, "little")) + b"\x00"
+
+
+def test_reference_crc_check_value() -> None:
+    assert ref_crc32(b"123456789") == 0xCBF43926
+
+
+CASES = [
+    pytest.param(
+        m.Hello(host_nonce=0x12345678),
+        0,
+        "10 01 00 00"  # v1.0, HELLO, seq 0, CONTROL
+        " 78 56 34 12",  # host_nonce
+        id="hello",
+    ),
+    pytest.param(
+        m.Pause(),
+        7,
+        "10 10 07 03",  # v1.0, PAUSE, seq 7, SEQ|PRIO
+        id="pause",
+    ),
+    pytest.param(
+        m.SetPose(x_um=-1, y_um=1000, theta_bam=0x40000000),
+        1,
+        "10 03 01 01"  # SET_POSE, seq 1, SEQ
+        " ff ff ff ff"  # x_um = -1
+        " e8 03 00 00"  # y_um = 1000
+        " 00 00 00 40",  # theta = quarter turn
+        id="set_pose",
+    ),
+    pytest.param(
+        m.TrajectoryBatch(
+            first_index=256,
+            points=(m.Point(1, -2, True), m.Point(0x01020304, 0, False)),
+            end_of_job=True,
+        ),
+        200,
+        "10 04 c8 01"  # TRAJECTORY_BATCH, seq 200, SEQ
+        " 00 01 00 00"  # first_index = 256
+        " 01"  # end_of_job
+        " 02"  # 2 points
+        " 01 00 00 00  fe ff ff ff  01"  # (1, -2) pen down
+        " 04 03 02 01  00 00 00 00  00",  # (0x01020304, 0) pen up
+        id="batch",
+    ),
+    pytest.param(
+        m.Ack(last_seq=255, last_prio_seq=3, executing_index=-1, free_slots=0x0100),
+        0,
+        "10 7e 00 00"  # ACK, CONTROL
+        " ff 03"  # last_seq, last_prio_seq
+        " ff ff ff ff"  # executing_index = -1
+        " 00 01",  # free_slots = 256
+        id="ack",
+    ),
+    pytest.param(
+        m.Nak(reason=m.NakReason.NO_SESSION, msg_type=0x04, seq=9),
+        0,
+        "10 7d 00 00 03 04 09",  # NAK on CONTROL: NO_SESSION, TRAJECTORY_BATCH, seq 9
+        id="nak_control",
+    ),
+    pytest.param(
+        m.Event(kind=m.EventKind.WATCHDOG, reason=2, index=-1, tick=0x00010000),
+        4,
+        "10 43 04 01"  # EVENT, seq 4, SEQ
+        " 02 02 00"  # WATCHDOG, reason 2
+        " ff ff ff ff 00 00 01 00",  # index -1, tick 65536
+        id="event",
+    ),
+    pytest.param(
+        m.VersionReject(major=1, minor=0, peer_major=3, peer_minor=2),
+        0,
+        "10 7f 00 00 01 00 03 02",
+        id="version_reject",
+    ),
+    pytest.param(
+        m.SimReport(hashlib.sha256(b"").digest(), 1, 2, 3, 4),
+        1,
+        "10 44 01 01"
+        " e3b0c44298fc1c149afbf4c8996fb92427ae41e4649b934ca495991b7852b855"
+        " 01 00 00 00 02 00 00 00 03 00 00 00 04 00 00 00",
+        id="sim_report",
+    ),
+]
+
+
+@pytest.mark.parametrize(("message", "seq", "body_hex"), CASES)
+def test_hand_written_frames(message: m.Message, seq: int, body_hex: str) -> None:
+    expected = wire(body_hex)
+    assert framing.encode(message, seq, lane=_lane(body_hex)) == expected
+    assert framing.decode(expected).message == message
+
+
+def _lane(body_hex: str) -> m.Lane:
+    return framing.lane_of_flags(bytes.fromhex(body_hex)[3])
+
+
+def test_fully_literal_frames() -> None:
+    # Typed out completely, COBS and CRC included.
+    assert framing.encode(m.Pause(), 7) == bytes.fromhex("09 10 10 07 03 8e ec 33 bb 00")
+    assert framing.encode(m.Hello(0x12345678)) == bytes.fromhex(
+        "03 10 01 01 09 78 56 34 12 38 bd c7 31 00"
+    )
+
+
+def test_reference_cobs_matches_on_long_runs() -> None:
+    for body in (b"\x01" * 254, b"\x01" * 300, b"\x00" * 10, b"\x05" * 253 + b"\x00", b""):
+        assert ref_cobs(body) == cobs.encode(body)
