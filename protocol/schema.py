@@ -191,9 +191,6 @@ PAYLOADS: dict[m.MsgType, Construct] = {
             "proto_major" / Int8ul * "device protocol major version",
             "proto_minor" / Int8ul * "device protocol minor version",
             "host_nonce" / Int32ul * "echo of HELLO.host_nonce",
-            "firmware_id"
-            / PascalString(BoundedCount(Int8ul, MAX_FIRMWARE_ID), "ascii")
-            * f"uint8 length (≤ {MAX_FIRMWARE_ID}) + ASCII firmware name",
             "boot_epoch" / Int32ul * "random nonce, new on every device reset",
             "capabilities" / IntFlagAdapter(Int32ul, m.Capability) * "bit 0 SIM (emulator)",
             "buffer_capacity" / Int16ul * "trajectory buffer size, points",
@@ -202,6 +199,10 @@ PAYLOADS: dict[m.MsgType, Construct] = {
             "l_um" / Int32ul * "half wheel distance L, µm",
             "d_um" / Int32ul * "pen offset D, µm",
             "counts_per_rev" / Int32ul * "encoder counts per wheel revolution",
+            # Last, so that every other field has a fixed offset.
+            "firmware_id"
+            / PascalString(BoundedCount(Int8ul, MAX_FIRMWARE_ID), "ascii")
+            * f"uint8 length (≤ {MAX_FIRMWARE_ID}) + ASCII firmware name",
         ),
     ),
     m.MsgType.VERSION_REJECT: _shape(
