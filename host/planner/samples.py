@@ -218,7 +218,7 @@ def portrait(width: int = 280, height: int = 210, seed: int = 2) -> NDArray[np.u
     r = ((xx - cx) / ax) ** 2 + ((yy - cy) / ay) ** 2
     shade = 205.0 - 50.0 * ((xx - cx) / ax + 0.3).clip(0, 2) - 20.0 * r
     out = np.where(r < 1.0, shade + 4.0 * _smooth_noise(rng, h, w, 30), out).astype(np.float32)
-    for k in range(int(260 * area)):  # hair strands over the crown
+    for _ in range(int(260 * area)):  # hair strands over the crown
         a0 = rng.uniform(np.pi * 0.95, np.pi * 2.05)
         bend = rng.uniform(-0.25, 0.25)
         rr0 = rng.uniform(0.9, 1.25)

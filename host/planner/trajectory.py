@@ -54,7 +54,7 @@ def trapezoid_fractions(
     peak = np.where(tri, np.sqrt(lengths * accel), speed)
     t1 = peak / accel
     total = np.where(tri, 2.0 * t1, 2.0 * t1 + (lengths - 2.0 * d_acc) / speed)
-    counts = np.where(lengths > 0, np.ceil(total / tc - 1e-9), 0).astype(np.int64)
+    counts = np.where(lengths > 0, np.maximum(1, np.ceil(total / tc - 1e-9)), 0).astype(np.int64)
     move = np.repeat(np.arange(len(lengths)), counts)
     k = np.arange(1, int(counts.sum()) + 1) - np.repeat(np.cumsum(counts) - counts, counts)
     t = np.minimum(k * tc, total[move])
