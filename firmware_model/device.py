@@ -1,0 +1,582 @@
+"""The device core: the robot's FPGA controller and its plant, stepped on the 50 MHz cycle count.
+
+:class:`DeviceCore` is what the emulator (firmware_model/emulator) puts a protocol and a pty in
+front of, and what :func:`firmware_model.sim.simulate` drives headless.  It takes commands that
+the protocol layer has already decoded and range-checked.  Time only moves in
+:meth:`DeviceCore.run_until`; commands act at the current cycle.
+
+Scheduling (integer cycles, Ts = ``profile.ts_cycles``, Tc = ``profile.tc_cycles``): PID ticks
+at every positive multiple of Ts (50 000), trajectory ticks at every positive multiple of Tc
+(1 000 000).  At a cycle that is both, the trajectory tick runs first and the PID tick uses the
+new set-points.  A PID tick samples the encoders at its cycle, updates both PWM outputs and the
+plant is integrated over the following Ts with them.  The watchdog is checked at PID ticks.
+
+Device semantics (ARCHITECTURE.md): the job starts when point 0 arrives in IDLE or DONE; each
+Tc tick executes the point at the buffer head (a point farther than d_max takes several ticks
+of intermediate targets).  When a point's pen flag differs from the servo, the device commands
+the servo and holds its set-points for ``pen_settle_ms`` before moving.  An empty buffer without
+end-of-job is an underrun (EVENT once, state UNDERRUN, set-points held, pen unchanged).  After
+the end-of-job point: pen up, settle, EVENT done, state DONE.  PAUSE holds set-points (pen
+unchanged).  ESTOP and the watchdog lift the pen, freeze the set-points at the present encoder
+counts, flush the buffer and stop (ESTOP / FAULT); :meth:`DeviceCore.clear_fault` returns to
+IDLE.  The servo (PID) always runs, so a stopped robot holds position.
+
+The physical robot (plant geometry, motors) is fixed at construction; :meth:`configure`
+changes what the *firmware* believes and uses (limits, gains, timeouts, even r, L, D).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from types import ModuleType
+from typing import Any, NamedTuple
+
+import numpy as np
+from numpy.typing import NDArray
+
+from firmware_model import ctrl_fixed, ctrl_float
+from firmware_model.buffer import TrajectoryBuffer
+from firmware_model.ctrl_layout import (
+    CS_DT,
+    CS_DX,
+    CS_DY,
+    CS_FLAGS,
+    CS_N_CLAMP,
+    CS_N_DMAX,
+    CS_PX,
+    CS_PY,
+    CS_SIZE,
+    CS_SP,
+    CS_TH,
+)
+from firmware_model.device_types import DeviceEvent, DeviceStatus, TrackingStats
+from firmware_model.ink import Ink
+from firmware_model.params import fixed_params, float_params, pos_to_um
+from firmware_model.plant import (
+    PS_TH,
+    PS_YAW,
+    encoder,
+    new_plant_state,
+    pen_position,
+    place,
+    plant_params,
+)
+from firmware_model.profile import DEFAULT_PROFILE, RobotProfile
+from firmware_model.qformats import POS
+from protocol.errors import DeviceStateError
+from protocol.messages import DeviceState, EventKind, FaultReason
+
+_BAM_PER_RAD = 2.0**32 / (2.0 * math.pi)
+_POS_PER_MM = 1000.0 * 2**POS.frac
+_POS_MIN = POS.min_int
+_POS_MAX = POS.max_int
+
+#: Columns of :meth:`DeviceCore.tick_records` (one row per Tc tick while a job is active).
+TICK_FIELDS = (
+    "cycle",
+    "state",
+    "index",  # executing point index, -1 if none
+    "control",  # 1 if the law ran this tick
+    "reached",  # 1 if this step reaches the point (it is done)
+    "ref_x",  # the executing point, mm
+    "ref_y",
+    "true_x",  # plant pen tip at the tick, mm
+    "true_y",
+    "true_yaw",  # rad
+    "est_x",  # odometry pen estimate at the tick (before the step), mm
+    "est_y",
+    "est_yaw",  # rad, in [0, 2pi) for the fixed model
+    "step_x",  # commanded pen step Δx, Δy after the d_max rule, mm
+    "step_y",
+    "wheel1",  # encoder counters
+    "wheel2",
+    "setpoint1",  # wheel set-points after the step, counts
+    "setpoint2",
+    "dtheta1",  # ΔΘ1, ΔΘ2 after the clamp, counts
+    "dtheta2",
+    "wheel1_rad",  # true wheel angles
+    "wheel2_rad",
+    "pen_down",  # servo command
+    "contact",  # pen on paper
+)
+
+
+class _Point(NamedTuple):
+    x: Any  # POS int (fixed) or mm float (reference)
+    y: Any
+    pen: bool
+    x_mm: float
+    y_mm: float
+
+
+class DeviceCore:
+    """The cycle-accurate device: controller (fixed point or float reference) plus plant.
+
+    ``seed`` sets the encoders' initial phase within a count.  ``fixed=False`` runs the float64
+    reference controller on the same plant.  ``record=True`` keeps one row per Tc tick
+    (:data:`TICK_FIELDS`) and the whole 1 ms true path, for :mod:`firmware_model.sim`.
+    """
+
+    def __init__(
+        self,
+        profile: RobotProfile = DEFAULT_PROFILE,
+        *,
+        seed: int = 0,
+        fixed: bool = True,
+        record: bool = False,
+    ) -> None:
+        self.plant_profile = profile
+        self.fixed = fixed
+        self.record = record
+        self._fp = plant_params(profile)
+        self._ps = new_plant_state(seed)
+        self._k: ModuleType = ctrl_fixed if fixed else ctrl_float
+        self._cs: NDArray[Any] = np.zeros(CS_SIZE, dtype=np.int64 if fixed else np.float64)
+        self._apply_profile(profile)
+        self._buffer: TrajectoryBuffer[_Point] = TrajectoryBuffer(profile.buffer_capacity)
+        self._cycle = 0
+        self._next_pid = self._ts
+        self._state = DeviceState.IDLE
+        self._fault = FaultReason.NONE
+        self._target: _Point | None = None
+        self._executing = -1
+        self._underrun = False
+        self._underruns = 0
+        self._pen_cmd = False
+        self._contact = False
+        self._contact_at: int | None = None
+        self._settle_until: int | None = None
+        self._last_kick = 0
+        self._events: list[DeviceEvent] = []
+        self._ink = Ink()
+        self._err_ref: tuple[float, float] | None = None
+        self._err_max = 0.0
+        self._err_sq = 0.0
+        self._err_n = 0
+        self._scratch = np.zeros((self._tc // self._ts, 3))
+        self._rows: list[tuple[float, ...]] = []
+        self._path: list[NDArray[np.float64]] = []
+        self._path_cycle0 = 2 * self._ts  # the first PID tick (Ts) records its end, 2 Ts
+        self.set_pose(0, 0, 0)
+
+    # ---- configuration --------------------------------------------------------------------
+
+    def _apply_profile(self, p: RobotProfile) -> None:
+        self.profile = p
+        self._params: NDArray[Any] = fixed_params(p) if self.fixed else float_params(p)
+        self._ts = p.ts_cycles
+        self._tc = p.tc_cycles
+        self._wd_cycles = p.cycles(p.watchdog_ms)
+        self._settle_cycles = p.cycles(p.pen_settle_ms)
+
+    def configure(self, **changes: Any) -> RobotProfile:
+        """Change firmware parameters (RobotProfile field names); not while running/paused.
+
+        ConfigError for a bad value, DeviceStateError in a wrong state.  Returns the new
+        firmware profile.  ``buffer_capacity`` may change only with an empty buffer.
+        """
+        self._require_stopped("configure")
+        new = self.profile.replace(**changes)
+        if new.tc_cycles != self._tc or new.ts_cycles != self._ts:
+            raise DeviceStateError("Tc and Ts are fixed at power-up")
+        if new.buffer_capacity != self._buffer.capacity:
+            if self._buffer.level:
+                raise DeviceStateError("buffer_capacity can change only with an empty buffer")
+            self._buffer = TrajectoryBuffer(new.buffer_capacity)
+        self._apply_profile(new)
+        return new
+
+    def _require_stopped(self, what: str) -> None:
+        if self._state in (DeviceState.RUNNING, DeviceState.PAUSED):
+            raise DeviceStateError(f"{what} is not allowed while {self._state.name.lower()}")
+
+    # ---- poses ----------------------------------------------------------------------------
+
+    def place_robot(self, x_mm: float, y_mm: float, yaw_rad: float) -> None:
+        """Put the physical robot down (pen tip at (x, y), yaw), motors at rest; not running.
+
+        Only an emulator can do this; the odometry does not change (see :meth:`set_pose`).
+        """
+        self._require_stopped("place_robot")
+        place(self._ps, self._fp, x_mm, y_mm, yaw_rad)
+        self._k.freeze(self._cs, self._ps, self._fp)
+
+    def set_pose(self, x_um: int, y_um: int, theta_bam: int, *, place_plant: bool = True) -> None:
+        """SET_POSE: the odometry's pen tip and yaw.  With ``place_plant`` (default) the
+        virtual robot is also put there, as a user placing the robot at the pose would."""
+        self._require_stopped("set_pose")
+        theta_bam &= 0xFFFF_FFFF
+        if place_plant:
+            self.place_robot(x_um / 1000.0, y_um / 1000.0, theta_bam / _BAM_PER_RAD)
+        self._k.freeze(self._cs, self._ps, self._fp)
+        if self.fixed:
+            self._k.set_pose(
+                self._cs,
+                self._params,
+                self._ps,
+                self._fp,
+                self._to_pos(x_um),
+                self._to_pos(y_um),
+                theta_bam,
+            )
+        else:
+            self._k.set_pose(
+                self._cs,
+                self._params,
+                self._ps,
+                self._fp,
+                x_um / 1000.0,
+                y_um / 1000.0,
+                theta_bam / _BAM_PER_RAD,
+            )
+
+    def _to_pos(self, um: int) -> int:
+        pos = um << POS.frac
+        if not _POS_MIN <= pos <= _POS_MAX:
+            self._cs[CS_FLAGS] |= ctrl_fixed.FLAG_TARGET
+            pos = min(_POS_MAX, max(_POS_MIN, pos))
+        return pos
+
+    # ---- commands -------------------------------------------------------------------------
+
+    def push_points(
+        self, first_index: int, points: Sequence[tuple[int, int, bool]], end_of_job: bool
+    ) -> int:
+        """TRAJECTORY_BATCH: points ``(x_um, y_um, pen_down)`` numbered from ``first_index``.
+
+        Appends only the in-order part that fits (idempotent); returns how many points were
+        newly appended.  Index 0 in IDLE or DONE starts a new job.  DeviceStateError in
+        ESTOP or FAULT.
+        """
+        if self._state in (DeviceState.ESTOP, DeviceState.FAULT):
+            raise DeviceStateError(f"no trajectory accepted in state {self._state.name}")
+        if self._state in (DeviceState.IDLE, DeviceState.DONE):
+            if first_index != 0:
+                return 0
+            self._start_job()
+        conv = [self._point(x, y, pen) for x, y, pen in points]
+        return self._buffer.push(first_index, conv, end_of_job)
+
+    def _point(self, x_um: int, y_um: int, pen: bool) -> _Point:
+        if self.fixed:
+            return _Point(self._to_pos(x_um), self._to_pos(y_um), bool(pen), x_um / 1e3, y_um / 1e3)
+        return _Point(x_um / 1e3, y_um / 1e3, bool(pen), x_um / 1e3, y_um / 1e3)
+
+    def _start_job(self) -> None:
+        self._buffer.clear()
+        self._state = DeviceState.RUNNING
+        self._fault = FaultReason.NONE
+        self._target = None
+        self._executing = -1
+        self._underrun = False
+        self._underruns = 0
+        self._settle_until = None
+        self._last_kick = self._cycle
+        self._ink.start_job()
+        self._err_ref = None
+        self._err_max = self._err_sq = 0.0
+        self._err_n = 0
+
+    def pause(self) -> None:
+        """PAUSE: hold the set-points, keep the pen and the buffer (RUNNING only)."""
+        if self._state is not DeviceState.RUNNING:
+            raise DeviceStateError(f"PAUSE needs RUNNING, state is {self._state.name}")
+        self._state = DeviceState.PAUSED
+
+    def resume(self) -> None:
+        """RESUME after PAUSE; the watchdog restarts from now."""
+        if self._state is not DeviceState.PAUSED:
+            raise DeviceStateError(f"RESUME needs PAUSED, state is {self._state.name}")
+        self._state = DeviceState.RUNNING
+        self._last_kick = self._cycle
+
+    def estop(self) -> None:
+        """ESTOP (any state): pen up, set-points frozen, buffer flushed, state ESTOP."""
+        self._trip(self._cycle, EventKind.FAULT, FaultReason.ESTOP)
+
+    def clear_fault(self) -> None:
+        """Leave ESTOP or FAULT for IDLE."""
+        if self._state not in (DeviceState.ESTOP, DeviceState.FAULT):
+            raise DeviceStateError(f"nothing to clear in state {self._state.name}")
+        self._state = DeviceState.IDLE
+        self._fault = FaultReason.NONE
+
+    def kick_watchdog(self) -> None:
+        """A valid frame arrived: restart the watchdog."""
+        self._last_kick = self._cycle
+
+    def _trip(self, cycle: int, kind: EventKind, reason: FaultReason) -> None:
+        self._command_pen(False, cycle)
+        self._k.freeze(self._cs, self._ps, self._fp)
+        self._buffer.flush()
+        self._target = None
+        self._settle_until = None
+        self._err_ref = None
+        self._state = DeviceState.ESTOP if reason is FaultReason.ESTOP else DeviceState.FAULT
+        self._fault = reason
+        self._emit(kind, reason, cycle)
+
+    def _emit(self, kind: EventKind, reason: FaultReason, cycle: int) -> None:
+        self._events.append(DeviceEvent(kind, reason, self._executing, cycle // self._tc, cycle))
+
+    def pop_events(self) -> list[DeviceEvent]:
+        """Events since the last call, oldest first."""
+        out, self._events = self._events, []
+        return out
+
+    # ---- time -----------------------------------------------------------------------------
+
+    @property
+    def cycle(self) -> int:
+        """The present clock cycle."""
+        return self._cycle
+
+    def next_tick_cycle(self) -> int:
+        """Cycle of the next PID tick (every Ts)."""
+        return self._next_pid
+
+    def next_traj_tick_cycle(self) -> int:
+        """Cycle of the next trajectory tick (every Tc)."""
+        return (self._next_pid + self._tc - 1) // self._tc * self._tc
+
+    def run_until(self, cycle: int) -> None:
+        """Advance to ``cycle``, running every tick at or before it."""
+        if cycle < self._cycle:
+            raise ValueError(f"time runs forward: {cycle} < {self._cycle}")
+        ts = self._ts
+        tc = self._tc
+        while self._next_pid <= cycle:
+            c = self._next_pid
+            if c % tc == 0:
+                self._traj_tick(c)
+            n = (min(cycle, (c // tc + 1) * tc - 1) - c) // ts + 1
+            if self._state is DeviceState.RUNNING and self._wd_cycles:
+                deadline = self._last_kick + self._wd_cycles
+                if c >= deadline:
+                    self._trip(c, EventKind.WATCHDOG, FaultReason.WATCHDOG)
+                else:
+                    n = min(n, -(-(deadline - c) // ts))
+            if self._contact_at is not None:
+                if c + ts >= self._contact_at:
+                    self._contact = self._pen_cmd
+                    self._contact_at = None
+                else:
+                    n = min(n, -(-(self._contact_at - c) // ts) - 1)
+            self._servo(n)
+            self._next_pid = c + n * ts
+        self._cycle = cycle
+
+    def _servo(self, n: int) -> None:
+        scratch = self._scratch
+        self._k.servo_run(
+            n, self._cs, self._params, self._ps, self._fp, scratch, 0, 1.0 if self._contact else 0.0
+        )
+        self._ink.add(scratch[:n, :2], self._contact)
+        if self.record:
+            self._path.append(scratch[:n].copy())
+
+    def _command_pen(self, down: bool, cycle: int) -> None:
+        if down == self._pen_cmd:
+            return
+        self._pen_cmd = down
+        self._contact_at = cycle + self._settle_cycles
+        self._settle_until = cycle + self._settle_cycles if self._settle_cycles else None
+
+    def _traj_tick(self, c: int) -> None:
+        point = self._select_point(c) if self._state is DeviceState.RUNNING else None
+        if self._err_ref is not None:
+            x, y = pen_position(self._ps, self._fp)
+            e = math.hypot(x - self._err_ref[0], y - self._err_ref[1])
+            self._err_max = max(self._err_max, e)
+            self._err_sq += e * e
+            self._err_n += 1
+            self._err_ref = None
+        true_x, true_y = pen_position(self._ps, self._fp)
+        true_yaw = float(self._ps[PS_YAW])
+        if point is None:
+            self._k.traj_tick(self._cs, self._params, self._ps, self._fp, 0, 0, 0)
+            reached = 0
+        else:
+            reached = self._k.traj_tick(
+                self._cs, self._params, self._ps, self._fp, point.x, point.y, 1
+            )
+            if reached:
+                self._target = None
+                self._err_ref = (point.x_mm, point.y_mm)
+        if self.record and self._state is not DeviceState.IDLE:
+            self._record_row(c, point, reached, true_x, true_y, true_yaw)
+
+    def _select_point(self, c: int) -> _Point | None:
+        if self._settle_until is not None:
+            if c < self._settle_until:
+                return None
+            self._settle_until = None
+        if self._target is None:
+            item = self._buffer.pop()
+            if item is None:
+                if self._buffer.job_complete:
+                    self._finish(c)
+                elif not self._underrun:
+                    self._underrun = True
+                    self._underruns += 1
+                    self._emit(EventKind.UNDERRUN, FaultReason.NONE, c)
+                return None
+            self._underrun = False
+            self._executing, self._target = item
+        if self._target.pen != self._pen_cmd:
+            self._command_pen(self._target.pen, c)
+            if self._settle_until is not None:
+                return None
+        return self._target
+
+    def _finish(self, c: int) -> None:
+        if self._pen_cmd:
+            self._command_pen(False, c)
+            if self._settle_until is not None:
+                return
+        self._state = DeviceState.DONE
+        self._emit(EventKind.DONE, FaultReason.NONE, c)
+
+    # ---- read-outs ------------------------------------------------------------------------
+
+    def _est(self) -> tuple[float, float, float]:
+        """Odometry pen estimate in mm, mm, rad."""
+        cs = self._cs
+        if self.fixed:
+            return (
+                int(cs[CS_PX]) / _POS_PER_MM,
+                int(cs[CS_PY]) / _POS_PER_MM,
+                int(cs[CS_TH]) / _BAM_PER_RAD,
+            )
+        return float(cs[CS_PX]), float(cs[CS_PY]), float(cs[CS_TH])
+
+    def _record_row(
+        self, c: int, point: _Point | None, reached: int, tx: float, ty: float, tyaw: float
+    ) -> None:
+        cs = self._cs
+        ex, ey, eth = self._est()
+        scale = _POS_PER_MM if self.fixed else 1.0
+        g = self._fp_gear()
+        self._rows.append(
+            (
+                c,
+                int(self.status_state()),
+                self._executing,
+                0 if point is None else 1,
+                reached,
+                math.nan if point is None else point.x_mm,
+                math.nan if point is None else point.y_mm,
+                tx,
+                ty,
+                tyaw,
+                ex,
+                ey,
+                eth,
+                float(cs[CS_DX]) / scale if point is not None else 0.0,
+                float(cs[CS_DY]) / scale if point is not None else 0.0,
+                encoder(self._ps, self._fp, 0),
+                encoder(self._ps, self._fp, 1),
+                float(cs[CS_SP]),
+                float(cs[CS_SP + 1]),
+                float(cs[CS_DT]) if point is not None else 0.0,
+                float(cs[CS_DT + 1]) if point is not None else 0.0,
+                float(self._ps[PS_TH]) / g,
+                float(self._ps[3 + PS_TH]) / g,
+                int(self._pen_cmd),
+                int(self._contact),
+            )
+        )
+
+    def _fp_gear(self) -> float:
+        return float(self.plant_profile.gear_ratio)
+
+    @property
+    def free_slots(self) -> int:
+        """Free trajectory buffer slots."""
+        return self._buffer.free_slots
+
+    @property
+    def state(self) -> DeviceState:
+        """The run state (IDLE, RUNNING, PAUSED, DONE, ESTOP, FAULT; see :meth:`status_state`)."""
+        return self._state
+
+    def status_state(self) -> DeviceState:
+        """The state as STATUS reports it (UNDERRUN while running on an empty buffer)."""
+        if self._state is DeviceState.RUNNING and self._underrun:
+            return DeviceState.UNDERRUN
+        return self._state
+
+    def status(self) -> DeviceStatus:
+        """A snapshot of the device registers."""
+        cs = self._cs
+        if self.fixed:
+            x_um, y_um = pos_to_um(int(cs[CS_PX])), pos_to_um(int(cs[CS_PY]))
+            theta = int(cs[CS_TH])
+        else:
+            x_um = math.floor(float(cs[CS_PX]) * 1000.0 + 0.5)
+            y_um = math.floor(float(cs[CS_PY]) * 1000.0 + 0.5)
+            theta = math.floor(float(cs[CS_TH]) * _BAM_PER_RAD + 0.5) & 0xFFFF_FFFF
+        return DeviceStatus(
+            cycle=self._cycle,
+            tick=self._cycle // self._tc,
+            state=self.status_state(),
+            fault_reason=self._fault,
+            pen_down=self._pen_cmd,
+            pen_contact=self._contact,
+            x_um=x_um,
+            y_um=y_um,
+            theta_bam=theta,
+            wheel1=int(encoder(self._ps, self._fp, 0)),
+            wheel2=int(encoder(self._ps, self._fp, 1)),
+            setpoint1=math.floor(float(cs[CS_SP]) + 0.5),
+            setpoint2=math.floor(float(cs[CS_SP + 1]) + 0.5),
+            buffer_level=self._buffer.level,
+            free_slots=self._buffer.free_slots,
+            next_index=self._buffer.next_index,
+            executing_index=self._executing,
+            underruns=self._underruns,
+            overflow_flags=int(cs[CS_FLAGS]) if self.fixed else 0,
+            dmax_steps=int(cs[CS_N_DMAX]),
+            clamp_steps=int(cs[CS_N_CLAMP]),
+        )
+
+    def true_pen(self) -> tuple[float, float, float]:
+        """The plant's pen tip (mm) and yaw (rad): emulator knowledge, not a sensor."""
+        x, y = pen_position(self._ps, self._fp)
+        return float(x), float(y), float(self._ps[PS_YAW])
+
+    def ink_strokes(self, *, all_jobs: bool = False) -> list[NDArray[np.float64]]:
+        """Pen-down true path strokes (n x 2, mm) of this job (or since power-up)."""
+        return self._ink.strokes(all_jobs=all_jobs)
+
+    def ink_digest(self) -> bytes:
+        """SHA-256 of this job's ink quantised to 1 µm (format: :mod:`firmware_model.ink`)."""
+        return self._ink.digest()
+
+    def ink_length_um(self) -> int:
+        """Drawn length of this job, µm."""
+        return math.floor(self._ink.length_mm() * 1000.0 + 0.5)
+
+    def tracking_error(self) -> TrackingStats:
+        """This job's true tracking error: at each tick after a step that reached its point,
+        the distance from the true pen tip to that point (paper's e(k) = r(k) - x(k))."""
+        n = self._err_n
+        rms = math.sqrt(self._err_sq / n) if n else 0.0
+        return TrackingStats(
+            math.floor(self._err_max * 1000.0 + 0.5), math.floor(rms * 1000.0 + 0.5), n
+        )
+
+    def tick_records(self) -> NDArray[np.float64]:
+        """Rows of :data:`TICK_FIELDS` (``record=True`` only), shape (ticks, fields)."""
+        if not self._rows:
+            return np.zeros((0, len(TICK_FIELDS)))
+        return np.array(self._rows, dtype=np.float64)
+
+    def true_path(self) -> tuple[NDArray[np.int64], NDArray[np.float64]]:
+        """``record=True`` only: sample cycles and (x_mm, y_mm, contact) of the 1 ms path."""
+        if not self._path:
+            return np.zeros(0, dtype=np.int64), np.zeros((0, 3))
+        data = np.concatenate(self._path)
+        cycles = self._path_cycle0 + self._ts * np.arange(len(data), dtype=np.int64)
+        return cycles, data

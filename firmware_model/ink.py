@@ -1,0 +1,62 @@
+"""The virtual paper: the true pen-tip path while the pen touches it, and its digest.
+
+Samples arrive once per Ts from the plant, each with the pen's contact state.  Consecutive
+contact samples form a stroke.  :meth:`Ink.digest` is the SHA-256 that emulated devices report
+(ARCHITECTURE.md, SIM_REPORT): for each stroke of the current job, in order, the byte ``b"S"``,
+the sample count as uint32 little-endian, then each sample as two int32 little-endian µm values
+(``floor(mm * 1000 + 0.5)``).  Only positions enter it, never cycle counts, so the same points
+executed from rest give the same digest whenever the job starts.
+"""
+
+from __future__ import annotations
+
+import hashlib
+
+import numpy as np
+from numpy.typing import NDArray
+
+
+class Ink:
+    """Strokes of pen-down samples, grouped by job."""
+
+    def __init__(self) -> None:
+        self._done: list[NDArray[np.float64]] = []  # finished strokes, all jobs
+        self._open: list[NDArray[np.float64]] = []  # chunks of the stroke being drawn
+        self._job_first = 0  # index in _done of the current job's first stroke
+
+    def start_job(self) -> None:
+        """Strokes from now on belong to a new job."""
+        self._close()
+        self._job_first = len(self._done)
+
+    def add(self, xy: NDArray[np.float64], contact: bool) -> None:
+        """Append consecutive samples ``xy`` (n x 2, mm) that share one contact state."""
+        if contact:
+            if len(xy):
+                self._open.append(np.array(xy, dtype=np.float64))
+        else:
+            self._close()
+
+    def _close(self) -> None:
+        if self._open:
+            self._done.append(np.concatenate(self._open))
+            self._open = []
+
+    def strokes(self, *, all_jobs: bool = False) -> list[NDArray[np.float64]]:
+        """The strokes (each n x 2, mm) of the current job, or of every job since boot."""
+        done = self._done if all_jobs else self._done[self._job_first :]
+        return [*done, np.concatenate(self._open)] if self._open else list(done)
+
+    def digest(self) -> bytes:
+        """SHA-256 of the current job's strokes quantised to 1 µm (format in module doc)."""
+        h = hashlib.sha256()
+        for stroke in self.strokes():
+            q = np.floor(stroke * 1000.0 + 0.5).astype("<i4")
+            h.update(b"S")
+            h.update(np.uint32(len(q)).astype("<u4").tobytes())
+            h.update(q.tobytes())
+        return h.digest()
+
+    def length_mm(self) -> float:
+        """Total drawn length of the current job's strokes."""
+        return float(sum(np.hypot(*np.diff(s, axis=0).T).sum() for s in self.strokes()))

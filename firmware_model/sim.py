@@ -1,0 +1,224 @@
+"""Headless simulation: run a reference trajectory through the device core and plant in-process.
+
+No protocol, no pty: :func:`simulate` places the robot, sets the odometry pose, streams the
+reference points into the device's buffer as fast as it frees slots (so there is never an
+underrun), runs the cycle-accurate core until EVENT done, and returns a :class:`SimResult` of
+numpy arrays.  The emulator, ``omnipen sim`` and the paper reproduction build on it.
+
+Usage::
+
+    from firmware_model.reference import circle
+    from firmware_model.sim import simulate
+
+    res = simulate(circle(50.0, 50.0))            # fixed-point device, paper profile
+    ref = simulate(circle(50.0, 50.0), fixed=False)   # float64 reference controller
+    print(res.max_error_mm, res.path_deviation_mm(), res.ink_digest)
+
+Initial conditions: the pen starts on the first reference point (or ``start_mm``) with true yaw
+``theta0``; the odometry is told yaw ``theta0 + delta`` (an injected orientation-estimate
+error δ, paper section 3.1).  Reference coordinates are rounded to whole µm, as on the wire.
+
+Per-tick arrays cover the job, from the tick that takes point 0 to the tick that reports done.
+Row k holds the state *at* tick k, before that tick's step: ``true_xy`` (plant pen tip),
+``est_xy``/``est_yaw`` (odometry, eqs. 14-16), ``wheel_counts``, ``wheel_rad``, and what the
+tick commanded: ``step_xy`` (Δx, Δy after d_max), ``dtheta`` (ΔΘ after the clamp),
+``setpoints`` (after accumulation).  ``error_mm[k]`` is the paper's tracking error
+``|r(k-1) - x(k)|``: the true pen at tick k against the point whose final step was commanded
+at tick k-1 (NaN on other ticks).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import NDArray
+
+from firmware_model.device import TICK_FIELDS, DeviceCore
+from firmware_model.metrics import path_deviation
+from firmware_model.profile import DEFAULT_PROFILE, RobotProfile
+from firmware_model.reference import Reference
+from protocol.errors import ConfigError
+from protocol.messages import DeviceState, EventKind
+
+_F = {name: i for i, name in enumerate(TICK_FIELDS)}
+
+
+@dataclass(frozen=True)
+class SimResult:
+    """Outcome of :func:`simulate`; arrays per Tc tick (n) and per Ts sample (m)."""
+
+    profile: RobotProfile
+    fixed: bool
+    seed: int
+    reference: Reference
+    done: bool  # EVENT done arrived before the tick limit
+    t_s: NDArray[np.float64]  # (n,) time since the job started
+    index: NDArray[np.int64]  # (n,) executing point, -1 before the first
+    ref_xy: NDArray[np.float64]  # (n, 2) executing reference point (NaN if none)
+    true_xy: NDArray[np.float64]  # (n, 2) plant pen tip
+    true_yaw: NDArray[np.float64]  # (n,)
+    est_xy: NDArray[np.float64]  # (n, 2) odometry pen estimate
+    est_yaw: NDArray[np.float64]  # (n,) unwrapped
+    step_xy: NDArray[np.float64]  # (n, 2) commanded Δx, Δy
+    wheel_counts: NDArray[np.int64]  # (n, 2) encoder counters
+    wheel_rad: NDArray[np.float64]  # (n, 2) true wheel angles
+    setpoints: NDArray[np.float64]  # (n, 2) wheel set-points, counts
+    dtheta: NDArray[np.float64]  # (n, 2) ΔΘ1, ΔΘ2, counts
+    control: NDArray[np.bool_]  # (n,) the law ran
+    reached: NDArray[np.bool_]  # (n,) the step completed its point
+    pen_down: NDArray[np.bool_]  # (n,) servo command
+    error_mm: NDArray[np.float64]  # (n,) |r(k-1) - x(k)|, NaN where undefined
+    path_t_s: NDArray[np.float64]  # (m,) 1 ms true path
+    path_xy: NDArray[np.float64]  # (m, 2)
+    path_contact: NDArray[np.bool_]  # (m,)
+    ink: tuple[NDArray[np.float64], ...]  # pen-down strokes, mm
+    ink_digest: str  # hex SHA-256, as SIM_REPORT (firmware_model.ink)
+    trace_digest: str  # hex SHA-256 of every per-tick row and the 1 ms path
+    underruns: int
+    overflow_flags: int  # 0 unless a checked register overflowed (fixed model)
+    dmax_steps: int  # steps shortened by the d_max rule
+    clamp_steps: int  # steps scaled by the ΔΘmax clamp
+    _cache: dict[str, float] = field(default_factory=dict, repr=False, compare=False)
+
+    @property
+    def max_error_mm(self) -> float:
+        """Largest tracking error e(k) over the job (0 if there is none)."""
+        e = self.error_mm[np.isfinite(self.error_mm)]
+        return float(e.max()) if len(e) else 0.0
+
+    @property
+    def rms_error_mm(self) -> float:
+        """RMS tracking error e(k)."""
+        e = self.error_mm[np.isfinite(self.error_mm)]
+        return float(np.sqrt(np.mean(e * e))) if len(e) else 0.0
+
+    def path_deviation_mm(self) -> float:
+        """Largest distance of the inked 1 ms path from the reference's pen-down segments."""
+        if "dev" not in self._cache:
+            ref = self.reference
+            xy = np.round(ref.xy * 1000.0) / 1000.0
+            self._cache["dev"] = path_deviation(self.path_xy, self.path_contact, xy, ref.pen_down)
+        return self._cache["dev"]
+
+
+def simulate(
+    reference: Reference,
+    profile: RobotProfile = DEFAULT_PROFILE,
+    *,
+    fixed: bool = True,
+    seed: int = 0,
+    theta0: float = 0.0,
+    delta: float = 0.0,
+    start_mm: tuple[float, float] | None = None,
+    max_ticks: int | None = None,
+) -> SimResult:
+    """Run ``reference`` (one point per Tc) on the device model; see the module docstring.
+
+    ``fixed=False`` uses the float64 reference controller.  ``max_ticks`` bounds the run
+    (default: four ticks per point plus 1000); ``SimResult.done`` says whether it finished.
+    """
+    if not math.isfinite(theta0) or not math.isfinite(delta):
+        raise ConfigError("theta0 and delta must be finite")
+    core = DeviceCore(profile, seed=seed, fixed=fixed, record=True)
+    sx, sy = start_mm if start_mm is not None else (reference.x_mm[0], reference.y_mm[0])
+    sx_um, sy_um = round(sx * 1000.0), round(sy * 1000.0)
+    core.place_robot(sx_um / 1000.0, sy_um / 1000.0, theta0)
+    bam = round((theta0 + delta) / (2.0 * math.pi) * 2.0**32) & 0xFFFF_FFFF
+    core.set_pose(sx_um, sy_um, bam, place_plant=False)
+    pts = [
+        (round(x * 1000.0), round(y * 1000.0), bool(p))
+        for x, y, p in zip(
+            reference.x_mm.tolist(),
+            reference.y_mm.tolist(),
+            reference.pen_down.tolist(),
+            strict=True,
+        )
+    ]
+    n = len(pts)
+    limit = max_ticks if max_ticks is not None else 4 * n + 1000
+    cycle0 = core.cycle
+    sent = core.push_points(0, pts[: core.free_slots], end_of_job=n <= core.free_slots)
+    done = False
+    for _ in range(limit):
+        core.run_until(core.next_traj_tick_cycle())
+        core.kick_watchdog()  # the in-process host is always alive
+        if core.state in (DeviceState.ESTOP, DeviceState.FAULT):
+            break
+        if sent < n and core.free_slots:
+            k = core.free_slots
+            sent += core.push_points(sent, pts[sent : sent + k], end_of_job=sent + k >= n)
+        if any(ev.kind is EventKind.DONE for ev in core.pop_events()):
+            done = True
+            break
+    return _result(core, reference, profile, fixed, seed, cycle0, done)
+
+
+def _result(
+    core: DeviceCore,
+    reference: Reference,
+    profile: RobotProfile,
+    fixed: bool,
+    seed: int,
+    cycle0: int,
+    done: bool,
+) -> SimResult:
+    rows = core.tick_records()
+    rows = rows[rows[:, _F["cycle"]] > cycle0]
+
+    def col(name: str) -> NDArray[np.float64]:
+        return rows[:, _F[name]]
+
+    def pair(a: str, b: str) -> NDArray[np.float64]:
+        return np.column_stack([col(a), col(b)])
+
+    clock = float(profile.clock_hz)
+    reached = col("reached").astype(bool)
+    ref_xy = pair("ref_x", "ref_y")
+    true_xy = pair("true_x", "true_y")
+    error = np.full(len(rows), np.nan)
+    if len(rows) > 1:
+        prev = np.flatnonzero(reached[:-1])
+        error[prev + 1] = np.hypot(*(true_xy[prev + 1] - ref_xy[prev]).T)
+    cycles, path = core.true_path()
+    keep = cycles > cycle0
+    cycles, path = cycles[keep], path[keep]
+    status = core.status()
+    h = hashlib.sha256()
+    h.update(np.ascontiguousarray(rows, dtype="<f8").tobytes())
+    h.update(np.ascontiguousarray(path, dtype="<f8").tobytes())
+    return SimResult(
+        profile=profile,
+        fixed=fixed,
+        seed=seed,
+        reference=reference,
+        done=done,
+        t_s=(col("cycle") - cycle0) / clock,
+        index=col("index").astype(np.int64),
+        ref_xy=ref_xy,
+        true_xy=true_xy,
+        true_yaw=col("true_yaw"),
+        est_xy=pair("est_x", "est_y"),
+        est_yaw=np.unwrap(col("est_yaw")),
+        step_xy=pair("step_x", "step_y"),
+        wheel_counts=pair("wheel1", "wheel2").astype(np.int64),
+        wheel_rad=pair("wheel1_rad", "wheel2_rad"),
+        setpoints=pair("setpoint1", "setpoint2"),
+        dtheta=pair("dtheta1", "dtheta2"),
+        control=col("control").astype(bool),
+        reached=reached,
+        pen_down=col("pen_down").astype(bool),
+        error_mm=error,
+        path_t_s=(cycles - cycle0) / clock,
+        path_xy=path[:, :2].copy(),
+        path_contact=path[:, 2] > 0.5,
+        ink=tuple(core.ink_strokes()),
+        ink_digest=core.ink_digest().hex(),
+        trace_digest=h.hexdigest(),
+        underruns=status.underruns,
+        overflow_flags=status.overflow_flags,
+        dmax_steps=status.dmax_steps,
+        clamp_steps=status.clamp_steps,
+    )
