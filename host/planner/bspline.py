@@ -22,6 +22,7 @@ from __future__ import annotations
 import dataclasses
 
 import numpy as np
+from numba import njit
 from numpy.typing import ArrayLike, NDArray
 from scipy.linalg import solveh_banded
 
@@ -202,9 +203,9 @@ def fit_bspline_refined(
     An extension beyond the paper (its knots are the DP points only; ``tolerance <= 0`` keeps
     exactly those).  Each round, every knot span holding a point with residual above the
     tolerance gets a knot at its worst point (or, when that is a knot already, at the span's
-    middle, or at the middle of a neighbouring span when the span has length 1), and all
-    curves are refitted.  With a knot at every point the fit interpolates, so this ends.
-    Returns the final fit and knot mask (a superset of ``knot_mask``).
+    middle, or at the middle of a neighbouring span when the span has length 1), and the
+    curves concerned are refitted.  With a knot at every point the fit interpolates, so this
+    ends.  Returns the final fit and knot mask (a superset of ``knot_mask``).
     """
     mask = np.array(knot_mask, np.bool_)
     batch = fit_bspline_batch(points, offsets, mask, degree)
@@ -212,35 +213,58 @@ def fit_bspline_refined(
         return batch, mask
     curve = np.repeat(np.arange(len(offsets) - 1), np.diff(offsets))
     u = (np.arange(len(points)) - offsets[curve]).astype(np.float64)
+    resid = np.hypot(*(batch.evaluate(curve, u) - points).T)
+    changed = False
     for _ in range(max_rounds):
-        resid = np.hypot(*(batch.evaluate(curve, u) - points).T)
         bad = np.flatnonzero(resid > tolerance)
         if len(bad) == 0:
             break
-        kpos = np.flatnonzero(mask)
-        span = np.cumsum(mask)[bad] - 1
-        order = np.lexsort((-resid[bad], span))
-        first = np.concatenate(([True], np.diff(span[order]) != 0))
-        worst, wspan = bad[order][first], span[order][first]
-        length = kpos[wspan + 1] - kpos[wspan]
-        new = [worst[~mask[worst]]]
-        split = mask[worst] & (length >= 2)
-        new.append(kpos[wspan[split]] + length[split] // 2)
-        stuck = wspan[mask[worst] & (length < 2)]
-        for side in (-1, 1):
-            nb = stuck + side
-            ok = (nb >= 0) & (nb + 1 < len(kpos))
-            nb = nb[ok]
-            same = curve[kpos[nb]] == curve[kpos[stuck[ok]]]
-            same &= curve[kpos[nb + 1]] == curve[kpos[nb]]
-            nb = nb[same & (kpos[nb + 1] - kpos[nb] >= 2)]
-            new.append(kpos[nb] + (kpos[nb + 1] - kpos[nb]) // 2)
-        add = np.concatenate(new)
-        if not (~mask[add]).any():
+        add = _new_knots(mask, curve, resid, bad)
+        if len(add) == 0:
             break
         mask[add] = True
+        changed = True
+        # refit only the curves that got knots; the others keep their residuals
+        active = np.zeros(len(offsets) - 1, np.bool_)
+        active[curve[add]] = True
+        rows = active[curve]
+        sub_len = np.diff(offsets)[active]
+        sub_off = np.concatenate(([0], np.cumsum(sub_len)))
+        sub = fit_bspline_batch(points[rows], sub_off, mask[rows], degree)
+        sub_curve = np.repeat(np.arange(len(sub_len)), sub_len)
+        resid[rows] = np.hypot(*(sub.evaluate(sub_curve, u[rows]) - points[rows]).T)
+    if changed:
         batch = fit_bspline_batch(points, offsets, mask, degree)
     return batch, mask
+
+
+def _new_knots(
+    mask: NDArray[np.bool_],
+    curve: NDArray[np.int64],
+    resid: NDArray[np.float64],
+    bad: NDArray[np.int64],
+) -> NDArray[np.int64]:
+    """Knot positions to add for the spans holding the points ``bad`` (see the caller)."""
+    kpos = np.flatnonzero(mask)
+    span = np.cumsum(mask)[bad] - 1
+    order = np.lexsort((-resid[bad], span))
+    first = np.concatenate(([True], np.diff(span[order]) != 0))
+    worst, wspan = bad[order][first], span[order][first]
+    length = kpos[wspan + 1] - kpos[wspan]
+    new = [worst[~mask[worst]]]
+    split = mask[worst] & (length >= 2)
+    new.append(kpos[wspan[split]] + length[split] // 2)
+    stuck = wspan[mask[worst] & (length < 2)]
+    for side in (-1, 1):
+        nb = stuck + side
+        ok = (nb >= 0) & (nb + 1 < len(kpos))
+        nb = nb[ok]
+        same = curve[kpos[nb]] == curve[kpos[stuck[ok]]]
+        same &= curve[kpos[nb + 1]] == curve[kpos[nb]]
+        nb = nb[same & (kpos[nb + 1] - kpos[nb] >= 2)]
+        new.append(kpos[nb] + (kpos[nb + 1] - kpos[nb]) // 2)
+    add = np.concatenate(new)
+    return np.unique(add[~mask[add]])
 
 
 def _ranges(counts: NDArray[np.int64]) -> NDArray[np.int64]:
@@ -253,31 +277,62 @@ def _basis_rows(
     batch: SplineBatch, curve: NDArray[np.int64], u: NDArray[np.float64]
 ) -> tuple[NDArray[np.int64], NDArray[np.float64]]:
     """Global control-point indices (M, d+1) and basis values N_i,d(u) (M, d+1)."""
-    d = batch.degree
-    n = np.diff(batch.knot_offsets)
-    ko = batch.knot_offsets
-    # knot span s (0-based into the open vector): tau_s <= u < tau_(s+1), clamped at the end
-    shift = np.concatenate(([0], np.cumsum(batch.lengths)))[:-1]
-    gk = batch.knots + np.repeat(shift, n)
-    below = np.searchsorted(gk, u + shift[curve], side="right") - ko[curve[:]]  # knots <= u
-    s = d + np.minimum(below - 1, n[curve] - 2)
-    # local open knot vector tau[s-d+1 .. s+d] from the knot list: tau_m = knots[clip(m-d)]
-    m = s[:, None] + np.arange(-d + 1, d + 1)[None, :]
-    idx = np.clip(m - d, 0, (n[curve] - 1)[:, None]) + ko[curve][:, None]
-    tau = batch.knots[idx].astype(np.float64)  # tau[:, k] = tau_(s-d+1+k)
-    # Cox–de Boor triangle (eq. 18, with 0/0 = 0 never arising inside a non-empty span)
-    vals = np.zeros((len(u), d + 1))
-    vals[:, 0] = 1.0
-    left = np.empty((len(u), d + 1))
-    right = np.empty((len(u), d + 1))
-    for j in range(1, d + 1):
-        left[:, j] = u - tau[:, d - j]  # u - tau_(s+1-j)
-        right[:, j] = tau[:, d - 1 + j] - u  # tau_(s+j) - u
-        saved = np.zeros(len(u))
-        for r in range(j):
-            temp = vals[:, r] / (right[:, r + 1] + left[:, j - r])
-            vals[:, r] = saved + right[:, r + 1] * temp
-            saved = left[:, j - r] * temp
-        vals[:, j] = saved
-    cols = batch.ctrl_offsets[curve][:, None] + s[:, None] - d + np.arange(d + 1)[None, :]
+    return _basis_kernel(
+        batch.knots,
+        batch.knot_offsets,
+        batch.ctrl_offsets,
+        np.ascontiguousarray(curve, np.int64),
+        np.ascontiguousarray(u, np.float64),
+        batch.degree,
+    )
+
+
+@njit(cache=True)
+def _basis_kernel(
+    knots: NDArray[np.int64],
+    knot_offsets: NDArray[np.int64],
+    ctrl_offsets: NDArray[np.int64],
+    curve: NDArray[np.int64],
+    u: NDArray[np.float64],
+    d: int,
+) -> tuple[NDArray[np.int64], NDArray[np.float64]]:
+    m = len(u)
+    cols = np.empty((m, d + 1), np.int64)
+    vals = np.empty((m, d + 1))
+    tau = np.empty(2 * d)
+    left = np.empty(d + 1)
+    right = np.empty(d + 1)
+    for row in range(m):
+        c = curve[row]
+        k0 = knot_offsets[c]
+        n = knot_offsets[c + 1] - k0
+        x = u[row]
+        # knot span s of the open vector (tau_s <= x < tau_(s+1), the last span closed):
+        # s = d + i for knots[i] <= x < knots[i+1]
+        lo, hi = 0, n - 1
+        while hi - lo > 1:
+            mid = (lo + hi) // 2
+            if knots[k0 + mid] <= x:
+                lo = mid
+            else:
+                hi = mid
+        s = d + lo
+        # tau[k] = tau_(s-d+1+k); tau_j = knots[clip(j - d, 0, n - 1)]
+        for k in range(2 * d):
+            j = min(max(s - d + 1 + k - d, 0), n - 1)
+            tau[k] = knots[k0 + j]
+        # Cox–de Boor triangle (eq. 18; denominators are >= the span length, never 0)
+        vals[row, 0] = 1.0
+        for j in range(1, d + 1):
+            left[j] = x - tau[d - j]
+            right[j] = tau[d - 1 + j] - x
+            saved = 0.0
+            for r in range(j):
+                temp = vals[row, r] / (right[r + 1] + left[j - r])
+                vals[row, r] = saved + right[r + 1] * temp
+                saved = left[j - r] * temp
+            vals[row, j] = saved
+        base = ctrl_offsets[c] + s - d
+        for r in range(d + 1):
+            cols[row, r] = base + r
     return cols, vals

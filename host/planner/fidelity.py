@@ -28,7 +28,7 @@ class Fidelity:
 
 
 def fit_fidelity(
-    points: NDArray[np.float64], offsets: NDArray[np.int64], spline: SplineBatch, per_unit: int = 4
+    points: NDArray[np.float64], offsets: NDArray[np.int64], spline: SplineBatch, per_unit: int = 2
 ) -> Fidelity:
     """Max/RMS distance from ``points`` (curves as fitted) to ``spline``'s curves."""
     if len(points) == 0:

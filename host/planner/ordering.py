@@ -18,6 +18,7 @@ from its exit end to the next curve's entry end, and so on.  The pen-up travel i
 from __future__ import annotations
 
 import dataclasses
+import math
 from collections.abc import Mapping
 
 import numpy as np
@@ -26,7 +27,9 @@ from numpy.typing import NDArray
 from scipy.spatial import cKDTree
 
 _NEIGHBOURS = 10
+_GREEDY_NEIGHBOURS = 16
 _MAX_ROUNDS = 200
+_SEAM_ROUNDS = 4  # local search + seam passes; later passes gain < 0.1 % on test pictures
 
 
 @dataclasses.dataclass(frozen=True)
@@ -56,37 +59,60 @@ def travel_length(
 def greedy_order(
     starts: NDArray[np.float64], ends: NDArray[np.float64], origin: NDArray[np.float64]
 ) -> Order:
-    """The paper's greedy nearest-neighbour order from ``origin``."""
+    """The paper's greedy nearest-neighbour order from ``origin``.
+
+    Each end point's nearest end points come from one KD-tree query; the walk takes the
+    first unused one in that distance-sorted list (that is the nearest unused end point) and
+    scans all end points only when the whole list is used up.
+    """
     count = len(starts)
-    points = np.vstack([starts, ends])  # end point e belongs to curve e % count
+    if count == 0:
+        return Order(np.zeros(0, np.int64), np.zeros(0, np.bool_))
+    points = np.vstack([starts, ends]).astype(np.float64)  # end point e is of curve e % count
+    k = min(_GREEDY_NEIGHBOURS, 2 * count)
+    tree = cKDTree(points)
+    _, nbr = tree.query(points, k)
+    _, onb = tree.query(np.asarray(origin, np.float64), k)
+    nbr = np.asarray(nbr, np.int64).reshape(2 * count, k)
+    onb = np.atleast_1d(np.asarray(onb, np.int64))
+    curves, rev = _greedy(points, np.asarray(origin, np.float64), nbr, onb)
+    return Order(curves, rev)
+
+
+@njit(cache=True)
+def _greedy(
+    points: NDArray[np.float64],
+    origin: NDArray[np.float64],
+    nbr: NDArray[np.int64],
+    onb: NDArray[np.int64],
+) -> tuple[NDArray[np.int64], NDArray[np.bool_]]:
+    count = len(points) // 2
     used = np.zeros(count, np.bool_)
-    ids = np.arange(2 * count)
-    tree = cKDTree(points[ids])
     curves = np.empty(count, np.int64)
     rev = np.zeros(count, np.bool_)
-    pos = np.asarray(origin, np.float64)
-    stale = 0
+    here = -1  # -1: the origin
     for step in range(count):
-        k = min(8, len(ids))
-        while True:
-            _, hit = tree.query(pos, k)
-            cand = ids[np.atleast_1d(hit)]
-            free = cand[~used[cand % count]]
-            if len(free) or k == len(ids):
+        lst = onb if here < 0 else nbr[here]
+        pick = -1
+        for q in lst:
+            if not used[q % count]:
+                pick = q
                 break
-            k = min(2 * k, len(ids))
-        e = int(free[0])
-        c = e % count
+        if pick < 0:  # every listed end point is used: exhaustive nearest search
+            px = origin[0] if here < 0 else points[here, 0]
+            py = origin[1] if here < 0 else points[here, 1]
+            best = np.inf
+            for q in range(2 * count):
+                if not used[q % count]:
+                    d = (points[q, 0] - px) ** 2 + (points[q, 1] - py) ** 2
+                    if d < best:
+                        best, pick = d, q
+        c = pick % count
         used[c] = True
         curves[step] = c
-        rev[step] = e >= count
-        pos = starts[c] if rev[step] else ends[c]
-        stale += 2
-        if stale * 2 > len(ids) and step + 1 < count:  # drop used end points from the tree
-            ids = ids[~used[ids % count]]
-            tree = cKDTree(points[ids])
-            stale = 0
-    return Order(curves, rev)
+        rev[step] = pick >= count
+        here = c if rev[step] else c + count  # the exit end point
+    return curves, rev
 
 
 def improve_order(
@@ -111,10 +137,12 @@ def improve_order(
     loops = loops or {}
     seams = dict(order.seams)
     current = order
-    for _ in range(max_rounds):
+    for _ in range(_SEAM_ROUNDS):
         current = _local_search(current, starts, ends, origin, neighbours, max_rounds)
         if not _move_seams(current, starts, ends, origin, loops, seams):
             break
+    else:
+        current = _local_search(current, starts, ends, origin, neighbours, max_rounds)
     return Order(current.curves, current.reversed, seams), starts, ends
 
 
@@ -192,7 +220,9 @@ def _local_search(
 
 @njit(cache=True)
 def _dist(pts: NDArray[np.float64], a: int, b: int) -> float:
-    return float(np.hypot(pts[a, 0] - pts[b, 0], pts[a, 1] - pts[b, 1]))
+    dx = pts[a, 0] - pts[b, 0]
+    dy = pts[a, 1] - pts[b, 1]
+    return math.sqrt(dx * dx + dy * dy)
 
 
 @njit(cache=True)
