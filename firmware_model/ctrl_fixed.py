@@ -90,6 +90,7 @@ from firmware_model.qformats import (
     K_SC_FRAC,
     PID_ACC_BITS,
     POS_BITS,
+    SPEED_BITS,
     TRIG_FRAC,
     UNIT_FRAC,
 )
@@ -245,6 +246,7 @@ def _pid(cs: NDArray[np.int64], ip: NDArray[np.int64], w: int, enc: int) -> int:
         df = dmeas << GAIN_FRAC
     else:
         df += rshift_round((dmeas << GAIN_FRAC) - df, shift)
+    df = _checked(cs, df, SPEED_BITS, FLAG_PID)
     cs[CS_DFILT + w] = df
     integ = cs[CS_INTEG + w]
     dterm = rshift_round(ip[IP_KD] * df, GAIN_FRAC)

@@ -145,7 +145,8 @@ class DeviceCore:
         self._underruns = 0
         self._pen_cmd = False
         self._contact = False
-        self._contact_at: int | None = None
+        self._contact_at: int | None = None  # pending contact change
+        self._contact_since = 0  # cycle the present contact state began
         self._settle_until: int | None = None
         self._last_kick = 0
         self._events: list[DeviceEvent] = []
@@ -360,6 +361,7 @@ class DeviceCore:
             if self._contact_at is not None:
                 if c + ts >= self._contact_at:
                     self._contact = self._pen_cmd
+                    self._contact_since = self._contact_at
                     self._contact_at = None
                 else:
                     n = min(n, -(-(self._contact_at - c) // ts) - 1)
@@ -523,7 +525,7 @@ class DeviceCore:
             state=self.status_state(),
             fault_reason=self._fault,
             pen_down=self._pen_cmd,
-            pen_contact=self._contact,
+            pen_contact=self._contact if self._cycle >= self._contact_since else not self._contact,
             x_um=x_um,
             y_um=y_um,
             theta_bam=theta,

@@ -77,6 +77,7 @@ COUNT = QFormat("COUNT", True, 32, 0, "count", "wrap", "encoder counters, wheel 
 DCOUNT = QFormat("DCOUNT", True, 24, 0, "count", "saturate", "ΔΘ, encoder deltas, PID error")
 PWM = QFormat("PWM", True, 12, 0, "1/pwm_max", "saturate", "PID output, clamped ±pwm_max")
 GAIN = QFormat("GAIN", False, 32, 16, "PWM/count", "constant", "kp, ki, kd (wire Q16.16)")
+SPEED = QFormat("SPEED", True, 40, 16, "count/Ts", "checked", "PID measured speed (filtered)")
 PID_ACC = QFormat("PID_ACC", True, 52, 16, "PWM", "checked", "kp e + I - kd Δenc")
 INTEG = QFormat("INTEG", True, 32, 16, "PWM", "saturate", "PID integrator, clamped ±pwm_max")
 ACC = QFormat("ACC", True, 56, 28, "µm", "checked", "sums of DPOS x TRIG products")
@@ -100,6 +101,7 @@ FORMATS: tuple[QFormat, ...] = (
     DCOUNT,
     PWM,
     GAIN,
+    SPEED,
     PID_ACC,
     INTEG,
     ACC,
@@ -126,6 +128,7 @@ COUNT_BITS = COUNT.bits
 DCOUNT_BITS = DCOUNT.bits
 PWM_BITS = PWM.bits
 GAIN_FRAC = GAIN.frac
+SPEED_BITS = SPEED.bits
 PID_ACC_BITS = PID_ACC.bits
 INTEG_BITS = INTEG.bits
 INTEG_FRAC = INTEG.frac

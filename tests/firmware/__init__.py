@@ -1,0 +1,1 @@
+"""Tests of the cycle-accurate firmware model, its plant and the float reference."""
