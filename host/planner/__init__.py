@@ -22,6 +22,7 @@ Public API (stable)::
     plan_image(source, config=None) -> Plan     source: path or uint8 gray/BGR/BGRA array
     plan_stages(source, config=None) -> Stages  every intermediate result + stage timings
     Plan, PlanStats            frozen results (points_mm, pen_down, tc_s, start_mm, stats, strokes)
+    plan_from_points(points_mm, pen_down, config=None) -> Plan   a given path (e.g. a test square)
     save_plan(plan, path), load_plan(path) -> Plan
     write_svg(plan, path)
     douglas_peucker(points, epsilon) -> knot indices
@@ -38,7 +39,7 @@ import importlib
 from typing import TYPE_CHECKING, Any
 
 from host.planner.config import PlanConfig, load_plan_config
-from host.planner.plan import Plan, PlanStats
+from host.planner.plan import Plan, PlanStats, plan_from_points
 from host.planner.planfile import load_plan, save_plan
 
 if TYPE_CHECKING:
@@ -75,6 +76,7 @@ __all__ = [
     "load_plan",
     "load_plan_config",
     "open_knot_vector",
+    "plan_from_points",
     "plan_image",
     "plan_stages",
     "save_plan",

@@ -100,6 +100,54 @@ class Plan:
         return out
 
 
+def plan_from_points(
+    points_mm: NDArray[np.float64],
+    pen_down: NDArray[np.bool_],
+    config: PlanConfig | None = None,
+) -> Plan:
+    """A Plan from explicit pen points (e.g. a test path); picture figures are zero.
+
+    ``points_mm[0]`` becomes ``start_mm``; the points are used as given (one per
+    ``config.tc_s``), so it is the caller's job to keep steps within ``d_max_mm``.
+    """
+    cfg = config or PlanConfig()
+    pts = np.asarray(points_mm, np.float64)
+    pen = np.asarray(pen_down, np.bool_)
+    if pts.ndim != 2 or pts.shape[1:] != (2,) or len(pts) == 0 or pen.shape != (len(pts),):
+        raise PlanError("points_mm must be (N, 2) with N >= 1 and pen_down (N,)")
+    step = np.diff(pts, axis=0)
+    length = np.hypot(step[:, 0], step[:, 1])
+    inked = pen[:-1] & pen[1:]
+    lifts = int(np.count_nonzero(pen[1:] & ~pen[:-1]) + int(pen[0]))
+    zeros: dict[str, Any] = {
+        f.name: 0 if f.type == "int" else 0.0
+        for f in dataclasses.fields(PlanStats)
+        if f.type != "str"
+    }
+    stats = PlanStats(**zeros, order="given")
+    stats = dataclasses.replace(
+        stats,
+        degree=cfg.degree,
+        samples=len(pts),
+        pen_lifts=lifts,
+        curves=lifts,
+        open_curves=lifts,
+        ink_length_mm=float(length[inked].sum()),
+        travel_length_mm=float(length[~inked].sum()),
+        max_step_mm=float(np.abs(step).max()) if len(step) else 0.0,
+        estimated_duration_s=len(pts) * cfg.tc_s,
+    )
+    start = (float(pts[0, 0]), float(pts[0, 1]))
+    return Plan(
+        pts,
+        pen,
+        cfg.tc_s,
+        start,
+        stats,
+        dataclasses.replace(cfg, start_x_mm=start[0], start_y_mm=start[1]),
+    )
+
+
 def _runs(mask: NDArray[np.bool_], value: bool) -> list[tuple[int, int]]:
     """Half-open index ranges [a, b) where ``mask == value``."""
     m = np.concatenate(([False], mask == value, [False]))

@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 
 from host.planner import Plan, PlanConfig, PlanStats, load_plan, save_plan
+from host.planner.plan import plan_from_points
 from host.planner.planfile import VERSION, plan_to_dict
 from protocol.errors import PlanError
 
@@ -93,3 +94,16 @@ def test_unreadable_files(tmp_path: Path) -> None:
     (tmp_path / "x.json").write_text("{nope")
     with pytest.raises(PlanError, match="invalid JSON"):
         load_plan(tmp_path / "x.json")
+
+
+def test_plan_from_points(tmp_path: Path) -> None:
+    pts = np.array([[1.0, 1.0], [1.0, 1.0], [2.0, 1.0], [2.0, 1.0], [2.0, 3.0]])
+    plan = plan_from_points(pts, np.array([False, True, True, False, False]))
+    s = plan.stats
+    assert plan.start_mm == (1.0, 1.0) and plan.config.start_mm == (1.0, 1.0)
+    assert (s.samples, s.pen_lifts, s.ink_length_mm, s.travel_length_mm) == (5, 1, 1.0, 2.0)
+    assert s.estimated_duration_s == pytest.approx(5 * 0.02)
+    save_plan(plan, tmp_path / "p.json")
+    assert load_plan(tmp_path / "p.json").stats == s
+    with pytest.raises(PlanError):
+        plan_from_points(pts, np.array([True]))
