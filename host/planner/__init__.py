@@ -30,7 +30,8 @@ Public API (stable)::
     eval_bspline(ctrl, knots, degree, u) -> points; open_knot_vector(knots, degree)
 
 ``Plan``, ``PlanConfig``, ``load_plan`` and ``save_plan`` import with numpy only; the rest
-loads numba, SciPy and OpenCV on first use.
+loads numba, SciPy and OpenCV on first use.  Each numba kernel calls only helpers from its
+own module, so numba's per-file cache check (``cache=True``) never keeps stale code.
 """
 
 from __future__ import annotations

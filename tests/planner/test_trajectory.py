@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -11,7 +12,7 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from firmware_model.profile import RobotProfile
-from host.planner.config import PlanConfig
+from host.planner.config import PlanConfig, load_plan_config
 from host.planner.pipeline import plan_stages
 from host.planner.placement import Placement
 from host.planner.plan import Plan
@@ -84,9 +85,9 @@ def _plan(cfg: PlanConfig) -> Plan:
     return plan_stages(portrait(280, 210), cfg).plan
 
 
-@pytest.mark.parametrize("sampling", ["paper", "arclength"])
-def test_plan_structure(sampling: str) -> None:
-    cfg = PlanConfig(sampling=sampling, start_x_mm=3.0, start_y_mm=4.0)
+@pytest.mark.parametrize(("sampling", "order"), [("paper", "improved"), ("arclength", "greedy")])
+def test_plan_structure(sampling: str, order: str) -> None:
+    cfg = PlanConfig(sampling=sampling, order=order, start_x_mm=3.0, start_y_mm=4.0)
     plan = _plan(cfg)
     pts, pen = plan.points_mm, plan.pen_down
     assert pts[0].tolist() == [3.0, 4.0] and not pen[0]
@@ -101,7 +102,8 @@ def test_plan_structure(sampling: str) -> None:
     assert s.samples == len(pts)
     assert s.estimated_duration_s == pytest.approx(len(pts) * cfg.tc_s)
     # the trajectory's pen-up travel is exactly the order's travel (straight transits)
-    assert s.travel_length_mm == pytest.approx(s.travel_improved_mm, rel=1e-9)
+    used = s.travel_improved_mm if order == "improved" else s.travel_greedy_mm
+    assert s.travel_length_mm == pytest.approx(used, rel=1e-9)
     assert s.travel_improved_mm <= s.travel_greedy_mm
     lengths = sum(float(np.hypot(*np.diff(k, axis=0).T).sum()) for k in plan.strokes)
     assert s.ink_length_mm == pytest.approx(lengths, rel=1e-9)
@@ -138,6 +140,15 @@ def test_zero_settle_still_marks_each_pen_change_once() -> None:
     plan = _plan(PlanConfig(pen_settle_s=0.0))
     changes = np.flatnonzero(plan.pen_down[1:] != plan.pen_down[:-1]) + 1
     assert len(changes) == 2 * plan.stats.curves
+
+
+def test_config_from_toml(tmp_path: Path) -> None:
+    path = tmp_path / "c.toml"
+    path.write_text('[plan]\nepsilon_px = 2\nsampling = "arclength"\n')
+    assert load_plan_config(path) == PlanConfig(epsilon_px=2.0, sampling="arclength")
+    path.write_text("[plan]\nepsilon = 2\n")
+    with pytest.raises(ConfigError, match="unknown key"):
+        load_plan_config(path)
 
 
 @pytest.mark.parametrize(
