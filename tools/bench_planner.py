@@ -10,7 +10,8 @@ Prints (never asserts):
    example and the synthetic test pictures;
 4. pixels removed per curve-search rule, and what a naive branch rule (8-connect > 2) would
    remove instead of the paper's (4-connect > 2);
-5. fit error for epsilon = 1 px, with and without knot refinement, degree 1 and 3.
+5. fit error for epsilon = 1 px, with and without knot refinement, degree 1 and 3;
+6. the curve search (phases 2-3) compiled by numba against the same code run as plain Python.
 
 Usage: ``python tools/bench_planner.py [--quick]`` (``--quick``: 3 runs, smaller table).
 Times depend on the machine and its load; the figures of sections 3-5 are deterministic.
@@ -168,6 +169,32 @@ def fit_error() -> None:
             )
 
 
+def curve_search_python_vs_numba(runs: int) -> None:
+    import host.planner.curves as curves_mod
+
+    print("6. curve search phases 2-3 on the 1024x768 scene: numba vs the same code as Python")
+    edges = detect_edges(natural_scene(1024, 768)).mask
+    salt, branch = phase1_masks(edges)
+    img = np.pad(edges & ~salt & ~branch, 1).astype(np.uint8).ravel()
+    stride = edges.shape[1] + 2
+    kernel = curves_mod._phases23
+    kernel(img.copy(), stride)
+    t_numba = _median_time(lambda: kernel(img.copy(), stride), runs)
+    helpers = {n: getattr(curves_mod, n) for n in ("_neighbours", "_counts", "_walk")}
+    try:
+        for name, fn in helpers.items():
+            setattr(curves_mod, name, fn.py_func)
+        t_py = _median_time(lambda: kernel.py_func(img.copy(), stride), max(1, runs // 2))
+        same = np.array_equal(kernel.py_func(img.copy(), stride)[0], kernel(img.copy(), stride)[0])
+    finally:
+        for name, fn in helpers.items():
+            setattr(curves_mod, name, fn)
+    print(
+        f"   {int(edges.sum())} edge pixels: numba {1000 * t_numba:.1f} ms, Python "
+        f"{1000 * t_py:.0f} ms, identical curves: {same}"
+    )
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="3 runs and a shorter table")
@@ -179,6 +206,7 @@ def main(argv: list[str] | None = None) -> int:
     ordering()
     pixel_loss()
     fit_error()
+    curve_search_python_vs_numba(runs)
     return 0
 
 
