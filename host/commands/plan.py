@@ -17,6 +17,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import json
+import os
 import sys
 from pathlib import Path
 from typing import Any
@@ -235,9 +236,9 @@ def run(args: argparse.Namespace) -> int:
     if args.svg:
         write_svg(plan, args.svg)
     stats = plan.stats.to_dict()
-    if args.json:
-        json.dump(stats, sys.stdout, sort_keys=True)
-        sys.stdout.write("\n")
-    else:
-        print(_text(stats, args))
+    text = json.dumps(stats, sort_keys=True) if args.json else _text(stats, args)
+    try:
+        print(text, flush=True)
+    except BrokenPipeError:  # e.g. piped into head: the reader has gone, nothing to report
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
     return 0
