@@ -17,8 +17,6 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import json
-import os
-import sys
 from pathlib import Path
 from typing import Any
 
@@ -237,8 +235,5 @@ def run(args: argparse.Namespace) -> int:
         write_svg(plan, args.svg)
     stats = plan.stats.to_dict()
     text = json.dumps(stats, sort_keys=True) if args.json else _text(stats, args)
-    try:
-        print(text, flush=True)
-    except BrokenPipeError:  # e.g. piped into head: the reader has gone, nothing to report
-        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+    print(text, flush=True)
     return 0
