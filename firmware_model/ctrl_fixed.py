@@ -272,17 +272,16 @@ def servo_run(
     pos: int,
     contact: float,
 ) -> int:
-    """``n`` Ts periods of PID + plant; appends each period's end pen position to ``path``.
-
-    ``path[pos + j] = (x_mm, y_mm, contact)``; returns the new fill position.
+    """``n`` Ts periods of PID + plant; ``path[pos + j] = (x_mm, y_mm, contact)`` is the pen
+    tip at the j-th PID tick (before that period's plant step).  Returns the new fill position.
     """
     for _ in range(n):
         e1 = encoder(ps, fp, 0)
         e2 = encoder(ps, fp, 1)
         p1 = _pid(cs, ip, 0, e1)
         p2 = _pid(cs, ip, 1, e2)
-        plant_step(ps, fp, float(p1), float(p2))
         x, y = pen_position(ps, fp)
+        plant_step(ps, fp, float(p1), float(p2))
         path[pos, 0] = x
         path[pos, 1] = y
         path[pos, 2] = contact

@@ -199,8 +199,8 @@ def servo_run(
         e2 = float(encoder(ps, fp, 1))
         p1 = _pid(cs, cp, 0, e1)
         p2 = _pid(cs, cp, 1, e2)
-        plant_step(ps, fp, p1, p2)
         x, y = pen_position(ps, fp)
+        plant_step(ps, fp, p1, p2)
         path[pos, 0] = x
         path[pos, 1] = y
         path[pos, 2] = contact

@@ -158,7 +158,7 @@ class DeviceCore:
         self._scratch = np.zeros((self._tc // self._ts, 3))
         self._rows: list[tuple[float, ...]] = []
         self._path: list[NDArray[np.float64]] = []
-        self._path_cycle0 = 2 * self._ts  # the first PID tick (Ts) records its end, 2 Ts
+        self._path_cycle0 = self._ts  # one sample per PID tick, at the tick
         self.set_pose(0, 0, 0)
 
     # ---- configuration --------------------------------------------------------------------
@@ -359,12 +359,12 @@ class DeviceCore:
                 else:
                     n = min(n, -(-(deadline - c) // ts))
             if self._contact_at is not None:
-                if c + ts >= self._contact_at:
+                if c >= self._contact_at:
                     self._contact = self._pen_cmd
                     self._contact_since = self._contact_at
                     self._contact_at = None
-                else:
-                    n = min(n, -(-(self._contact_at - c) // ts) - 1)
+                else:  # the samples of this call, at c + j Ts, must all precede the change
+                    n = min(n, -(-(self._contact_at - c) // ts))
             self._servo(n)
             self._next_pid = c + n * ts
         self._cycle = cycle
@@ -509,6 +509,11 @@ class DeviceCore:
             return DeviceState.UNDERRUN
         return self._state
 
+    def _contact_now(self) -> bool:
+        if self._contact_at is not None and self._cycle >= self._contact_at:
+            return self._pen_cmd  # changed since the last PID tick applied it
+        return self._contact if self._cycle >= self._contact_since else not self._contact
+
     def status(self) -> DeviceStatus:
         """A snapshot of the device registers."""
         cs = self._cs
@@ -525,7 +530,7 @@ class DeviceCore:
             state=self.status_state(),
             fault_reason=self._fault,
             pen_down=self._pen_cmd,
-            pen_contact=self._contact if self._cycle >= self._contact_since else not self._contact,
+            pen_contact=self._contact_now(),
             x_um=x_um,
             y_um=y_um,
             theta_bam=theta,
@@ -576,7 +581,7 @@ class DeviceCore:
         return np.array(self._rows, dtype=np.float64)
 
     def true_path(self) -> tuple[NDArray[np.int64], NDArray[np.float64]]:
-        """``record=True`` only: sample cycles and (x_mm, y_mm, contact) of the 1 ms path."""
+        """``record=True`` only: PID tick cycles and the pen tip (x_mm, y_mm, contact) at each."""
         if not self._path:
             return np.zeros(0, dtype=np.int64), np.zeros((0, 3))
         data = np.concatenate(self._path)

@@ -143,7 +143,7 @@ def simulate(
     sent = core.push_points(0, pts[: core.free_slots], end_of_job=n <= core.free_slots)
     done = False
     for _ in range(limit):
-        core.run_until(core.next_traj_tick_cycle())
+        core.run_until(core.next_traj_tick_cycle() + core.profile.tc_cycles - 1)
         core.kick_watchdog()  # the in-process host is always alive
         if core.state in (DeviceState.ESTOP, DeviceState.FAULT):
             break
@@ -183,7 +183,8 @@ def _result(
         prev = np.flatnonzero(reached[:-1])
         error[prev + 1] = np.hypot(*(true_xy[prev + 1] - ref_xy[prev]).T)
     cycles, path = core.true_path()
-    keep = cycles > cycle0
+    last = rows[-1, _F["cycle"]] if len(rows) else cycle0
+    keep = (cycles > cycle0) & (cycles <= last)
     cycles, path = cycles[keep], path[keep]
     status = core.status()
     h = hashlib.sha256()

@@ -1,0 +1,116 @@
+"""Registers stay within their declared widths (qformats) under generated trajectories and
+set-point steps; wrap and saturation behave as documented; the overflow check does fire."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from hypothesis import given
+from hypothesis import strategies as st
+
+from firmware_model import ctrl_fixed
+from firmware_model.ctrl_layout import (
+    CS_DFILT,
+    CS_FLAGS,
+    CS_INTEG,
+    CS_PWM,
+    CS_SIZE,
+    CS_SP,
+    CS_XB,
+    FLAG_POSE,
+    FLAG_TARGET,
+)
+from firmware_model.device import DeviceCore
+from firmware_model.params import fixed_params
+from firmware_model.plant import FP_COUNTS_PER_RAD, PS_TH, new_plant_state, plant_params
+from firmware_model.profile import DEFAULT_PROFILE
+from firmware_model.qformats import COUNT, INTEG, SPEED
+from firmware_model.reference import Reference
+from firmware_model.sim import simulate
+
+P = DEFAULT_PROFILE
+IP = fixed_params(P)
+FP = plant_params(P)
+
+step = st.one_of(
+    st.tuples(st.floats(-3, 3), st.floats(-3, 3)),  # ordinary moves
+    st.tuples(st.floats(-300, 300), st.floats(-300, 300)),  # jumps: d_max and clamp engage
+)
+
+
+@st.composite
+def trajectories(draw: st.DrawFn) -> Reference:
+    start = draw(st.tuples(st.floats(-500, 500), st.floats(-500, 500)))
+    moves = draw(st.lists(step, min_size=1, max_size=25))
+    xy = np.cumsum(np.array([start, *moves]), axis=0)
+    pen = draw(st.lists(st.booleans(), min_size=len(xy), max_size=len(xy)))
+    return Reference.from_xy(xy, pen)
+
+
+@given(trajectories(), st.floats(0, 2 * math.pi), st.floats(-0.3, 0.3), st.integers(0, 3))
+def test_no_register_overflows_on_generated_trajectories(
+    ref: Reference, theta0: float, delta: float, seed: int
+) -> None:
+    travel = float(np.abs(np.diff(ref.xy, axis=0)).max(axis=1).sum())
+    budget = int(travel / P.d_max_mm * 1.5) + 4 * len(ref) + 1000
+    res = simulate(
+        ref, P.replace(pen_settle_ms=20), theta0=theta0, delta=delta, seed=seed, max_ticks=budget
+    )
+    assert res.done
+    assert res.overflow_flags == 0
+
+
+@given(
+    st.lists(st.integers(-(2**31), 2**31 - 1), min_size=1, max_size=6),
+    st.integers(-(2**31), 2**31 - 1),
+    st.integers(1, 400),
+)
+def test_no_pid_overflow_on_setpoint_steps(targets: list[int], start: int, n: int) -> None:
+    ps = new_plant_state(0)
+    for w in range(2):  # wheels start anywhere on the 32-bit counter circle
+        ps[3 * w + PS_TH] = (start + 0.5 - ps[9 + w]) / FP[FP_COUNTS_PER_RAD]
+    cs = np.zeros(CS_SIZE, dtype=np.int64)
+    ctrl_fixed.freeze(cs, ps, FP)
+    path = np.zeros((n, 3))
+    for target in targets:
+        cs[CS_SP] = target
+        cs[CS_SP + 1] = COUNT.min_int if target > 0 else COUNT.max_int
+        ctrl_fixed.servo_run(n, cs, IP, ps, FP, path, 0, 0.0)
+        assert cs[CS_FLAGS] == 0
+        for w in range(2):
+            assert abs(cs[CS_PWM + w]) <= P.pwm_max
+            assert abs(cs[CS_INTEG + w]) <= P.pwm_max << INTEG.frac
+            assert SPEED.fits(int(cs[CS_DFILT + w]))
+
+
+def test_encoder_and_setpoint_wrap_like_32_bit_counters() -> None:
+    core = DeviceCore(P.replace(pen_settle_ms=0), record=True)
+    # Put both shafts 300 counts below the top of the counter, then drive 2 mm forward.
+    near = COUNT.max_int - 300
+    for w in range(2):
+        core._ps[3 * w + PS_TH] = (near + 0.5 - core._ps[9 + w]) / FP[FP_COUNTS_PER_RAD]
+    core.set_pose(0, 0, 0, place_plant=False)
+    core.push_points(0, [(1000, 0, False), (2000, 0, False)], True)
+    for _ in range(6):
+        core.run_until(core.next_traj_tick_cycle())
+    st = core.status()
+    assert st.wheel1 < 0 and st.wheel2 < 0  # the counters wrapped past 2^31 - 1
+    assert abs(st.x_um - 2000) < 30 and abs(st.y_um) < 30  # odometry saw forward motion
+    assert st.overflow_flags == 0
+    x, y, _ = core.true_pen()
+    assert abs(x - 2.0) < 0.05 and abs(y) < 0.05
+
+
+def test_overflow_check_fires_and_saturates() -> None:
+    core = DeviceCore()
+    core.push_points(0, [(9_000_000, 0, False)], True)  # 9 m: beyond POS (±8.39 m)
+    assert core.status().overflow_flags & FLAG_TARGET
+    cs = np.zeros(CS_SIZE, dtype=np.int64)
+    ps = new_plant_state(0)
+    cs[CS_XB] = (1 << 31) - 10  # base at the edge of POS, then the odometry moves it on
+    ps[PS_TH] = 5000 / FP[FP_COUNTS_PER_RAD]
+    ps[3 + PS_TH] = 5000 / FP[FP_COUNTS_PER_RAD]
+    ctrl_fixed.traj_tick(cs, IP, ps, FP, 0, 0, 0)
+    assert cs[CS_FLAGS] & FLAG_POSE
+    assert cs[CS_XB] == (1 << 31) - 1

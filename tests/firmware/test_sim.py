@@ -1,0 +1,72 @@
+"""The headless API: shapes and meaning of SimResult arrays, inputs, the ink digest format."""
+
+from __future__ import annotations
+
+import hashlib
+import math
+
+import numpy as np
+import pytest
+
+from firmware_model.ink import Ink
+from firmware_model.reference import Reference, circle, square
+from firmware_model.sim import simulate
+from protocol.errors import ConfigError
+
+
+def test_result_arrays_are_consistent() -> None:
+    ref = circle(20.0, 50.0)
+    res = simulate(ref, theta0=0.4)
+    n, m = len(res.t_s), len(res.path_t_s)
+    for arr in (res.ref_xy, res.true_xy, res.est_xy, res.wheel_counts, res.setpoints, res.dtheta):
+        assert arr.shape == (n, 2)
+    assert res.path_xy.shape == (m, 2) and m == 20 * n  # 20 Ts per Tc
+    assert np.allclose(np.diff(res.t_s), 0.02) and np.allclose(np.diff(res.path_t_s), 0.001)
+    assert res.done and res.index[-1] == len(ref) - 1
+    # Every point is executed once, in order, one per tick once drawing has begun.
+    executed = res.index[res.reached]
+    assert executed.tolist() == list(range(len(ref)))
+    # e(k) is defined exactly on the ticks after a step that completed its point.
+    assert np.array_equal(np.isfinite(res.error_mm[1:]), res.reached[:-1])
+    assert math.isclose(res.max_error_mm, float(np.nanmax(res.error_mm)))
+    # The first tick's estimate is the start pose; true and estimated yaw agree at delta 0.
+    assert np.allclose(res.est_xy[0], ref.xy[0], atol=1e-3)
+    assert abs(res.est_yaw[0] - 0.4) < 1e-6 and abs(res.true_yaw[0] - 0.4) < 1e-9
+    assert sum(len(s) for s in res.ink) == int(res.path_contact.sum())
+
+
+def test_increments_accumulate_into_setpoints() -> None:
+    res = simulate(square(40.0, 50.0))
+    cpr = res.profile.counts_per_wheel_rev
+    counts_from_angle = res.wheel_rad * cpr / (2 * math.pi)
+    assert np.abs(counts_from_angle - res.wheel_counts).max() <= 1.0  # encoder = floor + phase
+    step = np.diff(res.setpoints, axis=0)
+    moved = res.control[1:]
+    assert np.array_equal(step[moved], res.dtheta[1:][moved])  # sp(k) = sp(k-1) + ΔΘ(k)
+    assert not step[~moved].any()  # held on the other ticks
+
+
+def test_reference_validation() -> None:
+    with pytest.raises(ConfigError):
+        Reference.from_xy(np.zeros((0, 2)))
+    with pytest.raises(ConfigError):
+        Reference.from_xy([[0.0, math.nan]])
+    with pytest.raises(ConfigError):
+        circle(-1.0)
+    with pytest.raises(ConfigError):
+        simulate(circle(), theta0=math.inf)
+
+
+def test_ink_digest_format() -> None:
+    ink = Ink()
+    a = np.array([[0.0, 0.0], [0.0014, -0.0015]])
+    ink.add(a, True)
+    ink.add(np.array([[5.0, 5.0]]), False)
+    ink.add(np.array([[1.0, 2.0]]), True)
+    h = hashlib.sha256()
+    h.update(b"S" + (2).to_bytes(4, "little") + np.array([0, 0, 1, -1], "<i4").tobytes())
+    h.update(b"S" + (1).to_bytes(4, "little") + np.array([1000, 2000], "<i4").tobytes())
+    assert ink.digest() == h.digest()
+    assert len(ink.strokes()) == 2
+    ink.start_job()
+    assert ink.strokes() == [] and len(ink.strokes(all_jobs=True)) == 2

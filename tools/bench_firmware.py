@@ -1,0 +1,64 @@
+"""Benchmark the device model: simulated seconds per wall-clock second for a 90 s drawing.
+
+The drawing is synthetic and deterministic: 4500 Tc points (90 s at Tc = 20 ms) in 30 strokes
+of a wandering Lissajous curve at up to ~70 mm/s, with pen lifts (and their 150 ms servo
+settles) between strokes, about the size and pace of the paper's building picture (section 6:
+2702 points, ~90 s).  Each run is a full :func:`firmware_model.sim.simulate` (fixed-point
+device, plant, recording and digests).  Prints the median of 5 runs after one warm-up run
+(JIT compile or cache load, timed separately), for the fixed-point device and the float
+reference.  Wall time depends on machine load: on a shared 2-core machine the figures are
+pessimistic.
+
+Usage: ``python tools/bench_firmware.py [--runs N]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import time
+
+import numpy as np
+
+from firmware_model.reference import Reference
+from firmware_model.sim import simulate
+
+
+def drawing(n: int = 4500, strokes: int = 30) -> Reference:
+    """The benchmark drawing: ``n`` points, ``strokes`` pen-down strokes."""
+    t = np.arange(n) * 0.02
+    x = 60.0 * np.sin(2 * np.pi * t / 17.0) + 20.0 * np.sin(2 * np.pi * t / 3.1)
+    y = 40.0 * np.sin(2 * np.pi * t / 11.0) + 10.0 * np.cos(2 * np.pi * t / 2.3)
+    per = n // strokes
+    pen = (np.arange(n) % per) >= 5  # five pen-up travel points at each stroke's start
+    return Reference(x, y, pen)
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--runs", type=int, default=5, help="timed runs (default 5)")
+    args = ap.parse_args()
+    ref = drawing()
+    for fixed in (True, False):
+        label = "fixed-point device" if fixed else "float reference"
+        t0 = time.perf_counter()
+        first = simulate(ref, fixed=fixed)
+        warm = time.perf_counter() - t0
+        sim_s = float(first.t_s[-1])
+        walls = []
+        for _ in range(args.runs):
+            t0 = time.perf_counter()
+            res = simulate(ref, fixed=fixed)
+            walls.append(time.perf_counter() - t0)
+            assert res.trace_digest == first.trace_digest
+        wall = statistics.median(walls)
+        print(
+            f"{label}: {len(ref)} points, {sim_s:.2f} s simulated (done={first.done}), "
+            f"warm-up {warm:.2f} s, median of {args.runs} runs {wall:.3f} s wall "
+            f"-> {sim_s / wall:.0f}x real time"
+        )
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
