@@ -1,11 +1,12 @@
 """The virtual paper: the true pen-tip path while the pen touches it, and its digest.
 
 Samples arrive once per Ts (at each PID tick) from the plant, each with the pen's contact
-state.  Consecutive contact samples form a stroke.  :meth:`Ink.digest` is the SHA-256 that emulated devices report
-(ARCHITECTURE.md, SIM_REPORT): for each stroke of the current job, in order, the byte ``b"S"``,
-the sample count as uint32 little-endian, then each sample as two int32 little-endian µm values
-(``floor(mm * 1000 + 0.5)``).  Only positions enter it, never cycle counts, so the same points
-executed from rest give the same digest whenever the job starts.
+state.  Consecutive contact samples form a stroke.  :meth:`Ink.digest` is the SHA-256 that
+emulated devices report (ARCHITECTURE.md, SIM_REPORT): for each stroke of the current job, in
+order, the byte ``b"S"``, the sample count as uint32 little-endian, then each sample as two
+int32 little-endian µm values (``floor(mm * 1000 + 0.5)``).  Only positions enter it, never
+cycle counts, so the same points executed from rest give the same digest whenever the job
+starts.
 """
 
 from __future__ import annotations
