@@ -188,6 +188,27 @@ class DeviceCore:
         self._apply_profile(new)
         return new
 
+    def configure_wire(
+        self,
+        *,
+        d_max_um: int,
+        wheel_step_max: int,
+        kp_q16: int,
+        ki_q16: int,
+        kd_q16: int,
+        watchdog_ms: int,
+    ) -> RobotProfile:
+        """CONFIGURE in wire units (protocol.messages.Configure): d_max in µm, ΔΘmax in counts
+        per Tc, PID gains in unsigned Q16.16 (exactly the GAIN registers), watchdog in ms."""
+        return self.configure(
+            d_max_mm=d_max_um / 1000.0,
+            wheel_step_max_rad=wheel_step_max * 2.0 * math.pi / self.profile.counts_per_wheel_rev,
+            pid_kp=kp_q16 / 65536.0,
+            pid_ki=ki_q16 / 65536.0,
+            pid_kd=kd_q16 / 65536.0,
+            watchdog_ms=watchdog_ms,
+        )
+
     def _require_stopped(self, what: str) -> None:
         if self._state in (DeviceState.RUNNING, DeviceState.PAUSED):
             raise DeviceStateError(f"{what} is not allowed while {self._state.name.lower()}")

@@ -142,8 +142,9 @@ def simulate(
     cycle0 = core.cycle
     sent = core.push_points(0, pts[: core.free_slots], end_of_job=n <= core.free_slots)
     done = False
+    tc = profile.tc_cycles
     for _ in range(limit):
-        core.run_until(core.next_traj_tick_cycle() + core.profile.tc_cycles - 1)
+        core.run_until(core.next_traj_tick_cycle() + tc - 1)
         core.kick_watchdog()  # the in-process host is always alive
         if core.state in (DeviceState.ESTOP, DeviceState.FAULT):
             break

@@ -177,3 +177,21 @@ def test_new_job_after_done_restarts_indices() -> None:
     assert core.push_points(0, line(3), True) == 3
     st = core.status()
     assert st.state is DeviceState.RUNNING and st.executing_index == -1
+
+
+def test_configure_in_wire_units_sets_the_registers_exactly() -> None:
+    from firmware_model.params import IP_DMAX, IP_KD, IP_KI, IP_KP, IP_WSTEP
+
+    core = make()
+    core.configure_wire(
+        d_max_um=1500,
+        wheel_step_max=12_345,
+        kp_q16=70_000,
+        ki_q16=33,
+        kd_q16=400_000,
+        watchdog_ms=300,
+    )
+    ip = core._params
+    assert (ip[IP_KP], ip[IP_KI], ip[IP_KD]) == (70_000, 33, 400_000)
+    assert ip[IP_WSTEP] == 12_345 and ip[IP_DMAX] == 1500 << 8
+    assert core.profile.watchdog_ms == 300
