@@ -26,6 +26,21 @@ from protocol.events import LinkConfig
 
 EMU = "emu"
 
+#: Retransmission timeout for an emulator we run faster than real time.  Its serial line is
+#: paced in *virtual* time, so the round trip in wall time is a few ms, not the tens of ms of
+#: a 115200 baud Bluetooth link for which the link core's 200 ms default is chosen; waiting
+#: 200 ms wall per lost frame would make a noisy emulated link needlessly slow.
+FAST_EMU_RTO_US = 50_000
+
+
+def link_config(request: DrawRequest) -> LinkConfig:
+    """The link settings: ``request.link`` if given, else the default for the port."""
+    if request.link is not None:
+        return request.link
+    if request.port == EMU and request.speed != "1":
+        return LinkConfig(rto_us=FAST_EMU_RTO_US)
+    return LinkConfig()
+
 
 @dataclass(frozen=True)
 class DrawRequest:
@@ -43,7 +58,7 @@ class DrawRequest:
     restart_on_reboot: bool = False
     progress: bool = True
     progress_file: IO[str] | None = None
-    link: LinkConfig = field(default_factory=LinkConfig)
+    link: LinkConfig | None = None  # None: :func:`link_config` chooses
 
 
 @dataclass
@@ -94,7 +109,7 @@ def draw(request: DrawRequest, *, say: Callable[[str], None] = print) -> DrawOut
     )
     summary: dict[str, Any] = {}
     with _device(request, trace_path) as (port, stop):
-        session = Session(port, link_config=request.link)
+        session = Session(port, link_config=link_config(request))
         job = DrawJob(session, plan.points_mm, plan.pen_down, plan.tc_s, options, say=say)
         result = job.run()
         summary = stop()

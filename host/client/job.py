@@ -56,6 +56,8 @@ class JobOptions:
     stall_timeout_s: float = 5.0  # no byte from the device this long → reconnect
     command_timeout_s: float = 5.0  # CONFIGURE/SET_POSE/STATUS/SIM_REPORT answers
     estop_timeout_s: float = 3.0
+    #: Called with the executed point count after every I/O round (GUIs, tests).
+    on_progress: Callable[[int], None] | None = None
 
 
 @dataclass
@@ -241,9 +243,13 @@ class DrawJob:
         s = self.session
         last_heard = self.clock()
         rx = s.link.stats.frames_received
+        rtx = s.link.stats.retransmits
         while self.done_tick is None:
             try:
                 s.pump()
+                if s.link.stats.retransmits != rtx:
+                    rtx = s.link.stats.retransmits
+                    self.streamer.on_timeout()
                 self.streamer.fill(s.link, s.now_us())
                 s.flush()
             except PortHangup as err:
@@ -264,6 +270,8 @@ class DrawJob:
             self._check_naks()
             assert self._bar is not None
             self._bar.update(self.executed, s.link.stats.retransmits)
+            if self.options.on_progress is not None:
+                self.options.on_progress(self.executed)
 
     def _check_fault(self) -> None:
         if self.fault is None:

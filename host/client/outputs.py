@@ -36,18 +36,25 @@ def trace_ink(trace: Arrays) -> list[NDArray[np.float64]]:
     return [s for s in np.split(xy, cuts) if len(s)]
 
 
-def trace_error(trace: Arrays) -> tuple[NDArray[np.float64], NDArray[np.float64], Any] | None:
-    """(t_s, error_mm, yaw_rad or None) of an emulator trace, if it has the per-tick columns."""
-    keys = set(trace)
-    if not {"t_s", "error_mm"} <= keys:
+def trace_error(
+    trace: Arrays,
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]] | None:
+    """(t_s, error_mm, yaw_rad) per tick of an emulator trace, or None without tick columns.
+
+    The error is the device's own e(k) (what SIM_REPORT summarises): at the tick after a step
+    that reached its point, the distance from the true pen tip to that point.
+    """
+    need = ("tick_t_s", "tick_reached", "tick_ref_x", "tick_ref_y", "tick_true_x", "tick_true_y")
+    if not all(k in trace for k in need) or len(trace["tick_t_s"]) < 2:
         return None
-    t = np.asarray(trace["t_s"], np.float64)
-    e = np.asarray(trace["error_mm"], np.float64)
-    yaw = next(
-        (np.asarray(trace[k], np.float64) for k in ("true_yaw", "yaw_rad") if k in keys), None
-    )
-    ok = np.isfinite(e)
-    return t[ok], e[ok], None if yaw is None else yaw[ok]
+    t = np.asarray(trace["tick_t_s"], np.float64)
+    reached = np.asarray(trace["tick_reached"]) > 0
+    ref = np.c_[trace["tick_ref_x"], trace["tick_ref_y"]].astype(np.float64)
+    true = np.c_[trace["tick_true_x"], trace["tick_true_y"]].astype(np.float64)
+    yaw = np.asarray(trace.get("tick_true_yaw", np.zeros(len(t))), np.float64)
+    after = reached[:-1]
+    err = np.hypot(*(true[1:] - ref[:-1]).T)[after]
+    return t[1:][after], err, yaw[1:][after]
 
 
 def build_report(
@@ -162,8 +169,10 @@ def write_outputs(
         ink_label=label,
         y_down=False,
     )
+    yaw: NDArray[np.float64] | None
     if true_err is not None:
         t, e, yaw = true_err
+        t = t - t[0] if len(t) else t
         source = "true pen tip vs reference (emulator)"
     else:
         t0 = result.start_tick or 0
@@ -178,6 +187,6 @@ def write_outputs(
         t,
         e,
         yaw,
-        title=f"tracking error ({source}): {err_text}",
+        title=f"tracking error, {source}; report: {err_text} ({report.error_source})",
     )
     return report, paths

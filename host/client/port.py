@@ -4,6 +4,9 @@ The same function opens a Bluetooth RFCOMM device (``/dev/rfcomm0``), a USB seri
 emulator's pty (``/dev/pts/N`` or a symlink to it) and pyserial URLs such as
 ``socket://host:port`` or ``spy:///dev/pts/3`` (hexdump of the traffic), because it is
 :func:`serial.serial_for_url`.  Every failure becomes a :class:`~protocol.errors.PortError`.
+
+Ports are opened exclusively (``flock``), so a second omnipen (or ``omnipen ports`` probing)
+cannot open a session over a drawing in progress: it gets "in use by another program".
 """
 
 from __future__ import annotations
@@ -28,7 +31,9 @@ def open_port(
 ) -> serial.SerialBase:
     """Open ``url`` (a device path or a pyserial URL) for raw 8N1 I/O at ``baudrate``."""
     try:
-        port = serial.serial_for_url(url, baudrate=baudrate, timeout=timeout, write_timeout=2.0)
+        port = serial.serial_for_url(
+            url, baudrate=baudrate, timeout=timeout, write_timeout=2.0, exclusive=True
+        )
     except ValueError as err:  # unknown URL scheme or bad parameter
         raise PortError(f"cannot open port {url}: {err}") from err
     except serial.SerialException as err:
@@ -51,8 +56,8 @@ def _reason(url: str, err: serial.SerialException) -> str:
         return "no such device (is the robot paired / the emulator running?)"
     if code in (errno.EACCES, errno.EPERM):
         return "permission denied (are you in the dialout group?)"
-    if code == errno.EBUSY:
-        return "device busy (another program has it open)"
+    if code in (errno.EBUSY, errno.EAGAIN):
+        return "in use by another program"
     text = str(err)
     # pyserial repeats the URL in its message; keep only the underlying reason.
     if "]" in text:

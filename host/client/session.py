@@ -32,7 +32,8 @@ from protocol.events import (
 from protocol.link import Link, LinkState, Role
 
 #: How long the device has to answer HELLO (it is repeated every ``hello_interval_us``).
-HELLO_TIMEOUT_S = 3.0
+#: Generous because a noisy link loses HELLO or its reply several times in a row.
+HELLO_TIMEOUT_S = 5.0
 
 
 @dataclass(frozen=True)

@@ -1,13 +1,20 @@
 """Streaming a plan's points to the device in TRAJECTORY_BATCHes under its credit.
 
-:class:`Streamer` is sans-I/O: :meth:`Streamer.fill` queues as many batches on the
-:class:`~protocol.link.Link` as the device's free slots allow (the link's ``credit``: free
-slots from the last ACK minus points not yet acknowledged), so the buffer is kept as full as
-the device lets it be and never overflows.  The link core retransmits; :meth:`on_acked`
-records how far the device has acknowledged.  After a reconnect :meth:`rewind` restarts the
+:class:`Streamer` is sans-I/O: :meth:`Streamer.fill` queues batches on the
+:class:`~protocol.link.Link` while the device's credit allows (free slots from its last ACK
+minus the points not yet acknowledged), so the device's buffer is kept as full as it lets it
+be and never overflows.  The link core retransmits; :meth:`Streamer.on_acked` records how
+far the device has acknowledged.  After a reconnect :meth:`Streamer.rewind` restarts the
 stream at the first point the device has not acknowledged: the device appends only the next
-index it expects, so a point it already has is ignored, never executed twice, and no point
-is skipped.
+index it expects, so a point it already has is ignored, never executed twice, and no point is
+skipped.
+
+Batch size adapts to the link (AIMD): it starts at 4 points, grows by one per batch
+acknowledged, up to 16, and halves at every retransmission timeout.  On a clean link batches
+are 16 points (10 bytes per point); on a noisy one they shrink until frames get through (with
+the emulator's flip=0.01, drop=0.005, dup=0.001 per byte, a 160-byte 16-point frame arrives
+intact 8 % of the time, a 25-byte 1-point frame 67 %).  At most ``window`` batches are handed
+to the link at a time, so a new size takes effect at once.
 """
 
 from __future__ import annotations
@@ -32,13 +39,16 @@ def to_wire_points(xy_mm: NDArray[np.float64], pen_down: NDArray[np.bool_]) -> l
 class Streamer:
     """Which points have been queued and acknowledged, and the batching rule."""
 
-    def __init__(self, points: list[m.Point], *, batch: int = m.MAX_BATCH_POINTS) -> None:
+    def __init__(
+        self, points: list[m.Point], *, batch: int = m.MAX_BATCH_POINTS, initial: int = 4
+    ) -> None:
         if not points:
             raise ValueError("nothing to stream")
         if not 1 <= batch <= m.MAX_BATCH_POINTS:
             raise ValueError(f"batch must be 1..{m.MAX_BATCH_POINTS}")
         self.points = points
         self.batch = batch
+        self.size = min(initial, batch)  # current (adaptive) batch size
         self.next_index = 0  # first point not yet queued on the link
         self.acked_index = 0  # every point below this was acknowledged by the device
         self.batches_sent = 0
@@ -56,8 +66,8 @@ class Streamer:
         queued = 0
         if link.state is not LinkState.OPEN:
             return 0
-        while not self.all_queued:
-            n = min(self.batch, link.credit, self.total - self.next_index)
+        while not self.all_queued and link.unacked() < link.config.window:
+            n = min(self.size, link.credit, self.total - self.next_index)
             if n <= 0:
                 break
             end = self.next_index + n
@@ -77,6 +87,11 @@ class Streamer:
         """The device acknowledged ``message``; advance the acknowledged point index."""
         if isinstance(message, m.TrajectoryBatch) and message.points:
             self.acked_index = max(self.acked_index, message.first_index + len(message.points))
+            self.size = min(self.batch, self.size + 1)
+
+    def on_timeout(self) -> None:
+        """The link had to retransmit: frames are being lost, make batches smaller."""
+        self.size = max(1, self.size // 2)
 
     def rewind(self, index: int | None = None) -> None:
         """Queue again from ``index`` (default: the first unacknowledged point)."""

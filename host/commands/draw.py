@@ -115,6 +115,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="if the device reboots mid-drawing, start the drawing over instead of stopping",
     )
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+    parser.add_argument(
+        "--rto-ms",
+        type=_positive,
+        metavar="MS",
+        help="retransmission timeout (default 200; 50 for the emulator faster than real time)",
+    )
     g = parser.add_argument_group("emulator (--port emu)")
     g.add_argument(
         "--speed",
@@ -228,6 +234,10 @@ def run(args: argparse.Namespace) -> int:
         restart_on_reboot=args.restart,
         progress=not args.no_progress,
     )
+    if args.rto_ms is not None:
+        from protocol.events import LinkConfig
+
+        request = dataclasses.replace(request, link=LinkConfig(rto_us=round(args.rto_ms * 1000)))
     outcome = draw(request)
     rep = outcome.report
     err = "n/a" if rep.max_error_mm is None else f"{rep.max_error_mm:.3f}"
