@@ -21,6 +21,7 @@ import numpy as np
 from host.client.job import DrawJob, JobOptions, JobResult
 from host.client.outputs import write_outputs
 from host.client.report import Report
+from host.client.robot import RobotSettings
 from host.client.session import Session
 from protocol.events import LinkConfig
 
@@ -59,6 +60,7 @@ class DrawRequest:
     progress: bool = True
     progress_file: IO[str] | None = None
     link: LinkConfig | None = None  # None: :func:`link_config` chooses
+    robot: RobotSettings | None = None  # None: no CONFIGURE (the device keeps its own)
 
 
 @dataclass
@@ -106,6 +108,7 @@ def draw(request: DrawRequest, *, say: Callable[[str], None] = print) -> DrawOut
         restart_on_reboot=request.restart_on_reboot,
         progress=request.progress,
         progress_file=request.progress_file,
+        robot=request.robot,
     )
     summary: dict[str, Any] = {}
     with _device(request, trace_path) as (port, stop):

@@ -3,7 +3,8 @@
 :class:`DrawJob` runs the whole job on a :class:`~host.client.session.Session`:
 
 1. handshake (version checked by the session), check the device's Tc against the plan's;
-2. CONFIGURE (if given), SET_POSE to the plan's start point, STATUS_REQUEST for the start tick;
+2. CONFIGURE (only if :class:`~host.client.robot.RobotSettings` are given), SET_POSE
+   to the plan's start point, STATUS_REQUEST for the start tick;
 3. stream the points under credit (:class:`~host.client.stream.Streamer`) until EVENT done,
    updating the progress bar from the device's executing index;
 4. on a port hang-up (or a link stalled for ``stall_timeout_s``, or a device that forgot the
@@ -28,6 +29,7 @@ from numpy.typing import NDArray
 
 from host.client.linkio import PortHangup
 from host.client.progress import Progress, cumulative_ink_mm
+from host.client.robot import RobotSettings
 from host.client.session import DeviceInfo, Session
 from host.client.stream import Streamer, to_wire_points
 from host.client.telemetry import Telemetry
@@ -49,7 +51,7 @@ class JobOptions:
     """How a drawing is run (all times are host wall-clock seconds)."""
 
     theta0_rad: float = 0.0  # robot yaw at the start point (SET_POSE)
-    configure: m.Configure | None = None
+    robot: RobotSettings | None = None  # None: no CONFIGURE (the device keeps its own)
     restart_on_reboot: bool = False
     progress: bool = True
     progress_file: IO[str] | None = None
@@ -216,8 +218,8 @@ class DrawJob:
         s = self.session
         self._acked.clear()
         wanted = {m.MsgType.SET_POSE, m.MsgType.STATUS_REQUEST}
-        if self.options.configure is not None:
-            s.send(self.options.configure)
+        if self.options.robot is not None and s.device is not None:
+            s.send(self.options.robot.configure(s.device.counts_per_rev))
             wanted.add(m.MsgType.CONFIGURE)
         x, y = self.streamer.points[0].x_um, self.streamer.points[0].y_um
         theta = round(self.options.theta0_rad * _BAM_PER_RAD) & 0xFFFF_FFFF
@@ -335,10 +337,14 @@ class DrawJob:
         if st.state is m.DeviceState.DONE and self.streamer.all_queued:
             self.done_tick = st.tick
             self._advance(self.streamer.total)
-        elif st.state in (m.DeviceState.FAULT, m.DeviceState.ESTOP):
+        elif st.state in (m.DeviceState.FAULT, m.DeviceState.ESTOP, m.DeviceState.IDLE):
+            # A new session clears ESTOP/FAULT to IDLE, so IDLE here means the same thing: the
+            # device stopped the job (typically its watchdog) while we could not reach it.
             raise DeviceFaultError(
-                f"the device stopped ({st.state.name.lower()}) while the link was down, at "
-                f"point {max(st.executing_index, 0)}/{self.streamer.total}; the pen is up"
+                f"the device stopped the drawing while the link was down (its watchdog lifts "
+                f"the pen when no frame arrives in time), at point "
+                f"{max(self.executed, 0)}/{self.streamer.total}; state now "
+                f"{st.state.name.lower()}"
             )
         self.streamer.rewind()
         self._write(

@@ -116,6 +116,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     parser.add_argument(
+        "--robot",
+        type=Path,
+        metavar="TOML",
+        help="send CONFIGURE with these limits, gains and watchdog (default: the device's own)",
+    )
+    parser.add_argument(
         "--rto-ms",
         type=_positive,
         metavar="MS",
@@ -216,6 +222,7 @@ def _print_plan(plan: Any, args: argparse.Namespace) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from host.client.drawing import DrawRequest, draw
+    from host.client.robot import load_robot_settings
 
     if args.port != EMU and (args.faults or args.speed != "1"):
         raise ConfigError("--speed and --faults apply to the emulator only (--port emu)")
@@ -233,6 +240,7 @@ def run(args: argparse.Namespace) -> int:
         theta0_deg=args.theta0,
         restart_on_reboot=args.restart,
         progress=not args.no_progress,
+        robot=load_robot_settings(args.robot) if args.robot else None,
     )
     if args.rto_ms is not None:
         from protocol.events import LinkConfig
