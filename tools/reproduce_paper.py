@@ -625,6 +625,18 @@ def table_rows() -> list[Row]:
                     4,
                 )
             )
+    for delta in (2, 5):
+        chord = 2.0 * math.sin(math.radians(delta) / 2.0) * 100.0
+        rows.append(
+            Row(
+                f"beyond §3.1, circle: discrete law with odometry yaw off by δ = {delta}°, "
+                "max error (mm)",
+                "max_error_mm",
+                f"— (rotation about the start: 2 sin(δ/2)·2R = {chord:.3f})",
+                f"omnipen sim circle --D 50 --delta-deg {delta} --json",
+                3,
+            )
+        )
     for name in ("circle", "square"):
         cmd = f"omnipen sim {name} --D 30 --theta0 60 --json"
         rows.append(
@@ -762,7 +774,8 @@ becomes more sideways as D grows to R; for D > R no settled heading exists, the 
 round relative to the velocity and part of each slip is spent moving along the heading, the
 expensive direction.  On the square the heading settles along each side (the wheel axle
 trails the pen like a towed trailer) and the cheap sideways phase is the transient after each
-corner; once D is comparable with the side the yaw no longer keeps up with the corners.  At
+corner, which lasts a path length of order D; our reading is that once D is comparable with
+the side the yaw no longer settles between corners.  At
 D = R = 50 mm on the
 circle, θ0 = 180° puts the wheel axle's midpoint on the circle's centre: the robot spins in
 place, the pen moves purely sideways and Θ = √2·S/(ρr) (row "base on the centre" above).
@@ -798,8 +811,10 @@ are not a claim about hardware.
 ## Results
 
 Each omnipen number is printed by the command beside it (the JSON key is in the second
-column); `tests/results/test_results_table.py` re-runs the commands and checks every number.
-Rows whose experiment starts with "beyond" go past what the paper reports.
+column); `tests/results/test_results_table.py` re-runs the commands and checks every number
+(the wide D sweeps only with `OMNIPEN_RESULTS_FULL=1`, they take a minute).  Rows whose
+experiment starts with "beyond" go past what the paper reports.  To regenerate this page and
+its figures: `{TOOL}`; `{TOOL} --fast` writes a quicker, coarser copy to build/results-fast/.
 
 {render_table(rows, values)}
 
@@ -852,6 +867,14 @@ constant reference velocity has |e| = 2 sin(δ/2)·‖ṗ_r‖/k, which the pape
 |e_i| ≤ δm/k_i.  The "§3.1" rows compare the largest |e1| of the continuous law with δm/k1
 (m = 50 mm/s): the bound holds to within the small excess from the circle's turning velocity
 and the square's corners.
+
+That analysis assumes the position in the feedback is measured, with only the Jacobian using
+the wrong yaw.  On the robot the position comes from odometry (eqs. 14–16), which integrates
+each wheel step along the same wrong heading, so the estimated path is the true one rotated by
+δ about the start, and the controller draws the reference rotated by −δ.  The error then grows
+with the distance from the start, 2 sin(δ/2) times that distance, instead of staying at δm/k:
+the "beyond §3.1" rows show the discrete law on the circle reaching 2 sin(δ/2)·2R at the point
+opposite the start.
 """
 
 
