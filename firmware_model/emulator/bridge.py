@@ -78,6 +78,9 @@ class CoreBridge:
     def __init__(self, profile: RobotProfile, *, seed: int = 0, record: bool = False) -> None:
         self.core = DeviceCore(profile, seed=seed, record=record)
         self._last_kick = 0
+        #: Every point appended to the buffer in this job, in index order (x_um, y_um, pen):
+        #: what the device was given to execute, for checking that nothing corrupt got in.
+        self.job_points: list[tuple[int, int, bool]] = []
 
     # ----------------------------------------------------------------- read-outs
 
@@ -109,12 +112,16 @@ class CoreBridge:
         before = self.core.state
         pts = [(p.x_um, p.y_um, p.pen_down) for p in batch.points]
         try:
-            self.core.push_points(batch.first_index, pts, batch.end_of_job)
+            taken = self.core.push_points(batch.first_index, pts, batch.end_of_job)
         except DeviceStateError:
             return m.NakReason.BAD_STATE
         if before is not S.RUNNING and self.core.state is S.RUNNING:
             self._last_kick = self.core.cycle  # a new job restarts the watchdog
+            self.job_points = []
         after = self.core.status().next_index
+        if taken:
+            first = after - taken - batch.first_index
+            self.job_points.extend(pts[first : first + taken])
         if batch.first_index <= after < batch.first_index + len(pts):
             return m.NakReason.BUFFER_FULL  # in-order points were left out: no free slots
         return None

@@ -55,6 +55,9 @@ from protocol.events import (
 from protocol.link import Link, LinkState, Role
 
 FIRMWARE_ID = "omnipen-emulator/0.1"
+#: Unsolicited STATUS is skipped while this many device messages await the host's ACK
+#: (a host that does not read must not make the device queue telemetry without bound).
+STATUS_QUEUE_LIMIT = 16
 
 
 @dataclass(frozen=True)
@@ -183,8 +186,11 @@ class EmulatedDevice:
         """Replay: bytes that reach the device's UART at the given cycles (no line, no faults)."""
         self.rx.inject(cycles, data)
 
-    def host_read(self, cycle: int | None = None) -> bytes:
-        """Bytes that have reached the host by ``cycle`` (default: now)."""
+    def host_read(self, cycle: int | None = None, *, early: bool = False) -> bytes:
+        """Bytes that have reached the host by ``cycle`` (default: now); with ``early``,
+        every byte already on the line (the hold rule hands them over ahead of time)."""
+        if early:
+            return self.tx.pop_until(1 << 62)[1]
         return self.tx.pop_until(self.now if cycle is None else cycle)[1]
 
     def next_host_byte(self) -> int | None:
@@ -233,7 +239,7 @@ class EmulatedDevice:
             self.link.tick(now_us)
         if self._next_status is not None and cycle >= self._next_status:
             self._next_status += self._status_period
-            if self.link.state is LinkState.OPEN and self.link.unacked() < self.link.config.window:
+            if self.link.state is LinkState.OPEN and self.link.unacked() < STATUS_QUEUE_LIMIT:
                 self._send(self._status(), now_us)
         self._sync_link()
 

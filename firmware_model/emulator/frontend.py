@@ -248,9 +248,10 @@ class Frontend:
         if not o.quiet:
             vs = summary["virtual_s"]
             rtf = summary["realtime_factor"]
+            factor = f"{rtf:.1f}x" if rtf else "-"
             print(
                 f"omnipen emulator: stopped after {vs:.3f} s virtual in {self.wall_s:.3f} s wall"
-                f" ({rtf:.1f}x), {summary['points_executed']} points, state {summary['state']},"
+                f" ({factor}), {summary['points_executed']} points, state {summary['state']},"
                 f" ink {summary['ink_sha256'][:16]}",
                 file=sys.stdout,
                 flush=True,

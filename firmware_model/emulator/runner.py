@@ -12,9 +12,9 @@ a pty.  One :meth:`Runner.step`:
    * ``--speed 1`` or ``N``: to the :class:`~firmware_model.emulator.pacing.Pacer` target,
      ``cycle0 + (wall - wall0) * 50 MHz * N``;
    * ``--speed max``: as far as the device can be computed in one slice while it is busy
-     (drawing) or bytes are in flight; when it is idle, paused or finished with the line
-     quiet, it is paced at 1x, so telemetry keeps its nominal rate and an idle emulator
-     does not spin;
+     (drawing) or host bytes are on their way to it; when it is idle, paused or finished
+     and the host is quiet, it is paced at 1x, so telemetry keeps its nominal rate and an
+     idle emulator does not spin;
    * in every mode, never past the hold limit of
      :class:`~firmware_model.emulator.hold.HoldGate` (off by default at speed 1);
 
@@ -38,7 +38,7 @@ from firmware_model.emulator.pacing import Pacer
 #: Longest wall-clock wait per step while virtual time is paced (bounds output latency).
 WAIT_QUANTUM_S = 0.002
 #: Virtual cycles computed per step at --speed max before looking at the host again.
-MAX_SLICE_TICKS = 5
+MAX_SLICE_TICKS = 1
 
 
 class Endpoint(Protocol):
@@ -118,16 +118,17 @@ class Runner:
             self.stats.host_bytes += len(data)
             self.gate.host_wrote()
             dev.host_write(data)
-        busy_line = dev.line_busy_until()
-        gate = self.gate.gate(dev.now, dev.host_deadline(), busy_line)
+        rx_end = dev.rx.last_arrival()
+        gate = self.gate.gate(dev.now, dev.host_deadline(), rx_end)
+        if gate.held:
+            self._flush(early=True)
         if gate.waiting:
             self._set_mode(Mode.HELD)
-            self._flush()
             self.stats.wall_waits += 1
             ep.wait(min(self.gate.remaining(), 0.05))
             return
-        line_active = busy_line is not None and busy_line > dev.now
-        if self.speed is None and (dev.busy() or line_active):
+        host_bytes_in_flight = rx_end is not None and rx_end > dev.now
+        if self.speed is None and (dev.busy() or host_bytes_in_flight):
             self._set_mode(Mode.FREE)
             limit = dev.now + self._slice
             pacer = None
@@ -141,7 +142,7 @@ class Runner:
             limit = min(limit, gate.limit)
         if limit > dev.now:
             dev.run_until(limit)
-        self._flush()
+        self._flush(early=gate.held)
         if pacer is None:
             ep.wait(0.0)
             return
@@ -154,8 +155,8 @@ class Runner:
         self.stats.wall_waits += 1
         ep.wait(max(0.0, timeout))
 
-    def _flush(self) -> None:
-        out = self.device.host_read()
+    def _flush(self, *, early: bool = False) -> None:
+        out = self.device.host_read(early=early)
         if out:
             self.stats.device_bytes += len(out)
             self.endpoint.write(out)

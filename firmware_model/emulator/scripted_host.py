@@ -14,13 +14,24 @@ point is executed twice or skipped.  A different boot epoch is recorded in
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+import time
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
+from typing import Protocol
 
 from protocol import messages as m
 from protocol.errors import CreditError, SessionError
 from protocol.events import Acked, Connected, Delivered, LinkConfig, SessionLost
 from protocol.link import Link, LinkState, Role
+
+
+class SerialLike(Protocol):
+    """The part of ``serial.Serial`` the scripted host uses."""
+
+    @property
+    def in_waiting(self) -> int: ...
+    def read(self, size: int = 1) -> bytes: ...
+    def write(self, data: bytes) -> int | None: ...
 
 
 def to_us(t: float) -> int:
@@ -120,6 +131,40 @@ class ScriptedHost:
         """Wall time (s) of the link core's next timer."""
         d = self.link.next_deadline()
         return None if d is None else d / 1_000_000
+
+    def run_over(
+        self,
+        port: SerialLike,
+        *,
+        timeout_s: float,
+        until: Callable[[ScriptedHost], bool] | None = None,
+        clock: Callable[[], float] = time.monotonic,
+    ) -> bool:
+        """Drive this host over an open pyserial-like ``port`` on the wall clock.
+
+        Runs until ``until(self)`` (default: :attr:`done`) or ``timeout_s``; returns whether
+        the condition was met.  The port should have a short read timeout (e.g. 5 ms).
+        """
+        cond = until or (lambda h: h.done)
+        end = clock() + timeout_s
+        if self.link.state is LinkState.IDLE:
+            self.start(clock())
+        while not cond(self):
+            now = clock()
+            if now > end:
+                return False
+            out = self.output()
+            if out:
+                port.write(out)
+            data = port.read(max(1, port.in_waiting))
+            now = clock()
+            if data:
+                self.receive(data, now)
+            self.tick(now)
+        out = self.output()
+        if out:
+            port.write(out)
+        return True
 
     # ----------------------------------------------------------------- internals
 

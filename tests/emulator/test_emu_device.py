@@ -1,0 +1,248 @@
+"""The emulated device with the real firmware model, sans I/O (virtual time, no pty).
+
+Covers the "Must show" items that do not need a real tty: faulted links give the clean ink,
+a 10 MB flood executes nothing, the watchdog fires on a silent host, ESTOP stops within one
+trajectory tick, a cut link resumes to the same ink, record/replay is bit-identical.
+"""
+
+from __future__ import annotations
+
+from functools import cache
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from firmware_model.emulator.bridge import CoreBridge
+from firmware_model.emulator.cosim import CosimResult, cosimulate
+from firmware_model.emulator.device import DeviceConfig, EmulatedDevice
+from firmware_model.emulator.faults import FaultSpec
+from firmware_model.emulator.hold import HoldPolicy
+from firmware_model.emulator.record import Recorder, load_recording
+from firmware_model.emulator.replay import replay
+from firmware_model.emulator.scripted_host import ScriptedHost
+from protocol import framing
+from protocol import messages as m
+from protocol.events import Connected
+from protocol.link import Link, Role
+
+from .helpers import distance_to_polyline, square, zigzag
+
+FAULTS = FaultSpec(flip=0.01, drop=0.005, dup=0.001)
+SIDE = 20.0
+
+
+def _run(
+    points: list[m.Point],
+    faults: FaultSpec | None = None,
+    *,
+    seed: int = 1,
+    batch: int = 16,
+    recorder: Recorder | None = None,
+    **kw: object,
+) -> CosimResult:
+    dev = EmulatedDevice(DeviceConfig(boot_epoch=7), faults=faults, seed=seed, recorder=recorder)
+    host = ScriptedHost(points, batch=batch)
+    return cosimulate(dev, host, speed=None, **kw)  # type: ignore[arg-type]
+
+
+@cache
+def _clean_square() -> CosimResult:
+    return _run(square(SIDE))
+
+
+def _bridge(res: CosimResult) -> CoreBridge:
+    core = res.device.core
+    assert isinstance(core, CoreBridge)
+    return core
+
+
+def test_clean_square_draws_the_square() -> None:
+    res = _clean_square()
+    assert res.finished
+    assert [e["kind"] for e in res.device.event_log] == ["done"]
+    ink = np.concatenate(res.device.core.ink_strokes())
+    corners = [(0, 0), (SIDE, 0), (SIDE, SIDE), (0, SIDE), (0, 0)]
+    assert distance_to_polyline(ink, corners).max() < 0.5
+    assert ink.min() > -0.5 and ink.max() < SIDE + 0.5 and len(ink) > 1000
+    rep = res.host.report
+    assert rep is not None and rep.ink_sha256.hex() == res.device.summary()["ink_sha256"]
+
+
+def test_faulted_link_gives_identical_ink_and_executes_no_corrupt_point() -> None:
+    clean = _clean_square()
+    pts = square(SIDE)
+    res = _run(pts, FAULTS, seed=11, batch=2)
+    assert res.finished
+    s = res.device.summary()
+    assert s["ink_sha256"] == clean.device.summary()["ink_sha256"]
+    assert s["link"]["crc_errors"] + s["link"]["frame_errors"] > 10
+    assert res.host.link.stats.retransmits > 0
+    assert s["faults"]["host_to_device"]["flipped"] > 0
+    assert [e["kind"] for e in res.device.event_log] == ["done"]  # no underrun
+    # Zero corrupted points executed: the device was given exactly the host's points.
+    assert _bridge(res).job_points == [(p.x_um, p.y_um, p.pen_down) for p in pts]
+    # The device's error counters reach the host in STATUS telemetry.
+    assert max(st.crc_errors for st in res.host.log.statuses) > 0
+
+
+def test_cut_link_resumes_to_identical_ink() -> None:
+    clean = _clean_square()
+    res = _run(square(SIDE), cut_at_cycle=100 * 1_000_000, cut_seconds=1.0)
+    assert res.finished and res.host.link.stats.frames_sent > 0
+    assert len(res.host.log.replies) == 2 and not res.host.rebooted
+    assert res.device.summary()["ink_sha256"] == clean.device.summary()["ink_sha256"]
+    assert res.device.counters.lost_in_flight >= 0
+    assert [e["kind"] for e in res.device.event_log] == ["done"]
+
+
+def test_watchdog_fires_when_the_host_goes_silent() -> None:
+    hold = HoldPolicy(grace_s=2.0)
+    res = _run(
+        zigzag(20),
+        cut_at_cycle=60 * 1_000_000,
+        cut_seconds=1e9,
+        hold=hold,
+        max_cycles=10 * 50_000_000,
+    )
+    assert not res.finished
+    log = res.device.event_log
+    wd = [e for e in log if e["kind"] == "watchdog"]
+    assert len(wd) == 1 and wd[0]["reason"] == m.FaultReason.WATCHDOG
+    core = _bridge(res).core
+    st = core.status()
+    assert st.state is m.DeviceState.FAULT and not st.pen_down
+    assert res.runner.gate.expired >= 1  # the hold waited out its grace first
+    # Stopped: the pen does not move any more, and no ink is added after the trip.
+    x0 = core.true_pen()
+    ink_len = core.ink_length_um()
+    res.device.run_until(res.device.now + 25_000_000)
+    x1 = core.true_pen()
+    assert np.hypot(x1[0] - x0[0], x1[1] - x0[1]) < 0.01
+    assert core.ink_length_um() == ink_len
+
+
+def test_estop_stops_the_robot_within_one_trajectory_tick() -> None:
+    dev = EmulatedDevice(DeviceConfig(boot_epoch=3))
+    host = ScriptedHost(zigzag(4, leg_mm=60.0, speed_mm_s=50.0))
+    res = cosimulate(dev, host, speed=None, max_cycles=90 * 1_000_000, until_done=False)
+    core = _bridge(res).core
+    assert core.status().state is m.DeviceState.RUNNING
+    ts, tick = dev.timing.ts_cycles, dev.timing.tc_cycles
+    p0 = core.true_pen()
+    dev.run_until(dev.now + tick)
+    p1 = core.true_pen()
+    assert np.hypot(p1[0] - p0[0], p1[1] - p0[1]) > 0.5  # drawing at 50 mm/s
+    host.send_priority(m.Estop(), 0.0)
+    sent_at = dev.now
+    dev.host_write(host.output())
+    arrival = dev.rx.last_arrival()
+    assert arrival is not None and arrival - sent_at < tick
+    samples = []
+    while dev.now < sent_at + 15 * tick:
+        dev.run_until(dev.now + ts)
+        st = core.status()
+        samples.append(
+            (dev.now, *core.true_pen()[:2], st.setpoint1, st.setpoint2, st.executing_index)
+        )
+    arr = np.array(samples)
+    stop = [e for e in dev.event_log if e["kind"] == "fault"]
+    assert len(stop) == 1 and stop[0]["reason"] == m.FaultReason.ESTOP
+    assert stop[0]["cycle"] == arrival  # executed when the frame completes, not at a tick
+    st = core.status()
+    assert st.state is m.DeviceState.ESTOP and not st.pen_down and st.buffer_level == 0
+    # From the frame's arrival on, the commanded robot is stopped: set-points frozen and no
+    # further point taken up.  The wheels then settle onto those set-points.
+    after = arr[arr[:, 0] > arrival]
+    assert len(np.unique(after[:, 3])) == 1 and len(np.unique(after[:, 4])) == 1
+    assert len(np.unique(after[:, 5])) == 1
+    travel = np.hypot(after[-1, 1] - after[0, 1], after[-1, 2] - after[0, 2])
+    assert travel < 0.5
+    late = after[after[:, 0] >= arrival + 10 * tick]
+    assert np.hypot(*np.diff(late[:, 1:3], axis=0).T).max() / 1e-3 < 5.0  # mm/s
+
+
+def test_random_flood_executes_nothing_and_hello_still_works() -> None:
+    """10 MiB at 115200 baud: about 910 s of virtual line time."""
+    dev = EmulatedDevice(DeviceConfig(boot_epoch=5, status_hz=0))
+    rng = np.random.default_rng(2024)
+    total = 10 << 20
+    chunk = 1 << 16
+    for _ in range(total // chunk):
+        dev.host_write(rng.integers(0, 256, chunk, dtype=np.uint8).tobytes())
+        end = dev.rx.last_arrival()
+        assert end is not None
+        dev.run_until(end)
+    s = dev.summary()
+    assert s["device"]["bytes_received"] == total
+    assert s["device"]["frames_executed"] == 0 and s["points_executed"] == 0
+    assert s["state"] == "idle" and s["ink_length_mm"] == 0
+    assert s["link"]["crc_errors"] + s["link"]["frame_errors"] > total // 512
+    host = Link(Role.HOST)
+    host.connect(dev.timing.us(dev.now), 42)
+    dev.host_write(host.data_to_send())
+    dev.run_until(dev.now + 5_000_000)
+    events = host.receive(dev.host_read(), dev.timing.us(dev.now))
+    replies = [e for e in events if isinstance(e, Connected)]
+    assert len(replies) == 1 and replies[0].reply.boot_epoch == 5
+
+
+def test_priority_frames_pass_a_full_buffer_and_bad_commands_are_nakked() -> None:
+    dev = EmulatedDevice(DeviceConfig(boot_epoch=9))
+    host = Link(Role.HOST)
+    host.connect(0, 1)
+    dev.host_write(host.data_to_send())
+    dev.run_until(5_000_000)
+    host.receive(dev.host_read(), dev.timing.us(dev.now))
+    host.send(m.Resume(), dev.timing.us(dev.now))  # not paused: BAD_STATE
+    dev.host_write(host.data_to_send())
+    dev.run_until(dev.now + 5_000_000)
+    events = host.receive(dev.host_read(), dev.timing.us(dev.now))
+    naks = [e.message for e in events if isinstance(getattr(e, "message", None), m.Nak)]
+    assert naks and naks[0].reason is m.NakReason.BAD_STATE and naks[0].msg_type == m.MsgType.RESUME
+
+
+def test_replay_is_bit_identical(tmp_path: Path) -> None:
+    rec = Recorder()
+    res = _run(square(SIDE), FAULTS, seed=5, batch=2, recorder=rec)
+    assert res.finished
+    s = res.device.summary()
+    path = rec.save(
+        tmp_path / "run.npz",
+        {"device": res.device.config.to_json()},
+        {"end_cycle": res.device.now, "run_digest": s["run_digest"], "ink_sha256": s["ink_sha256"]},
+    )
+    again = replay(path)
+    assert again.identical and again.run_digest == s["run_digest"]
+    # A replay that differs in one received byte is detected.
+    r = load_recording(path)
+    data = bytearray(r.data)
+    i = data.index(0, len(data) // 2) - 3
+    data[i] ^= 0x40
+    bad = Recorder()
+    bad.add(r.cycles, bytes(data))
+    bad_path = bad.save(tmp_path / "bad.npz", r.meta, r.result)
+    assert not replay(bad_path).identical
+
+
+@pytest.mark.parametrize("rate", [5.0, 50.0])
+def test_status_telemetry_rate(rate: float) -> None:
+    dev = EmulatedDevice(DeviceConfig(status_hz=rate))
+    host = ScriptedHost(zigzag(2), ask_report=False)
+    res = cosimulate(dev, host, speed=None, max_cycles=2 * 50_000_000, until_done=False)
+    n = len(res.host.log.statuses)
+    assert abs(n - 2 * rate) <= 2
+    assert all(isinstance(st, m.Status) for st in res.host.log.statuses)
+
+
+def test_wire_bytes_of_a_frame_take_their_line_time() -> None:
+    """A HELLO written at cycle c is answered no earlier than its own line time after c."""
+    dev = EmulatedDevice(DeviceConfig())
+    hello = framing.encode(m.Hello(1))
+    dev.host_write(hello, 1000)
+    dev.run_until(10_000_000)
+    first = dev.tx.next_arrival()
+    b, r = dev.timing.byte_cycles, dev.timing.ready_cycles
+    # The HELLO's last byte is complete at 1000 + (n-1) B + R; the reply's first byte leaves
+    # at that cycle and is complete R later.
+    assert first == 1000 + (len(hello) - 1) * b + 2 * r
