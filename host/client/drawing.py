@@ -27,11 +27,15 @@ from protocol.events import LinkConfig
 
 EMU = "emu"
 
-#: Retransmission timeout for an emulator we run faster than real time.  Its serial line is
-#: paced in *virtual* time, so the round trip in wall time is a few ms, not the tens of ms of
-#: a 115200 baud Bluetooth link for which the link core's 200 ms default is chosen; waiting
-#: 200 ms wall per lost frame would make a noisy emulated link needlessly slow.
-FAST_EMU_RTO_US = 50_000
+#: Link settings for an emulator we run faster than real time.  Its serial line is paced in
+#: *virtual* time, so a round trip takes a few ms of wall time, not the tens of ms of a 115200
+#: baud Bluetooth link the link core's defaults (200 ms, window 4) are chosen for; waiting
+#: 200 ms per lost frame would make a noisy emulated link needlessly slow.  Window 1 because
+#: the emulator's hold rule stops virtual time while it waits for us: every frame we
+#: retransmit during a hold queues up on its virtual line, and with a window of 4 frames a few
+#: lost rounds can queue more than the hold margin lets it deliver (the drawing then stalls).
+#: One batch per round trip is still ~100 times the 50 points/s a drawing consumes.
+FAST_EMU_LINK = LinkConfig(rto_us=50_000, window=1)
 
 
 def link_config(request: DrawRequest) -> LinkConfig:
@@ -39,7 +43,7 @@ def link_config(request: DrawRequest) -> LinkConfig:
     if request.link is not None:
         return request.link
     if request.port == EMU and request.speed != "1":
-        return LinkConfig(rto_us=FAST_EMU_RTO_US)
+        return FAST_EMU_LINK
     return LinkConfig()
 
 
@@ -61,6 +65,7 @@ class DrawRequest:
     progress_file: IO[str] | None = None
     link: LinkConfig | None = None  # None: :func:`link_config` chooses
     robot: RobotSettings | None = None  # None: no CONFIGURE (the device keeps its own)
+    on_progress: Callable[[int], None] | None = None  # executed points, every I/O round
 
 
 @dataclass
@@ -109,6 +114,7 @@ def draw(request: DrawRequest, *, say: Callable[[str], None] = print) -> DrawOut
         progress=request.progress,
         progress_file=request.progress_file,
         robot=request.robot,
+        on_progress=request.on_progress,
     )
     summary: dict[str, Any] = {}
     with _device(request, trace_path) as (port, stop):

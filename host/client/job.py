@@ -39,6 +39,7 @@ from protocol.errors import (
     DeviceFaultError,
     DeviceRebootedError,
     LinkError,
+    NoAnswerError,
     ProtocolError,
 )
 from protocol.events import Acked, Delivered, LinkEvent, LinkStalled, LinkStats, SessionLost
@@ -56,7 +57,9 @@ class JobOptions:
     progress: bool = True
     progress_file: IO[str] | None = None
     stall_timeout_s: float = 5.0  # no byte from the device this long → reconnect
-    command_timeout_s: float = 5.0  # CONFIGURE/SET_POSE/STATUS/SIM_REPORT answers
+    #: CONFIGURE/SET_POSE/STATUS/SIM_REPORT answers: a healthy device takes milliseconds, a
+    #: noisy link (a lost 80-byte SIM_REPORT costs the device's 200 ms RTO) some seconds.
+    command_timeout_s: float = 15.0
     estop_timeout_s: float = 3.0
     #: Called with the executed point count after every I/O round (GUIs, tests).
     on_progress: Callable[[int], None] | None = None
@@ -359,13 +362,17 @@ class DrawJob:
         s.send(m.StatusRequest())
         if info.simulated:
             s.send(m.SimReportRequest())
-        s.wait_until(
-            lambda: (
-                len(self.telemetry.statuses) > n and (self.report is not None or not info.simulated)
-            ),
-            self.options.command_timeout_s,
-            "send its final report",
-        )
+        try:
+            s.wait_until(
+                lambda: (
+                    len(self.telemetry.statuses) > n
+                    and (self.report is not None or not info.simulated)
+                ),
+                self.options.command_timeout_s,
+                "send its final report",
+            )
+        except (NoAnswerError, PortHangup) as err:  # the drawing is done; report without it
+            self._write(f"warning: no final report from the device ({err})")
 
     def _estop(self) -> str:
         """Ctrl-C: ESTOP, wait for the pen to be up; returns the stop description."""

@@ -11,7 +11,8 @@ skipped.
 
 Batch size adapts to the link (AIMD): it starts at 4 points, grows by one per batch
 acknowledged, up to 16, and halves at every retransmission timeout.  On a clean link batches
-are 16 points (10 bytes per point); on a noisy one they shrink until frames get through (with
+are 16 points (10 bytes per point) until the buffer is full, then as large as the credit the
+device frees; on a noisy one they shrink until frames get through (with
 the emulator's flip=0.01, drop=0.005, dup=0.001 per byte, a 160-byte 16-point frame arrives
 intact 8 % of the time, a 25-byte 1-point frame 67 %).  At most ``window`` batches are handed
 to the link at a time, so a new size takes effect at once.

@@ -77,7 +77,10 @@ def _finite(text: str) -> float:
 def _speed(text: str) -> str:
     if text == "max":
         return text
-    _positive(text)
+    try:
+        _positive(text)
+    except argparse.ArgumentTypeError:
+        raise argparse.ArgumentTypeError(f"must be a positive number or max: {text!r}") from None
     return text
 
 

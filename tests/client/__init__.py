@@ -1,0 +1,1 @@
+"""Tests of the robot client (host/client) and its commands."""

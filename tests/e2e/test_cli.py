@@ -1,0 +1,177 @@
+"""The `omnipen draw` and `omnipen ports` command lines as a user runs them (subprocesses).
+
+User errors must be one line on stderr and a non-zero exit, never a traceback (a bad option
+value is argparse's usage plus one line, exit 2): a missing port, a device of another protocol
+major (a fake device on a pty answers HELLO with VERSION_REJECT, or with a HELLO_REPLY of
+protocol 2.0), bad options.  Ctrl-C (SIGINT) during a drawing stops the robot with ESTOP and
+exits 130 with a message.
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import threading
+from collections.abc import Iterator
+from pathlib import Path
+
+import pytest
+
+from protocol import framing
+from protocol import messages as m
+from tests.e2e.conftest import port_args
+
+REPO = Path(__file__).resolve().parents[2]
+
+
+def omnipen(*args: str, timeout: float = 120) -> subprocess.CompletedProcess[str]:
+    return subprocess.run(
+        [sys.executable, "-m", "host", *args],
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+        cwd=REPO,
+    )
+
+
+def _reply(kind: str) -> bytes:
+    if kind == "reject":
+        return framing.encode(m.VersionReject(2, 0, 1, 0), version=(2, 0))
+    reply = m.HelloReply(
+        proto_major=2, proto_minor=0, host_nonce=0, firmware_id="future", boot_epoch=1,
+        capabilities=m.Capability(0), buffer_capacity=256, tc_us=20_000, r_um=56_250,
+        l_um=12_250, d_um=50_000, counts_per_rev=450_000,
+    )  # fmt: skip
+    return framing.encode(reply, version=(2, 0))
+
+
+class FakeDevice:
+    """A pty whose far end answers every frame it receives with one fixed frame."""
+
+    def __init__(self, answer: bytes | None) -> None:
+        self.master, self.slave = os.openpty()
+        self.path = os.ttyname(self.slave)
+        self.answer = answer
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._run, daemon=True)
+        self._thread.start()
+
+    def _run(self) -> None:
+        import select
+
+        pending = b""
+        while not self._stop.is_set():
+            ready, _, _ = select.select([self.master], [], [], 0.05)
+            if not ready:
+                continue
+            try:
+                pending += os.read(self.master, 4096)
+            except OSError:
+                return
+            *frames, pending = pending.split(b"\x00")
+            if self.answer is not None and any(frames):
+                os.write(self.master, self.answer)
+
+    def close(self) -> None:
+        self._stop.set()
+        self._thread.join()
+        os.close(self.master)
+        os.close(self.slave)
+
+
+@pytest.fixture
+def fake_device(request: pytest.FixtureRequest) -> Iterator[FakeDevice]:
+    dev = FakeDevice(request.param)
+    yield dev
+    dev.close()
+
+
+def one_line_error(proc: subprocess.CompletedProcess[str]) -> str:
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1, proc.stderr
+    assert "Traceback" not in proc.stderr
+    return lines[0]
+
+
+@pytest.mark.parametrize(
+    ("fake_device", "expected"),
+    [
+        (_reply("reject"), "speaks protocol 2.0, this omnipen speaks 1."),
+        (_reply("hello-reply"), "speaks protocol 2.0, this omnipen speaks 1."),
+    ],
+    indirect=["fake_device"],
+    ids=["version-reject", "hello-reply-of-2.0"],
+)
+def test_version_mismatch_is_a_one_line_error(
+    fake_device: FakeDevice, expected: str, plan_file: Path, tmp_path: Path
+) -> None:
+    proc = omnipen("draw", str(plan_file), "--port", fake_device.path, "--out", str(tmp_path))
+    assert proc.returncode == 1
+    line = one_line_error(proc)
+    assert line.startswith("omnipen draw: error: ") and expected in line
+
+
+@pytest.mark.parametrize(
+    ("args", "code", "expected"),
+    [
+        (["--port", "/dev/omnipen-missing-port"], 1,
+         "cannot open port /dev/omnipen-missing-port: no such device"),
+        (["--port", "socket://127.0.0.1:1"], 1, "cannot open port socket://127.0.0.1:1: "),
+        (["--port", "/dev/omnipen-missing-port", "--faults", "flip=0.1"], 1,
+         "apply to the emulator only"),
+        (["--speed", "fast"], 2, "argument --speed: must be a positive number or max: 'fast'"),
+        (["--speed", "0"], 2, "argument --speed: must be a positive number or max: '0'"),
+    ],
+    ids=["missing-port", "refused-socket", "faults-on-a-real-port", "bad-speed", "zero-speed"],
+)  # fmt: skip
+def test_draw_user_errors(
+    args: list[str], code: int, expected: str, plan_file: Path, tmp_path: Path
+) -> None:
+    proc = omnipen("draw", str(plan_file), "--out", str(tmp_path), *args)
+    assert proc.returncode == code
+    if code == 2:  # argparse: the usage, then one error line
+        assert "Traceback" not in proc.stderr
+        assert expected in proc.stderr.strip().splitlines()[-1]
+    else:
+        assert expected in one_line_error(proc)
+
+
+def test_missing_input_is_a_one_line_error(tmp_path: Path) -> None:
+    proc = omnipen("draw", str(tmp_path / "nothing.png"))
+    assert proc.returncode == 1
+    assert "nothing.png: no such file" in one_line_error(proc)
+
+
+@pytest.mark.parametrize("fake_device", [None], indirect=True, ids=["silent-pty"])
+def test_ports_probes_each_port(fake_device: FakeDevice, device_port: str) -> None:
+    proc = omnipen("ports", "--timeout", "0.3", device_port, fake_device.path, "/dev/omnipen-no")
+    assert proc.returncode == 0, proc.stderr
+    rows = {line.split()[0]: line for line in proc.stdout.splitlines()}
+    assert "omnipen:" in rows[device_port] and "protocol 1." in rows[device_port]
+    assert "no answer to HELLO within 0.3 s" in rows[fake_device.path]
+    assert "no such device" in rows["/dev/omnipen-no"]
+
+
+def test_sigint_stops_the_robot_and_exits_130(
+    plan_file: Path, tmp_path: Path, port_option: str
+) -> None:
+    args = port_args(port_option)
+    if port_option == "emu":
+        args = ["--port", "emu", "--speed", "1"]  # real time, so there is time to interrupt
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "host", "draw", str(plan_file), "--out", str(tmp_path),
+         "--no-progress", *args],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=REPO,
+    )  # fmt: skip
+    assert proc.stdout is not None
+    for line in proc.stdout:
+        if line.startswith("connected to"):
+            break
+    threading.Timer(1.0, proc.send_signal, (signal.SIGINT,)).start()
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130, err
+    assert "ESTOP sent, pen up" in err and "Traceback" not in err
+    report = (tmp_path / "report.json").read_text()
+    assert '"completed": false' in report
