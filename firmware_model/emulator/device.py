@@ -55,9 +55,6 @@ from protocol.events import (
 from protocol.link import Link, LinkState, Role
 
 FIRMWARE_ID = "omnipen-emulator/0.1"
-#: Unsolicited STATUS is skipped while this many device messages await the host's ACK
-#: (a host that does not read must not make the device queue telemetry without bound).
-STATUS_QUEUE_LIMIT = 16
 
 
 @dataclass(frozen=True)
@@ -239,7 +236,10 @@ class EmulatedDevice:
             self.link.tick(now_us)
         if self._next_status is not None and cycle >= self._next_status:
             self._next_status += self._status_period
-            if self.link.state is LinkState.OPEN and self.link.unacked() < STATUS_QUEUE_LIMIT:
+            # Unsolicited STATUS never takes the last free window slot: an EVENT must still
+            # get onto the line when the host has stopped acknowledging.
+            room = max(1, self.link.config.window - 1)
+            if self.link.state is LinkState.OPEN and self.link.unacked() < room:
                 self._send(self._status(), now_us)
         self._sync_link()
 

@@ -101,7 +101,11 @@ class Frontend:
         self.options = options
         self.recorder = Recorder() if options.record else None
         self.device = EmulatedDevice(
-            config, faults=options.faults, seed=options.seed, recorder=self.recorder
+            config,
+            faults=options.faults,
+            seed=options.seed,
+            recorder=self.recorder,
+            trace=options.trace is not None,
         )
         self.port = PtyPort(options.link)
         self._wake_r, self._wake_w = os.pipe()

@@ -214,15 +214,15 @@ def test_replay_is_bit_identical(tmp_path: Path) -> None:
     )
     again = replay(path)
     assert again.identical and again.run_digest == s["run_digest"]
-    # A replay that differs in one received byte is detected.
+    # A replay whose bytes arrive one cycle later from the middle on is detected.
     r = load_recording(path)
-    data = bytearray(r.data)
-    i = data.index(0, len(data) // 2) - 3
-    data[i] ^= 0x40
+    cycles = r.cycles.copy()
+    cycles[len(cycles) // 2 :] += 1
     bad = Recorder()
-    bad.add(r.cycles, bytes(data))
+    bad.add(cycles, r.data)
     bad_path = bad.save(tmp_path / "bad.npz", r.meta, r.result)
-    assert not replay(bad_path).identical
+    late = replay(bad_path)
+    assert not late.identical and late.run_digest != s["run_digest"]
 
 
 @pytest.mark.parametrize("rate", [5.0, 50.0])
@@ -231,7 +231,7 @@ def test_status_telemetry_rate(rate: float) -> None:
     host = ScriptedHost(zigzag(2), ask_report=False)
     res = cosimulate(dev, host, speed=None, max_cycles=2 * 50_000_000, until_done=False)
     n = len(res.host.log.statuses)
-    assert abs(n - 2 * rate) <= 2
+    assert abs(n - 2 * rate) <= 2 + 0.05 * 2 * rate  # a STATUS may wait for a window slot
     assert all(isinstance(st, m.Status) for st in res.host.log.statuses)
 
 
