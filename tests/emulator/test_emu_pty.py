@@ -196,9 +196,9 @@ def test_watchdog_fires_over_the_pty_when_the_host_goes_silent() -> None:
         end = time.monotonic() + 20
         while time.monotonic() < end and not events:
             for res in decoder.feed(port.read(4096)):
-                if isinstance(res, framing.Frame) and isinstance(res.message, m.Event):
-                    if res.message.kind is m.EventKind.WATCHDOG:
-                        events.append(res.message)
+                msg = res.message if isinstance(res, framing.Frame) else None
+                if isinstance(msg, m.Event) and msg.kind is m.EventKind.WATCHDOG:
+                    events.append(msg)
         port.close()
         summary = emu.stop()
     assert events and events[0].reason == m.FaultReason.WATCHDOG
