@@ -31,10 +31,11 @@ EMU = "emu"
 #: *virtual* time, so a round trip takes a few ms of wall time, not the tens of ms of a 115200
 #: baud Bluetooth link the link core's defaults (200 ms, window 4) are chosen for; waiting
 #: 200 ms per lost frame would make a noisy emulated link needlessly slow.  Window 1 because
-#: the emulator's hold rule stops virtual time while it waits for us: every frame we
-#: retransmit during a hold queues up on its virtual line, and with a window of 4 frames a few
-#: lost rounds can queue more than the hold margin lets it deliver (the drawing then stalls).
-#: One batch per round trip is still ~100 times the 50 points/s a drawing consumes.
+#: while the emulator holds virtual time for us, every frame we retransmit queues on its
+#: virtual line: with window 4 and the faults flip=0.01, drop=0.005, dup=0.001 a run of lost
+#: rounds can stall the drawing until the emulator's watchdog stops it (seen with some seeds),
+#: with window 1 it has not.  One batch per round trip is still far more than the 50 points/s
+#: a drawing consumes.
 FAST_EMU_LINK = LinkConfig(rto_us=50_000, window=1)
 
 

@@ -38,23 +38,25 @@ def trace_ink(trace: Arrays) -> list[NDArray[np.float64]]:
 
 def trace_error(
     trace: Arrays,
-) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]] | None:
-    """(t_s, error_mm, yaw_rad) per tick of an emulator trace, or None without tick columns.
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.bool_]]:
+    """(t_s, error_mm, yaw_rad, pen_down) per tick of an emulator trace (empty without ticks).
 
     The error is the device's own e(k) (what SIM_REPORT summarises): at the tick after a step
     that reached its point, the distance from the true pen tip to that point.
     """
     need = ("tick_t_s", "tick_reached", "tick_ref_x", "tick_ref_y", "tick_true_x", "tick_true_y")
     if not all(k in trace for k in need) or len(trace["tick_t_s"]) < 2:
-        return None
+        empty = np.zeros(0)
+        return empty, empty, empty, np.zeros(0, bool)
     t = np.asarray(trace["tick_t_s"], np.float64)
     reached = np.asarray(trace["tick_reached"]) > 0
     ref = np.c_[trace["tick_ref_x"], trace["tick_ref_y"]].astype(np.float64)
     true = np.c_[trace["tick_true_x"], trace["tick_true_y"]].astype(np.float64)
     yaw = np.asarray(trace.get("tick_true_yaw", np.zeros(len(t))), np.float64)
+    pen = np.asarray(trace.get("tick_pen_down", np.zeros(len(t)))) > 0
     after = reached[:-1]
     err = np.hypot(*(true[1:] - ref[:-1]).T)[after]
-    return t[1:][after], err, yaw[1:][after]
+    return t[1:][after], err, yaw[1:][after], pen[1:][after]
 
 
 def build_report(
@@ -151,6 +153,8 @@ def write_outputs(
     write_report(report, paths["report"])
 
     true_err = trace_error(trace) if trace is not None else None
+    if true_err is not None and not len(true_err[0]):
+        true_err = None
     if trace is not None and "ink_xy_mm" in trace:
         ink, label = trace_ink(trace), "drawn (emulator: true pen path)"
     else:
@@ -170,8 +174,9 @@ def write_outputs(
         y_down=False,
     )
     yaw: NDArray[np.float64] | None
+    pen: NDArray[np.bool_] | None = None
     if true_err is not None:
-        t, e, yaw = true_err
+        t, e, yaw, pen = true_err
         t = t - t[0] if len(t) else t
         source = "true pen tip vs reference (emulator)"
     else:
@@ -188,5 +193,6 @@ def write_outputs(
         e,
         yaw,
         title=f"tracking error, {source}; report: {err_text} ({report.error_source})",
+        pen_down=pen,
     )
     return report, paths

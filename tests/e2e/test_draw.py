@@ -14,7 +14,7 @@ import pytest
 from scipy.spatial import cKDTree
 
 from host.client.drawing import DrawRequest, draw
-from host.client.outputs import trace_ink
+from host.client.outputs import trace_error, trace_ink
 from host.planner.pipeline import plan_image
 from protocol import messages as m
 from tests.e2e.conftest import Run, draw_cli, port_args
@@ -68,11 +68,17 @@ def test_drawn_ink_matches_the_plan_within_half_a_millimetre(
     clean_run: Run, plan: Any, emulator_only: None
 ) -> None:
     with np.load(clean_run.out / "trace.npz") as npz:
-        ink = trace_ink({k: npz[k] for k in npz.files})
+        trace = {k: npz[k] for k in npz.files}
+    ink = trace_ink(trace)
     assert len(ink) == len(plan.strokes)
     ink_to_plan, plan_to_ink = hausdorff_parts(ink, plan.strokes)
     assert ink_to_plan <= 0.5 and plan_to_ink <= 0.5
     assert len(clean_run.report["ink_trace_sha256"]) == 64
+    # error.png plots the same e(k) that the device summarised in SIM_REPORT (µm rounding)
+    _, err, _, _ = trace_error(trace)
+    assert len(err) == len(plan.points_mm)
+    assert abs(err.max() - clean_run.report["max_error_mm"]) <= 0.0005
+    assert abs(np.sqrt(np.mean(err**2)) - clean_run.report["rms_error_mm"]) <= 0.0005
 
 
 @pytest.mark.parametrize("how", ["pts", "rfcomm0-symlink"])
