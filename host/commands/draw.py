@@ -201,6 +201,10 @@ def load_input(args: argparse.Namespace) -> Any:
     if not path.exists():
         raise ConfigError(f"{path}: no such file")
     if path.suffix.lower() in PLAN_SUFFIXES:
+        given = [o for o in (*_PLAN_FIELDS, "tc_ms", "config") if getattr(args, o) is not None]
+        if given:
+            flags = ", ".join("--" + o.replace("_", "-") for o in given)
+            raise ConfigError(f"{flags}: planning options apply to a picture, not a plan file")
         return load_plan(path)
     return plan_image(path, plan_config(args))
 

@@ -121,10 +121,14 @@ def test_version_mismatch_is_a_one_line_error(
         (["--port", "socket://127.0.0.1:1"], 1, "cannot open port socket://127.0.0.1:1: "),
         (["--port", "/dev/omnipen-missing-port", "--faults", "flip=0.1"], 1,
          "apply to the emulator only"),
+        (["--width-mm", "90"], 1, "--width-mm: planning options apply to a picture"),
         (["--speed", "fast"], 2, "argument --speed: must be a positive number or max: 'fast'"),
         (["--speed", "0"], 2, "argument --speed: must be a positive number or max: '0'"),
     ],
-    ids=["missing-port", "refused-socket", "faults-on-a-real-port", "bad-speed", "zero-speed"],
+    ids=[
+        "missing-port", "refused-socket", "faults-on-a-real-port", "plan-option-on-a-plan",
+        "bad-speed", "zero-speed",
+    ],
 )  # fmt: skip
 def test_draw_user_errors(
     args: list[str], code: int, expected: str, plan_file: Path, tmp_path: Path
