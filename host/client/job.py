@@ -176,11 +176,19 @@ class DrawJob:
 
     def run(self) -> JobResult:
         info = self.session.open()
+        try:
+            return self._run(info)
+        finally:
+            if self._bar is not None:
+                self._bar.close()
+            self.session.close()
+
+    def _run(self, info: DeviceInfo) -> JobResult:
         self.say(f"connected to {self.session.url}: {info.describe()}")
         if abs(info.tc_s - self.tc_s) > 1e-9:
             raise ConfigError(
                 f"the plan is sampled at Tc = {self.tc_s * 1000:g} ms but the device runs "
-                f"Tc = {info.tc_s * 1000:g} ms: plan again with --tc-s {info.tc_s:g}"
+                f"Tc = {info.tc_s * 1000:g} ms: plan again with --tc-ms {info.tc_s * 1000:g}"
             )
         result = JobResult(device=info, points=self.streamer.total)
         self._prepare()
@@ -202,9 +210,6 @@ class DrawJob:
             result.wall_s = self.clock() - t0
             self._bar.close()
             result.stopped_by = self._estop()
-        finally:
-            self._bar.close()
-            self.session.close()
         result.points_executed = self.executed
         result.done_tick = self.done_tick
         result.telemetry = self.telemetry
