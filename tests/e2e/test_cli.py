@@ -9,6 +9,7 @@ exits 130 with a message.
 
 from __future__ import annotations
 
+import json
 import os
 import signal
 import subprocess
@@ -177,5 +178,6 @@ def test_sigint_stops_the_robot_and_exits_130(
     _, err = proc.communicate(timeout=60)
     assert proc.returncode == 130, err
     assert "ESTOP sent, pen up" in err and "Traceback" not in err
-    report = (tmp_path / "report.json").read_text()
-    assert '"completed": false' in report
+    report = json.loads((tmp_path / "report.json").read_text())
+    assert report["completed"] is False and 0 < report["points_executed"] < report["points"]
+    assert report["underruns"] == 0  # a second of real-time streaming on a healthy link
