@@ -12,7 +12,8 @@ Layers (each importable and testable on its own):
 * :mod:`.record` / :mod:`.replay` — record the bytes the device received, replay headless.
 * :mod:`.paper` — the virtual paper (PNG/SVG) and the trace export.
 * :mod:`.spawn` — start an emulator as a child process: :func:`spawn` →
-  :class:`EmulatorProcess` with ``.port``, ``.drop_link()``, ``.stop()``.
+  :class:`EmulatorProcess` with ``.port``, ``.drop_link()``, ``.stop()``;
+  :mod:`.protocol_emu` — the same as a pyserial URL, ``emu://?speed=max``.
 
 See docs/EMULATOR.md for how virtual time relates to the host's writes.
 """

@@ -275,3 +275,18 @@ def test_cli_rejects_bad_options_and_spawn_reports_startup_errors(tmp_path: Path
     with pytest.raises(PortError) as err:
         spawn(profile=tmp_path / "missing.toml", startup_timeout=60)
     assert "no such file" in str(err.value) and "\n" not in str(err.value)
+
+
+def test_emu_url_handler_spawns_opens_and_stops(tmp_path: Path) -> None:
+    serial.protocol_handler_packages.append("firmware_model.emulator")
+    try:
+        png = tmp_path / "ink.png"
+        port = serial.serial_for_url(f"emu://?speed=max&seed=0&paper={png}", timeout=0.005)
+        host = ScriptedHost(square(SIDE))
+        assert host.run_over(port, timeout_s=60)
+        port.close()
+        assert port.summary["ink_sha256"] == reference_digest("square") and png.exists()
+        with pytest.raises(serial.SerialException, match="unknown emu:// option"):
+            serial.serial_for_url("emu://?colour=red")
+    finally:
+        serial.protocol_handler_packages.remove("firmware_model.emulator")
