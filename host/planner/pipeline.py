@@ -23,7 +23,7 @@ from host.planner.fidelity import Fidelity, fit_fidelity
 from host.planner.image import Edges, detect_edges, load_gray
 from host.planner.ordering import Order, greedy_order, improve_order, travel_length
 from host.planner.placement import Placement
-from host.planner.plan import Plan, PlanStats
+from host.planner.plan import Plan, PlanStats, estimate_duration_s
 from host.planner.simplify import douglas_peucker_batch
 from host.planner.trajectory import Trajectory, build_trajectory
 from protocol.errors import ImageError
@@ -236,5 +236,5 @@ def _stats(
         ink_length_mm=float(length[inked].sum()),
         travel_length_mm=float(length[~inked].sum()),
         max_step_mm=float(np.abs(step).max()) if len(step) else 0.0,
-        estimated_duration_s=len(traj.points) * cfg.tc_s,
+        estimated_duration_s=estimate_duration_s(traj.pen_down, cfg.tc_s, cfg.pen_settle_s),
     )

@@ -10,6 +10,7 @@ the servo settle time.  Consecutive points never differ by more than ``d_max_mm`
 from __future__ import annotations
 
 import dataclasses
+import math
 from typing import Any
 
 import numpy as np
@@ -100,6 +101,19 @@ class Plan:
         return out
 
 
+def estimate_duration_s(pen_down: NDArray[np.bool_], tc_s: float, settle_s: float) -> float:
+    """Robot time to execute these points: one Tc per point, plus the device's servo hold.
+
+    The device takes no new point for ``settle_s`` after each pen change (rounded up to whole
+    Tc ticks, since it checks once per tick), and lifts the pen after the last point if it is
+    still down.
+    """
+    pen = np.asarray(pen_down, np.bool_)
+    changes = int(np.count_nonzero(pen[1:] != pen[:-1])) + int(pen[0]) + int(pen[-1])
+    hold = math.ceil(settle_s / tc_s - 1e-9) if settle_s > 0 else 0
+    return (len(pen) + changes * hold) * tc_s
+
+
 def plan_from_points(
     points_mm: NDArray[np.float64],
     pen_down: NDArray[np.bool_],
@@ -135,7 +149,7 @@ def plan_from_points(
         ink_length_mm=float(length[inked].sum()),
         travel_length_mm=float(length[~inked].sum()),
         max_step_mm=float(np.abs(step).max()) if len(step) else 0.0,
-        estimated_duration_s=len(pts) * cfg.tc_s,
+        estimated_duration_s=estimate_duration_s(pen, cfg.tc_s, cfg.pen_settle_s),
     )
     start = (float(pts[0, 0]), float(pts[0, 1]))
     return Plan(

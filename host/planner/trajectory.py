@@ -4,13 +4,14 @@ For each curve in drawing order the trajectory holds:
 
 1. a pen-up transit in a straight line from where the pen is to the curve's entry point,
    timed by a trapezoidal speed profile (``travel_speed_mm_s``, ``accel_mm_s2``), rest to rest;
-2. ``dwell = max(1, ceil(pen_settle_s / tc_s))`` points at the entry point with the pen down
-   (the servo lowers the pen while the robot holds still);
+2. one point at the entry point with the pen down.  The device itself holds still while its
+   pen servo settles (``pen_settle_ms`` of the robot profile), so the plan does not repeat
+   points for it; :func:`host.planner.plan.estimate_duration_s` counts that hold;
 3. the pen-down samples of the curve, excluding its entry point:
    * ``paper`` mode: the spline at every integer parameter, one pixel index per Tc (sec. 4);
    * ``arclength`` mode: positions along the spline's arc length timed by a trapezoidal
      profile with ``max_speed_mm_s`` and ``accel_mm_s2``;
-4. ``dwell`` points at the exit point with the pen up.
+4. one point at the exit point with the pen up (the servo lifts the pen there).
 
 The first point is the pen start (pen up).  Finally every step whose x or y change exceeds
 ``d_max_mm`` is split into equal sub-steps (the paper's inserted intermediate points, sec. 3.2).
@@ -19,7 +20,6 @@ The first point is the pen start (pen up).  Finally every step whose x or y chan
 from __future__ import annotations
 
 import dataclasses
-import math
 
 import numpy as np
 from numpy.typing import NDArray
@@ -94,7 +94,6 @@ def build_trajectory(
     """The full pen trajectory for ``spline``'s curves drawn in ``order``."""
     tc = config.tc_s
     samples, sample_offsets = _curve_samples(spline, placement, config)
-    dwell = max(1, math.ceil(config.pen_settle_s / tc - 1e-9))
     start = np.array(config.start_mm, np.float64)
     first = samples[sample_offsets[:-1]]
     last = samples[sample_offsets[1:] - 1]
@@ -117,9 +116,9 @@ def build_trajectory(
         curve = samples[a:b][::-1] if r[k] else samples[a:b]
         legs = (
             (transit[tstart[k] : tstart[k + 1]], False),
-            (np.repeat(entry[k][None, :], dwell, axis=0), True),
+            (entry[k][None, :], True),
             (curve[1:], True),
-            (np.repeat(exit_[k][None, :], dwell, axis=0), False),
+            (exit_[k][None, :], False),
         )
         for pts, down in legs:
             pieces.append(pts)

@@ -102,7 +102,8 @@ def test_plan_from_points(tmp_path: Path) -> None:
     s = plan.stats
     assert plan.start_mm == (1.0, 1.0) and plan.config.start_mm == (1.0, 1.0)
     assert (s.samples, s.pen_lifts, s.ink_length_mm, s.travel_length_mm) == (5, 1, 1.0, 2.0)
-    assert s.estimated_duration_s == pytest.approx(5 * 0.02)
+    # 5 points, plus 8 ticks of servo hold at each of the 2 pen changes
+    assert s.estimated_duration_s == pytest.approx((5 + 2 * 8) * 0.02)
     save_plan(plan, tmp_path / "p.json")
     assert load_plan(tmp_path / "p.json").stats == s
     with pytest.raises(PlanError):

@@ -92,15 +92,16 @@ def test_plan_structure(sampling: str, order: str) -> None:
     pts, pen = plan.points_mm, plan.pen_down
     assert pts[0].tolist() == [3.0, 4.0] and not pen[0]
     assert np.abs(np.diff(pts, axis=0)).max() <= cfg.d_max_mm + 1e-12
-    # each pen change is followed by ceil(150 ms / 20 ms) = 8 points at the same place
+    # the pen changes where the robot already stands: the device holds still while it settles
     changes = np.flatnonzero(pen[1:] != pen[:-1]) + 1
     assert len(changes) == 2 * plan.stats.curves
     for c in changes:
-        assert (pts[c : c + 8] == pts[c]).all()
-        assert (pen[c : c + 8] == pen[c]).all()
+        assert (pts[c] == pts[c - 1]).all()
+        assert c + 1 == len(pts) or (pts[c + 1] != pts[c]).any()  # no repeated dwell points
     s = plan.stats
     assert s.samples == len(pts)
-    assert s.estimated_duration_s == pytest.approx(len(pts) * cfg.tc_s)
+    # one Tc per point plus ceil(150 ms / 20 ms) = 8 held ticks per pen change
+    assert s.estimated_duration_s == pytest.approx((len(pts) + 8 * len(changes)) * cfg.tc_s)
     # the trajectory's pen-up travel is exactly the order's travel (straight transits)
     used = s.travel_improved_mm if order == "improved" else s.travel_greedy_mm
     assert s.travel_length_mm == pytest.approx(used, rel=1e-9)
@@ -113,10 +114,10 @@ def test_plan_structure(sampling: str, order: str) -> None:
 
 def test_paper_mode_is_one_pixel_per_tick() -> None:
     st_ = plan_stages(portrait(280, 210), PlanConfig())
-    # pen-down samples: each curve contributes N - 1 steps plus its dwell points
+    # pen-down samples: each curve contributes its N - 1 steps plus the pen-down entry point
     pen_down = int(st_.plan.pen_down.sum())
     n = np.diff(st_.offsets)
-    assert pen_down == int((n - 1).sum()) + 8 * len(n)
+    assert pen_down == int((n - 1).sum()) + len(n)
 
 
 def test_arclength_mode_respects_the_speed_limit() -> None:
