@@ -191,15 +191,16 @@ class DrawJob:
                 f"Tc = {info.tc_s * 1000:g} ms: plan again with --tc-ms {info.tc_s * 1000:g}"
             )
         result = JobResult(device=info, points=self.streamer.total)
-        self._prepare()
-        result.start_tick = self._start_tick
         t0 = self.clock()
         self._bar = Progress(
             cumulative_ink_mm(self.xy, self.pen),
             enabled=self.options.progress,
             file=self.options.progress_file,
         )
-        try:
+        try:  # Ctrl-C from the job set-up on stops the robot
+            self._prepare()
+            result.start_tick = self._start_tick
+            t0 = self.clock()
             self._stream()
             result.completed = True
             self._bar.update(self.executed, self.session.link.stats.retransmits)
