@@ -11,6 +11,7 @@ Usage: ``python tools/export_luts.py [OUT_DIR]`` (default ``build/luts``).
 
 from __future__ import annotations
 
+import argparse
 import hashlib
 import sys
 from pathlib import Path
@@ -47,7 +48,9 @@ def export(out_dir: Path) -> dict[str, str]:
 
 
 def main(argv: list[str]) -> int:
-    out = Path(argv[0]) if argv else Path("build/luts")
+    parser = argparse.ArgumentParser(description=(__doc__ or "").splitlines()[0])
+    parser.add_argument("out_dir", nargs="?", type=Path, default=Path("build/luts"))
+    out = parser.parse_args(argv).out_dir
     for name, digest in export(out).items():
         print(f"{out / name}  sha256 {digest}")
     return 0
