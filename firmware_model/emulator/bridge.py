@@ -66,7 +66,7 @@ class CoreLike(Protocol):
     ) -> m.Status: ...
     def sim_report(self) -> m.SimReport: ...
     def ink_digest(self) -> bytes: ...
-    def host_deadline(self, now: int) -> int | None: ...
+    def host_deadlines(self, now: int) -> tuple[int | None, int | None]: ...
     def busy(self) -> bool: ...
     def ink_strokes(self) -> list[NDArray[np.float64]]: ...
     def trace(self) -> dict[str, NDArray[np.float64]]: ...
@@ -219,21 +219,19 @@ class CoreBridge:
 
     # ----------------------------------------------------------------- hold support
 
-    def host_deadline(self, now: int) -> int | None:
-        """Earliest underrun tick (one point per Tc at most) or watchdog expiry, or None."""
+    def host_deadlines(self, now: int) -> tuple[int | None, int | None]:
+        """(earliest underrun tick, watchdog expiry) while running; None where not pending.
+
+        The underrun bound assumes one point per Tc, the fastest the core consumes them."""
         core = self.core
         if core.state is not S.RUNNING:
-            return None
-        st = core.status()
-        tc = core.profile.tc_cycles
-        out: list[int] = []
-        if core._buffer.end_index is None:
-            next_tick = (now // tc + 1) * tc
-            out.append(next_tick + st.buffer_level * tc)
+            return None, None
+        underrun = None
+        if core._buffer.end_index is None:  # private: DeviceCore has no end-of-job read-out
+            tc = core.profile.tc_cycles
+            underrun = (now // tc + 1) * tc + core.status().buffer_level * tc
         wd = core.profile.cycles(core.profile.watchdog_ms)
-        if wd:
-            out.append(self._last_kick + wd)
-        return min(out) if out else None
+        return underrun, (self._last_kick + wd if wd else None)
 
     def busy(self) -> bool:
         return self.core.state is S.RUNNING

@@ -61,6 +61,13 @@ def _nonneg_float(text: str) -> float:
     return v
 
 
+def _pos_float(text: str) -> float:
+    v = _nonneg_float(text)
+    if v <= 0:
+        raise argparse.ArgumentTypeError(f"expected a number > 0, got {text!r}")
+    return v
+
+
 def _paper_path(text: str) -> Path:
     p = Path(text)
     if p.suffix.lower() not in (".png", ".svg"):
@@ -93,10 +100,17 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     g.add_argument(
         "--hold-margin-ms",
-        type=_nonneg_float,
+        type=_pos_float,
+        default=1000.0,
+        metavar="MS",
+        help="virtual ms before a possible underrun at which the hold starts (default 1000)",
+    )
+    g.add_argument(
+        "--hold-watchdog-margin-ms",
+        type=_pos_float,
         default=200.0,
         metavar="MS",
-        help="virtual ms before the deadline at which the hold starts (default 200)",
+        help="virtual ms before a watchdog expiry at which the hold starts (default 200)",
     )
     g.add_argument(
         "--duration", type=_nonneg_float, metavar="S", help="stop after S virtual seconds"
@@ -172,13 +186,19 @@ def build(args: argparse.Namespace) -> tuple[DeviceConfig, FrontendOptions]:
         raise ConfigError("--boot-epoch must fit 32 bits")
     config = DeviceConfig(profile=profile, status_hz=args.status_hz, boot_epoch=epoch)
     enabled = {"on": True, "off": False, "auto": args.speed != 1.0}[args.hold]
-    margin = round(args.hold_margin_ms * profile.clock_hz / 1000)
+    margin = max(1, round(args.hold_margin_ms * profile.clock_hz / 1000))
+    wd_margin = max(1, round(args.hold_watchdog_margin_ms * profile.clock_hz / 1000))
     options = FrontendOptions(
         speed=args.speed,
         link=args.link,
         faults=args.faults,
         seed=args.seed,
-        hold=HoldPolicy(enabled=enabled, margin_cycles=margin, grace_s=args.hold_grace),
+        hold=HoldPolicy(
+            enabled=enabled,
+            margin_cycles=margin,
+            watchdog_margin_cycles=wd_margin,
+            grace_s=args.hold_grace,
+        ),
         record=args.record,
         paper=tuple(args.paper),
         paper_style=PaperStyle(px_per_mm=args.paper_res, pen_width_mm=args.pen_width),

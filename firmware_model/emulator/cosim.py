@@ -48,10 +48,12 @@ class SimulatedHost:
             self.host.receive(data, self.t)
 
     def wait(self, timeout: float) -> None:
-        t_new = self.t + timeout
+        t_new = self.t + (max(timeout, 1e-6) if timeout > 0 else 0.0)
         deadline = self.host.next_deadline()
-        if deadline is not None and self.link_up:
-            t_new = min(t_new, max(deadline, self.t))
+        if deadline is not None and self.link_up and deadline > self.t:
+            # A timer already due does not pin the clock (its output may be waiting for
+            # the runner to read it, as a blocked write() would).
+            t_new = min(t_new, deadline)
         if self._down_until is not None:
             t_new = min(t_new, max(self._down_until, self.t))
         self.t = t_new

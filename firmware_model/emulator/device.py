@@ -330,10 +330,10 @@ class EmulatedDevice:
 
     # ----------------------------------------------------------------- hold support
 
-    def host_deadline(self) -> int | None:
-        """First cycle at which the device's behaviour depends on the host having sent more
-        (underrun tick or watchdog expiry), or None.  See :mod:`firmware_model.emulator.hold`."""
-        return self.core.host_deadline(self.now)
+    def host_deadlines(self) -> tuple[int | None, int | None]:
+        """(underrun, watchdog): the first cycles at which the device's behaviour depends on
+        the host having sent more, or None.  See :mod:`firmware_model.emulator.hold`."""
+        return self.core.host_deadlines(self.now)
 
     def line_busy_until(self) -> int | None:
         """Cycle of the last byte now in flight in either direction, or None if both idle."""

@@ -6,9 +6,9 @@
 
 * signals: SIGTERM, SIGINT and SIGHUP end the run cleanly (outputs are written, exit 0);
   SIGUSR1 drops the link (the host's port hangs up; reopen the ``--link`` path to resume);
-* back-pressure: host bytes are read from the pty only while less than
-  :data:`RX_BACKLOG` bytes wait on the virtual line, so a host that writes faster than
-  115200 baud blocks in ``write`` as on a real serial port;
+* back-pressure: the pty is not even polled for host bytes while the runner's
+  :data:`~firmware_model.emulator.runner.RX_BACKLOG` bytes wait on the virtual line, so a
+  host that writes faster than 115200 baud blocks in ``write`` as on a real serial port;
 * outputs: ``--paper`` files on every DONE and at exit, ``--trace`` and ``--record`` and the
   JSON ``--summary`` at exit, the JSON ``--ready-file`` once the pty is open.
 """
@@ -33,11 +33,8 @@ from firmware_model.emulator.hold import HoldPolicy
 from firmware_model.emulator.paper import PaperStyle, write_paper
 from firmware_model.emulator.ptyport import PtyPort
 from firmware_model.emulator.record import Recorder
-from firmware_model.emulator.runner import Runner
+from firmware_model.emulator.runner import RX_BACKLOG, Runner
 from firmware_model.emulator.trace import write_trace
-
-#: Most host bytes allowed to wait on the virtual line before the pty is no longer read.
-RX_BACKLOG = 4096
 
 
 @dataclass(frozen=True)

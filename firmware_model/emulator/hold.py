@@ -2,21 +2,22 @@
 
 A sped-up device would starve for points, or trip its watchdog, merely because the host
 (which paces itself on the wall clock) cannot answer within the compressed virtual time.
-The device therefore exposes its *host deadline* ``D``: the first cycle at which its
-behaviour would depend on the host having sent something — the trajectory tick that would
-find the buffer empty (underrun) or the watchdog expiry, whichever is first; None when
-nothing is pending (idle, paused, done, or the end-of-job point already buffered and the
-watchdog off).  With the hold enabled (default for any speed other than 1):
+The device therefore exposes its *host deadlines*: the first trajectory tick that could
+find the buffer empty before end-of-job (underrun), and the watchdog expiry; each None when
+not pending (idle, paused, done, end-of-job buffered, watchdog off).  ``D`` is the earlier
+of the two; the hold starts ``margin`` before the underrun (default 1 s, enough line time
+for the host to refill and retransmit) or ``watchdog_margin`` before the watchdog expiry
+(default 200 ms: a keepalive frame is all it takes), whichever comes first.  With the hold
+enabled (default for any speed other than 1):
 
-1. Virtual time runs freely (at the speed factor) up to ``D - margin``.
-2. From ``D - margin`` on (the *hold window*) it advances only to deliver host bytes
+1. Virtual time runs freely (at the speed factor) up to the hold start.
+2. From the hold start on (the *hold window*) it advances only to deliver host bytes
    already on the line, and never to ``D`` itself.  Bytes the device sends meanwhile are
    handed to the host at once rather than when virtual time reaches them, so the host
    hears the device's ACKs and credit without virtual time moving.  Host bytes written
    in the window are stamped with the cycle virtual time stands at, so a batch the host
-   writes while the device holds still arrives before ``D`` (the margin, 200 ms by
-   default, is the line time of about 2300 bytes).  Points it brings move ``D`` later and
-   free running resumes.
+   writes while the device holds still arrives before ``D``.  Points it brings move ``D``
+   later and free running resumes.
 3. With no host byte in flight, the emulator waits on the wall clock for the host, up to
    ``grace_s`` from the moment virtual time last moved.  When that expires the host is
    declared *silent*: virtual time runs on past ``D`` (so underrun and watchdog fire as
@@ -39,8 +40,13 @@ class HoldPolicy:
     """Parameters of the hold rule (see the module docstring)."""
 
     enabled: bool = True
-    margin_cycles: int = 10_000_000
+    margin_cycles: int = 50_000_000  # before an underrun: 1 s, the line time of 11.5 kB
+    watchdog_margin_cycles: int = 10_000_000  # before a watchdog expiry: 200 ms
     grace_s: float = 5.0
+
+    def __post_init__(self) -> None:
+        if self.margin_cycles < 1 or self.watchdog_margin_cycles < 1 or self.grace_s < 0:
+            raise ValueError("hold margins must be >= 1 cycle and the grace >= 0 s")
 
 
 @dataclass(frozen=True)
@@ -79,13 +85,23 @@ class HoldGate:
             self.hold_wall_s += self._wall() - self._wait_since
             self._wait_since = None
 
-    def gate(self, now: int, deadline: int | None, rx_busy_until: int | None) -> Gate:
-        """The limit for the next run step, from the deadline and the last host byte in flight."""
+    def gate(
+        self, now: int, deadlines: tuple[int | None, int | None], rx_busy_until: int | None
+    ) -> Gate:
+        """The limit for the next run step, from the device's (underrun, watchdog) deadlines
+        and the cycle at which the last host byte now in flight arrives."""
         p = self.policy
-        if not p.enabled or deadline is None or self.silent:
+        underrun, watchdog = deadlines
+        starts = []
+        if underrun is not None:
+            starts.append((underrun - p.margin_cycles, underrun))
+        if watchdog is not None:
+            starts.append((watchdog - p.watchdog_margin_cycles, watchdog))
+        if not p.enabled or not starts or self.silent:
             self._end_wait()
             return Gate(None, False)
-        hold_at = deadline - p.margin_cycles
+        hold_at = min(h for h, _ in starts)
+        deadline = min(d for _, d in starts)
         if now < hold_at:
             self._end_wait()
             return Gate(hold_at, False)
@@ -100,7 +116,7 @@ class HoldGate:
             self._wait_since = w
             self._wait_cycle = now
             self.holds += 1
-        if w - self._wait_since >= p.grace_s:
+        if w - self._wait_since >= p.grace_s - 1e-9:
             self._end_wait()
             self.silent = True
             self.expired += 1

@@ -120,10 +120,16 @@ class PtyPort:
         return lost
 
     def drop_link(self) -> None:
-        """Hang up on the host and open a fresh pty behind the same symlink."""
-        self._close_fds()
-        self.links_dropped += 1
+        """Hang up on the host and open a fresh pty behind the same symlink.
+
+        The new pty is opened and the symlink moved *before* the old one is closed, so a host
+        that reopens the link as soon as its read fails finds the new pty."""
+        old = (self._slave, self.master)
         self._open()
+        for fd in old:
+            with contextlib.suppress(OSError):
+                os.close(fd)
+        self.links_dropped += 1
 
     def _close_fds(self) -> None:
         for fd in (self._slave, self.master):

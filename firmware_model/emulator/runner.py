@@ -5,8 +5,9 @@ through an :class:`Endpoint` (the pty in :mod:`~firmware_model.emulator.frontend
 simulated host with a simulated wall clock in tests), so the loop itself is tested without
 a pty.  One :meth:`Runner.step`:
 
-1. reads what the host wrote and puts it on the host-to-device line *at the cycle virtual
-   time stands at* (``device.now``);
+1. reads what the host wrote (only while fewer than :data:`RX_BACKLOG` bytes wait on the
+   virtual line) and puts it on the host-to-device line *at the cycle virtual time stands
+   at* (``device.now``);
 2. decides how far virtual time may go:
 
    * ``--speed 1`` or ``N``: to the :class:`~firmware_model.emulator.pacing.Pacer` target,
@@ -39,6 +40,10 @@ from firmware_model.emulator.pacing import Pacer
 WAIT_QUANTUM_S = 0.002
 #: Virtual cycles computed per step at --speed max before looking at the host again.
 MAX_SLICE_TICKS = 1
+#: Host bytes read only while fewer than this many wait on the virtual line (back-pressure:
+#: a host writing faster than the baud rate blocks, as on a real port, instead of queueing
+#: seconds of line time).
+RX_BACKLOG = 4096
 
 
 class Endpoint(Protocol):
@@ -113,13 +118,13 @@ class Runner:
         dev = self.device
         ep = self.endpoint
         self.stats.steps += 1
-        data = ep.read()
+        data = ep.read() if dev.rx.pending() < RX_BACKLOG else b""
         if data:
             self.stats.host_bytes += len(data)
             self.gate.host_wrote()
             dev.host_write(data)
         rx_end = dev.rx.last_arrival()
-        gate = self.gate.gate(dev.now, dev.host_deadline(), rx_end)
+        gate = self.gate.gate(dev.now, dev.host_deadlines(), rx_end)
         if gate.held:
             self._flush(early=True)
         if gate.waiting:

@@ -180,17 +180,14 @@ class FakeCore:
     def sim_report(self) -> m.SimReport:
         return m.SimReport(self.ink_digest(), 0, 0, 0, len(self.ink))
 
-    def host_deadline(self, now: int) -> int | None:
+    def host_deadlines(self, now: int) -> tuple[int | None, int | None]:
         running = self._state in (S.RUNNING, S.UNDERRUN) or (self._state is S.IDLE and self.buf)
         if not running:
-            return None
-        out: list[int] = []
+            return None, None
         next_tick = (now // self.tc + 1) * self.tc
-        if self.eoj_index is None:
-            out.append(next_tick + len(self.buf) * self.tc)
-        if self.watchdog_cycles:
-            out.append(self.last_feed + self.watchdog_cycles)
-        return min(out) if out else None
+        underrun = None if self.eoj_index is not None else next_tick + len(self.buf) * self.tc
+        wd = self.last_feed + self.watchdog_cycles if self.watchdog_cycles else None
+        return underrun, wd
 
     def busy(self) -> bool:
         return self._state in (S.RUNNING, S.UNDERRUN) or (self._state is S.IDLE and bool(self.buf))

@@ -53,40 +53,48 @@ def test_max_speed_has_no_target() -> None:
 def test_hold_runs_free_until_margin_then_delivers_host_bytes_then_waits() -> None:
     wall = FakeWall()
     g = HoldGate(HoldPolicy(True, margin_cycles=1000, grace_s=2.0), wall=wall)
-    assert g.gate(0, None, None).limit is None
-    gate = g.gate(0, 5000, None)
+    assert g.gate(0, (None, None), None).limit is None
+    gate = g.gate(0, (5000, None), None)
     assert gate.limit == 4000 and not gate.held
     # Inside the margin with host bytes in flight: deliver them, never reach the deadline.
-    gate = g.gate(4200, 5000, 4800)
+    gate = g.gate(4200, (5000, None), 4800)
     assert gate.limit == 4800 and gate.held and not gate.waiting
-    assert g.gate(4200, 5000, 9000).limit == 4999
-    gate = g.gate(4800, 5000, None)
+    assert g.gate(4200, (5000, None), 9000).limit == 4999
+    gate = g.gate(4800, (5000, None), None)
     assert gate.waiting and gate.held and gate.limit == 4800 and g.holds == 1
     wall.t += 1.5
-    assert g.gate(4800, 5000, None).waiting and g.remaining() == pytest.approx(0.5)
+    assert g.gate(4800, (5000, None), None).waiting and g.remaining() == pytest.approx(0.5)
     # Host bytes that make no progress (time cannot move) do not restart the grace period.
     g.host_wrote()
     wall.t += 0.6
-    gate = g.gate(4800, 5000, None)
+    gate = g.gate(4800, (5000, None), None)
     assert not gate.waiting and gate.limit is None and g.silent and g.expired == 1
     # Silent host: no more holds until it writes again.
-    assert g.gate(4800, 7000, None).limit is None
+    assert g.gate(4800, (7000, None), None).limit is None
     g.host_wrote()
-    assert g.gate(6500, 7000, None).waiting
+    assert g.gate(6500, (7000, None), None).waiting
 
 
 def test_grace_restarts_when_virtual_time_moved() -> None:
     wall = FakeWall()
     g = HoldGate(HoldPolicy(True, margin_cycles=1000, grace_s=1.0), wall=wall)
-    assert g.gate(4500, 5000, None).waiting
+    assert g.gate(4500, (5000, None), None).waiting
     wall.t += 0.9
-    assert g.gate(4600, 5000, None).waiting  # moved on: a fresh grace period
+    assert g.gate(4600, (5000, None), None).waiting  # moved on: a fresh grace period
     wall.t += 0.9
-    assert g.gate(4600, 5000, None).waiting and g.holds == 2
+    assert g.gate(4600, (5000, None), None).waiting and g.holds == 2
     wall.t += 0.2
-    assert not g.gate(4600, 5000, None).waiting and g.silent
+    assert not g.gate(4600, (5000, None), None).waiting and g.silent
+
+
+def test_watchdog_deadline_has_its_own_margin() -> None:
+    g = HoldGate(HoldPolicy(True, margin_cycles=1000, watchdog_margin_cycles=100, grace_s=1.0))
+    assert g.gate(0, (5000, 4500), None).limit == 4000  # underrun margin starts first
+    assert g.gate(0, (None, 4500), None).limit == 4400
+    gate = g.gate(4200, (5000, 4500), 4800)
+    assert gate.limit == 4499  # never reach the earlier (watchdog) deadline
 
 
 def test_disabled_hold_never_limits() -> None:
     g = HoldGate(HoldPolicy(enabled=False))
-    assert g.gate(10, 11, None).limit is None
+    assert g.gate(10, (11, 11), None).limit is None
