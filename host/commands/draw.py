@@ -33,65 +33,27 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import math
 import sys
 from pathlib import Path
 from typing import Any
 
+from host.commands.argtypes import number
+from host.commands.plan import add_plan_options, plan_config, plan_options_given
 from protocol.errors import ConfigError
 
 EMU = "emu"
 PLAN_SUFFIXES = (".json",)
-
-
-def _positive(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
-    if not (value > 0 and math.isfinite(value)):
-        raise argparse.ArgumentTypeError(f"must be a positive number: {text!r}")
-    return value
-
-
-def _non_negative(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
-    if not (value >= 0 and math.isfinite(value)):
-        raise argparse.ArgumentTypeError(f"must be a number >= 0: {text!r}")
-    return value
-
-
-def _finite(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
-    if not math.isfinite(value):
-        raise argparse.ArgumentTypeError(f"must be finite: {text!r}")
-    return value
+_POSITIVE = number(above=0)
 
 
 def _speed(text: str) -> str:
     if text == "max":
         return text
     try:
-        _positive(text)
+        _POSITIVE(text)
     except argparse.ArgumentTypeError:
         raise argparse.ArgumentTypeError(f"must be a positive number or max: {text!r}") from None
     return text
-
-
-def _seed(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"must be >= 0: {text!r}")
-    return value
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -107,7 +69,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument(
         "--theta0",
-        type=_finite,
+        type=number(),
         default=0.0,
         metavar="DEG",
         help="the robot's yaw at the start point, degrees (default 0)",
@@ -126,7 +88,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument(
         "--rto-ms",
-        type=_positive,
+        type=_POSITIVE,
         metavar="MS",
         help="retransmission timeout (default 200; 50 for the emulator faster than real time)",
     )
@@ -144,52 +106,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         metavar="SPEC",
         help="link faults, e.g. flip=0.01,drop=0.005,dup=0.001",
     )
-    g.add_argument("--seed", type=_seed, default=0, help="fault seed (default 0)")
-    _add_plan_options(parser)
-
-
-def _add_plan_options(parser: argparse.ArgumentParser) -> None:
-    """The planner's options (as `omnipen plan`; its --speed is --pen-speed here)."""
-    g = parser.add_argument_group("planning (picture INPUT only; see `omnipen plan --help`)")
-    g.add_argument("--config", type=Path, metavar="TOML", help="planner options ([plan] table)")
-    g.add_argument("--width-mm", type=_positive, metavar="MM", help="drawing width (150)")
-    g.add_argument("--height-mm", type=_positive, metavar="MM", help="drawing height (120)")
-    g.add_argument("--margin-mm", type=_non_negative, metavar="MM", help="margin (5)")
-    g.add_argument("--epsilon", type=_positive, metavar="PX", help="Douglas-Peucker ε (1)")
-    g.add_argument("--degree", type=int, choices=(1, 3), help="B-spline degree (3)")
-    g.add_argument("--order", choices=("greedy", "improved"), help="curve order (improved)")
-    g.add_argument(
-        "--sampling", choices=("paper", "arclength"), help="one pixel per Tc (paper) or arclength"
-    )
-    g.add_argument(
-        "--pen-speed", type=_positive, metavar="MM_S", help="pen-down speed, arclength (20)"
-    )
-    g.add_argument("--tc-ms", type=_positive, metavar="MS", help="control period Tc (20)")
-
-
-_PLAN_FIELDS = {
-    "width_mm": "width_mm",
-    "height_mm": "height_mm",
-    "margin_mm": "margin_mm",
-    "epsilon": "epsilon_px",
-    "degree": "degree",
-    "order": "order",
-    "sampling": "sampling",
-    "pen_speed": "max_speed_mm_s",
-}
-
-
-def plan_config(args: argparse.Namespace) -> Any:
-    """The PlanConfig from --config and the planning options given."""
-    from host.planner.config import PlanConfig, load_plan_config
-
-    config = load_plan_config(args.config) if args.config else PlanConfig()
-    changes: dict[str, Any] = {
-        f: getattr(args, opt) for opt, f in _PLAN_FIELDS.items() if getattr(args, opt) is not None
-    }
-    if args.tc_ms is not None:
-        changes["tc_s"] = args.tc_ms / 1000
-    return dataclasses.replace(config, **changes)
+    g.add_argument("--seed", type=number(int, at_least=0), default=0, help="fault seed (default 0)")
+    add_plan_options(parser, speed_flag="--pen-speed", titles="{} (planning a picture INPUT)")
 
 
 def load_input(args: argparse.Namespace) -> Any:
@@ -201,9 +119,9 @@ def load_input(args: argparse.Namespace) -> Any:
     if not path.exists():
         raise ConfigError(f"{path}: no such file")
     if path.suffix.lower() in PLAN_SUFFIXES:
-        given = [o for o in (*_PLAN_FIELDS, "tc_ms", "config") if getattr(args, o) is not None]
+        given = plan_options_given(args)
         if given:
-            flags = ", ".join("--" + o.replace("_", "-") for o in given)
+            flags = ", ".join(given)
             raise ConfigError(f"{flags}: planning options apply to a picture, not a plan file")
         return load_plan(path)
     return plan_image(path, plan_config(args))

@@ -20,63 +20,10 @@ import json
 from pathlib import Path
 from typing import Any
 
-# option name -> PlanConfig field (value copied as parsed)
-_FIELDS = {
-    "width_mm": "width_mm",
-    "height_mm": "height_mm",
-    "margin_mm": "margin_mm",
-    "epsilon": "epsilon_px",
-    "degree": "degree",
-    "order": "order",
-    "sampling": "sampling",
-    "speed": "max_speed_mm_s",
-    "accel": "accel_mm_s2",
-    "travel_speed": "travel_speed_mm_s",
-    "d_max": "d_max_mm",
-    "blur": "blur_ksize",
-    "fit_tolerance": "fit_tolerance_px",
-    "min_curve": "min_curve_px",
-}
+from host.commands.argtypes import number, odd_or_zero
 
-
-def _positive(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
-    if not value > 0 or value == float("inf"):
-        raise argparse.ArgumentTypeError(f"must be a positive number: {text!r}")
-    return value
-
-
-def _non_negative(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
-    if not value >= 0 or value == float("inf"):
-        raise argparse.ArgumentTypeError(f"must be a number >= 0: {text!r}")
-    return value
-
-
-def _blur(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
-    if value < 0 or (value and value % 2 == 0):
-        raise argparse.ArgumentTypeError(f"must be 0 or an odd kernel size: {text!r}")
-    return value
-
-
-def _min_curve(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
-    if value < 2:
-        raise argparse.ArgumentTypeError(f"must be >= 2: {text!r}")
-    return value
+#: Planning options whose value is converted; every other planning dest is a PlanConfig field.
+_CONVERTED = ("config", "start", "canny", "settle_ms", "tc_ms")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -84,88 +31,165 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("-o", "--output", type=Path, metavar="PLAN", help="write the plan file")
     parser.add_argument("--svg", type=Path, metavar="FILE", help="write an SVG preview")
     parser.add_argument("--json", action="store_true", help="print the statistics as JSON")
-    parser.add_argument("--config", type=Path, metavar="TOML", help="planner options ([plan])")
-    g = parser.add_argument_group("paper")
-    g.add_argument("--width-mm", type=_positive, help="drawing area width (default 150)")
-    g.add_argument("--height-mm", type=_positive, help="drawing area height (default 120)")
-    g.add_argument("--margin-mm", type=_non_negative, help="margin on every side (default 5)")
-    g.add_argument(
-        "--start",
-        type=float,
-        nargs=2,
-        metavar=("X", "Y"),
-        help="pen start position in mm (default 0 0)",
-    )
-    g = parser.add_argument_group("picture curves")
-    g.add_argument("--blur", type=_blur, metavar="K", help="Gaussian blur kernel, 0 = off (3)")
-    g.add_argument(
-        "--canny",
-        type=_non_negative,
-        nargs=2,
-        metavar=("LOW", "HIGH"),
-        help="Canny thresholds (default: automatic from the median)",
-    )
-    g.add_argument(
-        "--min-curve",
-        type=_min_curve,
-        metavar="PX",
-        help="drop curves with fewer pixels (default 2: keep all)",
-    )
-    g.add_argument(
-        "--order",
-        choices=("greedy", "improved"),
-        help="greedy nearest neighbour (paper) or improved (default)",
-    )
-    g = parser.add_argument_group("smoothing")
-    g.add_argument(
-        "--epsilon",
-        type=_positive,
-        metavar="PX",
-        help="Douglas-Peucker tolerance in pixels (default 1)",
-    )
-    g.add_argument("--degree", type=int, choices=(1, 3), help="B-spline degree (default 3)")
-    g.add_argument(
-        "--fit-tolerance",
-        type=_non_negative,
-        metavar="PX",
-        help="add knots where the fit strays more (default 1; 0 = DP knots only)",
-    )
-    g = parser.add_argument_group("trajectory")
-    g.add_argument(
-        "--sampling",
-        choices=("paper", "arclength"),
-        help="one pixel per Tc (paper, default) or speed/accel limited",
-    )
-    g.add_argument(
-        "--speed",
-        type=_positive,
-        metavar="MM_S",
-        help="pen-down speed limit, arclength mode (default 20)",
-    )
-    g.add_argument("--accel", type=_positive, metavar="MM_S2", help="acceleration (default 100)")
-    g.add_argument(
-        "--travel-speed", type=_positive, metavar="MM_S", help="pen-up speed limit (default 50)"
-    )
-    g.add_argument(
-        "--d-max",
-        type=_positive,
-        metavar="MM",
-        help="largest x or y move per Tc (default 2.0, as the robot profile)",
-    )
-    g.add_argument(
-        "--settle-ms", type=_non_negative, metavar="MS", help="pen servo settle time (default 150)"
-    )
+    add_plan_options(parser)
 
 
-def build_config(args: argparse.Namespace) -> Any:
-    """The PlanConfig from --config and the options given on the command line."""
+def add_plan_options(
+    parser: argparse.ArgumentParser, *, speed_flag: str = "--speed", titles: str = "{}"
+) -> None:
+    """Add the planner's options (--config and PlanConfig overrides) to ``parser``.
+
+    ``speed_flag`` names the pen-down speed option (for a command whose --speed means
+    something else); ``titles`` formats the title of every option group.  Read them
+    back with :func:`plan_config` and :func:`plan_options_given`.
+    """
+    positive, non_negative = number(above=0), number(at_least=0)
+    added = [
+        parser.add_argument(
+            "--config", type=Path, metavar="TOML", help="planner options ([plan] table)"
+        )
+    ]
+    g = parser.add_argument_group(titles.format("paper"))
+    added += [
+        g.add_argument(
+            "--width-mm",
+            dest="width_mm",
+            type=positive,
+            metavar="MM",
+            help="drawing area width (default 150)",
+        ),
+        g.add_argument(
+            "--height-mm",
+            dest="height_mm",
+            type=positive,
+            metavar="MM",
+            help="drawing area height (default 120)",
+        ),
+        g.add_argument(
+            "--margin-mm",
+            dest="margin_mm",
+            type=non_negative,
+            metavar="MM",
+            help="margin on every side (default 5)",
+        ),
+        g.add_argument(
+            "--start",
+            type=number(),
+            nargs=2,
+            metavar=("X", "Y"),
+            help="pen start position in mm (default 0 0)",
+        ),
+    ]
+    g = parser.add_argument_group(titles.format("picture curves"))
+    added += [
+        g.add_argument(
+            "--blur",
+            dest="blur_ksize",
+            type=odd_or_zero,
+            metavar="K",
+            help="Gaussian blur kernel, 0 = off (3)",
+        ),
+        g.add_argument(
+            "--canny",
+            type=non_negative,
+            nargs=2,
+            metavar=("LOW", "HIGH"),
+            help="Canny thresholds (default: automatic from the median)",
+        ),
+        g.add_argument(
+            "--min-curve",
+            dest="min_curve_px",
+            type=number(int, at_least=2),
+            metavar="PX",
+            help="drop curves with fewer pixels (default 2: keep all)",
+        ),
+        g.add_argument(
+            "--order",
+            choices=("greedy", "improved"),
+            help="greedy nearest neighbour (paper) or improved (default)",
+        ),
+    ]
+    g = parser.add_argument_group(titles.format("smoothing"))
+    added += [
+        g.add_argument(
+            "--epsilon",
+            dest="epsilon_px",
+            type=positive,
+            metavar="PX",
+            help="Douglas-Peucker tolerance in pixels (default 1)",
+        ),
+        g.add_argument("--degree", type=int, choices=(1, 3), help="B-spline degree (default 3)"),
+        g.add_argument(
+            "--fit-tolerance",
+            dest="fit_tolerance_px",
+            type=non_negative,
+            metavar="PX",
+            help="add knots where the fit strays more (default 1; 0 = DP knots only)",
+        ),
+    ]
+    g = parser.add_argument_group(titles.format("trajectory"))
+    added += [
+        g.add_argument(
+            "--sampling",
+            choices=("paper", "arclength"),
+            help="one pixel per Tc (paper, default) or speed/accel limited",
+        ),
+        g.add_argument(
+            "--tc-ms", type=positive, metavar="MS", help="control period Tc (default 20)"
+        ),
+        g.add_argument(
+            speed_flag,
+            dest="max_speed_mm_s",
+            type=positive,
+            metavar="MM_S",
+            help="pen-down speed limit, arclength mode (default 20)",
+        ),
+        g.add_argument(
+            "--accel",
+            dest="accel_mm_s2",
+            type=positive,
+            metavar="MM_S2",
+            help="acceleration (default 100)",
+        ),
+        g.add_argument(
+            "--travel-speed",
+            dest="travel_speed_mm_s",
+            type=positive,
+            metavar="MM_S",
+            help="pen-up speed limit (default 50)",
+        ),
+        g.add_argument(
+            "--d-max",
+            dest="d_max_mm",
+            type=positive,
+            metavar="MM",
+            help="largest x or y move per Tc (default 2.0, as the robot profile)",
+        ),
+        g.add_argument(
+            "--settle-ms",
+            type=non_negative,
+            metavar="MS",
+            help="pen servo settle time (default 150)",
+        ),
+    ]
+    parser.set_defaults(plan_options={a.dest: a.option_strings[0] for a in added})
+
+
+def plan_options_given(args: argparse.Namespace) -> list[str]:
+    """The planning options given on the command line (as typed, e.g. ``--width-mm``)."""
+    options: dict[str, str] = args.plan_options
+    return [flag for dest, flag in options.items() if getattr(args, dest) is not None]
+
+
+def plan_config(args: argparse.Namespace) -> Any:
+    """The PlanConfig from --config and the planning options given on the command line."""
     from host.planner.config import PlanConfig, load_plan_config
 
     config = load_plan_config(args.config) if args.config else PlanConfig()
     changes: dict[str, Any] = {
-        field: getattr(args, opt)
-        for opt, field in _FIELDS.items()
-        if getattr(args, opt) is not None
+        dest: getattr(args, dest)
+        for dest in args.plan_options
+        if dest not in _CONVERTED and getattr(args, dest) is not None
     }
     if args.start is not None:
         changes["start_x_mm"], changes["start_y_mm"] = args.start
@@ -173,6 +197,8 @@ def build_config(args: argparse.Namespace) -> Any:
         changes["canny_low"], changes["canny_high"] = args.canny
     if args.settle_ms is not None:
         changes["pen_settle_s"] = args.settle_ms / 1000.0
+    if args.tc_ms is not None:
+        changes["tc_s"] = args.tc_ms / 1000.0
     return dataclasses.replace(config, **changes)
 
 
@@ -228,7 +254,7 @@ def run(args: argparse.Namespace) -> int:
     from host.planner.planfile import save_plan
     from host.planner.svg import write_svg
 
-    plan = plan_image(args.input, build_config(args))
+    plan = plan_image(args.input, plan_config(args))
     if args.output:
         save_plan(plan, args.output)
     if args.svg:

@@ -15,24 +15,19 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import sys
 
-
-def _timeout(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
-    if not (value > 0 and math.isfinite(value)):
-        raise argparse.ArgumentTypeError(f"must be a positive number: {text!r}")
-    return value
+from host.commands.argtypes import number
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("ports", nargs="*", metavar="PORT", help="more ports to probe")
     parser.add_argument(
-        "--timeout", type=_timeout, default=0.6, metavar="S", help="HELLO wait per port (0.6 s)"
+        "--timeout",
+        type=number(above=0),
+        default=0.6,
+        metavar="S",
+        help="HELLO wait per port (0.6 s)",
     )
     parser.add_argument("--json", action="store_true", help="print one JSON object per port")
 

@@ -21,6 +21,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from host.commands.argtypes import number
 from protocol.errors import ConfigError
 
 PATH_NAMES = ("circle", "square")
@@ -30,57 +31,42 @@ DEFAULT_D_MM = 50.0
 DEFAULT_SPEED_MM_S = 50.0
 
 
-def _number(kind: str) -> Any:
-    def parse(text: str) -> float:
-        try:
-            value = float(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
-        if not math.isfinite(value):
-            raise argparse.ArgumentTypeError(f"must be finite, got {text!r}")
-        if kind == "positive" and not value > 0.0:
-            raise argparse.ArgumentTypeError(f"must be > 0, got {text!r}")
-        return value
-
-    return parse
-
-
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("path", metavar="PATH", help="circle, square, or a plan file")
     parser.add_argument("--law", choices=LAWS, default="discrete", help="default: discrete")
     parser.add_argument(
-        "--D", dest="D_mm", type=_number("positive"), metavar="MM", help="pen offset D (mm)"
+        "--D", dest="D_mm", type=number(above=0), metavar="MM", help="pen offset D (mm)"
     )
     parser.add_argument(
         "--theta0",
         dest="theta0_deg",
-        type=_number("finite"),
+        type=number(),
         default=0.0,
         metavar="DEG",
         help="initial yaw θ0 (degrees, default 0)",
     )
     parser.add_argument(
         "--k",
-        type=_number("positive"),
+        type=number(above=0),
         metavar="GAIN",
         help="continuous law: gains k1 = k2 (1/s, default 20)",
     )
     parser.add_argument(
         "--speed-mm-s",
         dest="speed_mm_s",
-        type=_number("positive"),
+        type=number(above=0),
         metavar="V",
         help="circle/square: pen speed (mm/s, default 50)",
     )
     parser.add_argument(
         "--delta-deg",
-        type=_number("finite"),
+        type=number(),
         metavar="DEG",
         help="orientation estimate error δ = θ̂ − θ at the start (degrees, default 0)",
     )
     parser.add_argument(
         "--dt-ms",
-        type=_number("positive"),
+        type=number(above=0),
         metavar="MS",
         help="continuous law: RK4 step (ms, default 1)",
     )
