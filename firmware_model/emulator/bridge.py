@@ -10,9 +10,9 @@ message                      DeviceCore call (NAK reason if refused)
 TRAJECTORY_BATCH             ``push_points`` (BAD_STATE in ESTOP/FAULT; BUFFER_FULL if
                              the in-order part did not fit)
 PAUSE / RESUME / ESTOP       ``pause`` / ``resume`` / ``estop`` (BAD_STATE)
-CONFIGURE                    ``configure(d_max_mm, wheel_step_max_rad, pid_kp/ki/kd,
-                             watchdog_ms)`` (BAD_STATE while running, BAD_VALUE);
-                             ``k1``/``k2`` are not used by the discrete law (eqs. 10-13)
+CONFIGURE                    ``configure_wire`` (d_max, ΔΘmax, PID gains, watchdog_ms;
+                             BAD_STATE while running, BAD_VALUE); ``k1``/``k2`` are
+                             not used by the discrete law (eqs. 10-13)
 SET_POSE                     ``set_pose`` (BAD_STATE while running or paused)
 a new session (HELLO)        ``clear_fault`` if the device is in ESTOP or FAULT
 every CRC-valid frame        ``kick_watchdog``
@@ -24,7 +24,6 @@ configuration time only (the core turns them into its own fixed-point constants)
 
 from __future__ import annotations
 
-import math
 from typing import Protocol
 
 import numpy as np
@@ -36,7 +35,6 @@ from protocol import messages as m
 from protocol.errors import ConfigError, DeviceStateError
 
 S = m.DeviceState
-_Q16 = 65536.0
 
 
 class CoreLike(Protocol):
@@ -139,17 +137,15 @@ class CoreBridge:
         return self._call(self.core.estop)
 
     def configure(self, msg: m.Configure) -> m.NakReason | None:
-        p = self.core.profile
-        changes = {
-            "d_max_mm": msg.limits.d_max_um / 1000.0,
-            "wheel_step_max_rad": msg.limits.wheel_step_max * 2 * math.pi / p.counts_per_wheel_rev,
-            "pid_kp": msg.gains.kp_q16 / _Q16,
-            "pid_ki": msg.gains.ki_q16 / _Q16,
-            "pid_kd": msg.gains.kd_q16 / _Q16,
-            "watchdog_ms": msg.watchdog_ms,
-        }
         try:
-            self.core.configure(**changes)
+            self.core.configure_wire(
+                d_max_um=msg.limits.d_max_um,
+                wheel_step_max=msg.limits.wheel_step_max,
+                kp_q16=msg.gains.kp_q16,
+                ki_q16=msg.gains.ki_q16,
+                kd_q16=msg.gains.kd_q16,
+                watchdog_ms=msg.watchdog_ms,
+            )
         except DeviceStateError:
             return m.NakReason.BAD_STATE
         except ConfigError:

@@ -246,3 +246,62 @@ def test_wire_bytes_of_a_frame_take_their_line_time() -> None:
     # The HELLO's last byte is complete at 1000 + (n-1) B + R; the reply's first byte leaves
     # at that cycle and is complete R later.
     assert first == 1000 + (len(hello) - 1) * b + 2 * r
+
+
+def _session(dev: EmulatedDevice) -> Link:
+    host = Link(Role.HOST)
+    host.connect(dev.timing.us(dev.now), 1)
+    dev.host_write(host.data_to_send())
+    dev.run_until(dev.now + 5_000_000)
+    host.receive(dev.host_read(), dev.timing.us(dev.now))
+    return host
+
+
+def _exchange(dev: EmulatedDevice, host: Link, msg: m.Message) -> list[m.Nak]:
+    host.send(msg, dev.timing.us(dev.now))
+    dev.host_write(host.data_to_send())
+    dev.run_until(dev.now + 5_000_000)
+    events = host.receive(dev.host_read(), dev.timing.us(dev.now))
+    return [e.message for e in events if isinstance(getattr(e, "message", None), m.Nak)]
+
+
+def test_configure_reaches_the_firmware_and_bad_values_are_nakked() -> None:
+    dev = EmulatedDevice(DeviceConfig())
+    host = _session(dev)
+    core = _bridge_of(dev).core
+    p = core.profile
+    wheel_counts = round(p.wheel_step_max_rad * p.counts_per_wheel_rev / (2 * np.pi))
+    gains = m.Gains(0, 0, round(p.pid_kp * 65536), round(p.pid_ki * 65536), round(p.pid_kd * 65536))
+    ok = m.Configure(m.Limits(1500, wheel_counts), gains, watchdog_ms=300)
+    assert _exchange(dev, host, ok) == []
+    assert core.profile.watchdog_ms == 300 and core.profile.d_max_mm == 1.5
+    bad = m.Configure(m.Limits(100_000, wheel_counts), gains, watchdog_ms=300)
+    naks = _exchange(dev, host, bad)
+    assert [n.reason for n in naks] == [m.NakReason.BAD_VALUE]
+    assert core.profile.d_max_mm == 1.5
+
+
+def _bridge_of(dev: EmulatedDevice) -> CoreBridge:
+    assert isinstance(dev.core, CoreBridge)
+    return dev.core
+
+
+def test_underrun_at_speed_1_without_hold_is_reported_and_recovers() -> None:
+    from firmware_model.profile import DEFAULT_PROFILE
+
+    profile = DEFAULT_PROFILE.replace(buffer_capacity=16)  # 0.32 s of points
+    dev = EmulatedDevice(DeviceConfig(profile=profile))
+    host = ScriptedHost(square(SIDE))
+    res = cosimulate(
+        dev,
+        host,
+        speed=1.0,
+        hold=HoldPolicy(enabled=False),
+        cut_at_cycle=50 * 1_000_000,
+        cut_seconds=0.6,  # longer than the buffer, shorter than the 1 s watchdog
+    )
+    assert res.finished
+    kinds = [e["kind"] for e in dev.event_log]
+    assert kinds[0] == "underrun" and kinds[-1] == "done" and "watchdog" not in kinds
+    assert 4.0 < res.wall_s < 8.0  # paced at 1x on the (simulated) wall clock
+    assert dev.summary()["ink_sha256"] != _clean_square().device.summary()["ink_sha256"]
