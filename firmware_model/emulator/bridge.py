@@ -58,7 +58,7 @@ class CoreLike(Protocol):
     def set_pose(self, msg: m.SetPose) -> m.NakReason | None: ...
     def new_session(self) -> None: ...
     def feed_watchdog(self, cycle: int) -> None: ...
-    def pop_events(self) -> list[m.Event]: ...
+    def pop_events(self) -> list[tuple[m.Event, int]]: ...
     def status(
         self, *, crc_errors: int, frame_errors: int, duplicates: int, retransmits: int
     ) -> m.Status: ...
@@ -173,9 +173,10 @@ class CoreBridge:
 
     # ----------------------------------------------------------------- messages
 
-    def pop_events(self) -> list[m.Event]:
+    def pop_events(self) -> list[tuple[m.Event, int]]:
+        """Events since the last call, each with the cycle it happened at."""
         return [
-            m.Event(ev.kind, int(ev.reason), ev.index, ev.tick & 0xFFFF_FFFF)
+            (m.Event(ev.kind, int(ev.reason), ev.index, ev.tick & 0xFFFF_FFFF), ev.cycle)
             for ev in self.core.pop_events()
         ]
 

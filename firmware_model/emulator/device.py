@@ -13,7 +13,8 @@ directly::
 
 Scheduling.  :meth:`run_until` advances in steps that end at the earliest of: the target,
 the next trajectory tick (every ``Tc`` cycles, where the firmware may consume a point,
-emit an event or free credit), the arrival of the next frame delimiter (a frame completes,
+emit an event or free credit), the PID tick at which the watchdog would trip, the arrival
+of the next frame delimiter (a frame completes,
 so the link core decodes it and the adapter acts on it at that exact cycle), the link
 core's next timer (retransmission, keepalive ACK) and the next telemetry STATUS.  Bytes
 that are not delimiters have no effect before their frame completes, so they are handed
@@ -213,14 +214,21 @@ class EmulatedDevice:
                 step = min(step, max(t.cycle_of_us(deadline), self.now + 1))
             if self._next_status is not None:
                 step = min(step, max(self._next_status, self.now + 1))
+            watchdog = self.core.host_deadlines(self.now)[1]
+            if watchdog is not None:
+                # The watchdog trips at the first PID tick at or after its expiry: end the
+                # step there so its EVENT leaves at that cycle, not at the next Tc tick.
+                trip = -(-watchdog // t.ts_cycles) * t.ts_cycles
+                if trip > self.now:
+                    step = min(step, trip)
             self._step(step)
 
     def _step(self, cycle: int) -> None:
         self.core.run_until(cycle)
         self.now = cycle
         now_us = self.timing.us(cycle)
-        for ev in self.core.pop_events():
-            self._raise_event(ev, now_us)
+        for ev, at in self.core.pop_events():
+            self._raise_event(ev, at, now_us)
         cycles, data = self.rx.pop_until(cycle)
         if data:
             self.counters.bytes_received += len(data)
@@ -289,20 +297,20 @@ class EmulatedDevice:
         else:
             reason = m.NakReason.BAD_STATE  # a device-to-host message sent to the device
         self.counters.frames_executed += 1
-        for ev in self.core.pop_events():  # e.g. ESTOP raises its event at once
-            self._raise_event(ev, now_us)
+        for ev, at in self.core.pop_events():  # e.g. ESTOP raises its event at once
+            self._raise_event(ev, at, now_us)
         if reason is not None:
             self.counters.naks += 1
             self._send(m.Nak(reason, int(msg.TYPE), seq), now_us)
 
-    def _raise_event(self, ev: m.Event, now_us: int) -> None:
+    def _raise_event(self, ev: m.Event, cycle: int, now_us: int) -> None:
         self.event_log.append(
             {
                 "kind": ev.kind.name.lower(),
                 "reason": int(ev.reason),
                 "index": ev.index,
                 "tick": ev.tick,
-                "cycle": self.now,
+                "cycle": cycle,
             }
         )
         if self.link.state is LinkState.OPEN:

@@ -27,6 +27,7 @@ from pathlib import Path
 from types import FrameType
 from typing import Any
 
+from firmware_model.device import warm_up
 from firmware_model.emulator.device import DeviceConfig, EmulatedDevice
 from firmware_model.emulator.faults import FaultSpec
 from firmware_model.emulator.hold import HoldPolicy
@@ -96,6 +97,7 @@ class Frontend:
     def __init__(self, config: DeviceConfig, options: FrontendOptions) -> None:
         self.config = config
         self.options = options
+        warm_up(config.profile)  # before the port exists, so no HELLO waits on a compile
         self.recorder = Recorder() if options.record else None
         self.device = EmulatedDevice(
             config,

@@ -36,7 +36,7 @@ class FakeCore:
         self.pos = (0, 0)
         self.pen = False
         self.ink: list[tuple[int, int]] = []
-        self.events: list[m.Event] = []
+        self.events: list[tuple[m.Event, int]] = []
         self.last_feed = 0
 
     @property
@@ -63,7 +63,7 @@ class FakeCore:
         self.cycle = cycle
 
     def _event(self, kind: m.EventKind, reason: int, tick: int) -> None:
-        self.events.append(m.Event(kind, reason, self._executing, tick))
+        self.events.append((m.Event(kind, reason, self._executing, tick), tick * self.tc))
 
     def _tick(self, k: int) -> None:
         c = k * self.tc
@@ -147,7 +147,7 @@ class FakeCore:
     def feed_watchdog(self, cycle: int) -> None:
         self.last_feed = cycle
 
-    def pop_events(self) -> list[m.Event]:
+    def pop_events(self) -> list[tuple[m.Event, int]]:
         out, self.events = self.events, []
         return out
 

@@ -109,6 +109,7 @@ def test_watchdog_fires_when_the_host_goes_silent() -> None:
     log = res.device.event_log
     wd = [e for e in log if e["kind"] == "watchdog"]
     assert len(wd) == 1 and wd[0]["reason"] == m.FaultReason.WATCHDOG
+    assert wd[0]["cycle"] % res.device.timing.ts_cycles == 0  # tripped at a PID tick
     core = _bridge(res).core
     st = core.status()
     assert st.state is m.DeviceState.FAULT and not st.pen_down
