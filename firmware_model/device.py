@@ -608,3 +608,15 @@ class DeviceCore:
         data = np.concatenate(self._path)
         cycles = self._path_cycle0 + self._ts * np.arange(len(data), dtype=np.int64)
         return cycles, data
+
+
+def warm_up(profile: RobotProfile, *, fixed: bool = True) -> None:
+    """Compile the device kernels now, by running a throw-away core through a short job.
+
+    numba compiles on first call (seconds on a fresh install, before its on-disk cache
+    exists); a front-end calls this before it announces its port, so a host's first HELLO is
+    answered in line time rather than after a compile.
+    """
+    core = DeviceCore(profile, fixed=fixed)
+    core.push_points(0, [(0, 0, False), (500, 0, True), (1000, 0, False)], True)
+    core.run_until(core.cycle + 40 * profile.tc_cycles)
