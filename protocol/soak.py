@@ -29,7 +29,7 @@ DEVICE_IDENTITY = m.HelloReply(
     boot_epoch=1,
     capabilities=m.Capability.SIM,
     buffer_capacity=256,
-    tc_us=10_000,
+    tc_us=20_000,  # the paper's Tc = 20 ms
     r_um=56_250,
     l_um=12_250,
     d_um=50_000,

@@ -43,7 +43,7 @@ SAMPLES: dict[m.MsgType, m.Message] = {
             boot_epoch=0xDEADBEEF,
             capabilities=m.Capability.SIM,
             buffer_capacity=256,
-            tc_us=10_000,
+            tc_us=20_000,  # the paper's Tc = 20 ms
             r_um=56_250,
             l_um=12_250,
             d_um=50_000,
