@@ -1,0 +1,347 @@
+"""The trajectory tick's micro-program: micro-op encoding, the program (eqs. 14-16, 3, 10-13) and
+its static schedule.
+
+Pure Python (no HDL): :mod:`firmware_model.rtl.traj_seq` holds the encoded words in its
+micro-program ROM and :mod:`firmware_model.rtl.traj` executes them.  Every micro-op takes a
+fixed number of cycles whether or not its predicate holds (a false predicate only suppresses
+the write-back), so the tick always takes :data:`TOTAL_CYCLES` cycles.
+
+A micro-op computes a wide value X from operands A and B (register file entries, unit inputs
+or constants) and writes ``post(X)`` to register ``dst``, where ``post`` is, in this order: an
+optional check to s56 (the ACC format), a round-half-up shift right by ``rnd``, an optional wrap
+(s32, u32) and an optional check (s24, s26, s32, s33; a failed check saturates and sets the
+micro-op's overflow flag) or the UNIT saturation to ±2^22, exactly the helpers of
+:mod:`firmware_model.fixedpoint` that ``ctrl_fixed.traj_tick`` applies.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from enum import IntEnum
+
+from firmware_model.ctrl_layout import FLAG_LAW, FLAG_ODOMETRY, FLAG_POSE, FLAG_TARGET
+
+
+class Op(IntEnum):
+    """Micro-op codes (4 bits)."""
+
+    END = 0
+    MOV = 1  # X = A
+    ADD = 2  # X = A + B
+    SUB = 3  # X = A - B
+    ADDH = 4  # X = A + (B >>> 1)
+    MAX = 5  # X = max(|A|, |B|)
+    CMPGT = 6  # predicate bit[dst] = A > B (no register write)
+    MUL = 7  # X = ACC = A * B
+    MAC = 8  # X = ACC = ACC + A * B
+    MSU = 9  # X = ACC = ACC - A * B
+    SIN = 10  # X = interpolated sine ROM at A (ANGLE), 2^12 scaled
+    COS = 11  # as SIN at A + 2^30
+    ASIN = 12  # X = interpolated arcsine ROM at A (UNIT), 2^12 scaled
+    DIV = 13  # X = ACC / B truncated toward zero
+
+
+MUL_OPS = frozenset({Op.MUL, Op.MAC, Op.MSU})
+LUT_OPS = frozenset({Op.SIN, Op.COS, Op.ASIN})
+
+#: Quotient bits of the iterative divider: both divisions have |quotient| <= d_max or ΔΘmax,
+#: which are < 2^25 (DPOS s26 and DCOUNT s24 positive constants).
+DIV_QBITS = 25
+#: Operand B of a multiply is taken in 17-bit digits, two of them: |B| < 2^34 (the program keeps
+#: the narrow operand in B; the widest is ΔΩ, |ΔΩ| <= 2^30).
+MUL_DIGIT = 17
+MUL_DIGITS = 2
+
+
+def op_cycles(op: Op) -> int:
+    """Cycles a micro-op occupies (the last one writes back)."""
+    if op in MUL_OPS:
+        return 1 + MUL_DIGITS  # MUL_DIGITS digit products, then the add and write-back
+    if op in LUT_OPS:
+        return 2 + MUL_DIGITS  # ROM read, digit products, interpolate and write back
+    if op == Op.DIV:
+        return 2 + DIV_QBITS  # load, one quotient bit a cycle, write back
+    return 1
+
+
+#: Round-half-up shifts the post-unit offers (3-bit code = index).
+ROUND_SHIFTS = (0, 12, 16, 20, 28, 40)
+#: Wraps: none, to s32, to u32.
+WRAPS = (None, "s32", "u32")
+#: Checks: none, checked s24/s26/s32/s33 (saturate and flag), UNIT saturation to ±2^22.
+CHECKS = (None, "s24", "s26", "s32", "s33", "unit")
+#: Overflow flag the micro-op's checks set (2-bit code = index).
+FLAGS = (FLAG_ODOMETRY, FLAG_POSE, FLAG_TARGET, FLAG_LAW)
+#: Predicates (3-bit code = index): always, control, d_max rule active, ΔΘmax clamp active,
+#: mid-step heading selected.
+PREDICATES = ("always", "control", "dmax", "clamp", "midpoint")
+#: Predicate bits CMPGT sets (by ``dst``).
+PRED_BITS = ("dmax", "clamp")
+
+#: Unit inputs (name, bits, signed) in operand-source order (sources 35...).
+INPUTS: tuple[tuple[str, int, bool], ...] = (
+    ("enc0", 32, True),
+    ("enc1", 32, True),
+    ("odo0", 32, True),
+    ("odo1", 32, True),
+    ("xb", 32, True),
+    ("yb", 32, True),
+    ("th", 32, False),
+    ("sp0", 32, True),
+    ("sp1", 32, True),
+    ("tx", 32, True),
+    ("ty", 32, True),
+    ("n_dmax", 32, False),
+    ("n_clamp", 32, False),
+    ("k_ds", 32, False),
+    ("k_dt", 32, False),
+    ("k_sc", 40, False),
+    ("k_wc", 32, False),
+    ("inv_d", 32, False),
+    ("d_pos", 32, True),
+    ("dmax", 26, True),
+    ("wstep", 24, True),
+)
+#: Register file entries (signed, this wide): enough for every value the program stores
+#: (K_SC u40 is the widest operand, read straight from the input).
+RF_WIDTH = 42
+RF_DEPTH = 32
+#: Operand sources: 0..31 register file, then these constants, then :data:`INPUTS`.
+SRC_ZERO = 32
+SRC_PDMAX = 33
+SRC_PCLAMP = 34
+SRC_INPUT0 = 35
+#: Width of the accumulator and of X (products are < 2^76).
+ACC_WIDTH = 80
+
+
+@dataclass(frozen=True)
+class MicroOp:
+    """One micro-op in symbolic form (register names, not yet allocated)."""
+
+    op: Op
+    dst: str | None = None
+    a: str | None = None
+    b: str | None = None
+    rnd: int = 0
+    pre56: bool = False
+    wrap: str | None = None
+    chk: str | None = None
+    flag: int | None = None
+    pred: str = "always"
+    comment: str = ""
+
+
+# Field layout of an encoded micro-op word, LSB first: (name, bits).
+FIELDS: tuple[tuple[str, int], ...] = (
+    ("op", 4),
+    ("pred", 3),
+    ("wr", 1),
+    ("dst", 5),
+    ("a", 6),
+    ("b", 6),
+    ("rnd", 3),
+    ("pre56", 1),
+    ("wrap", 2),
+    ("chk", 3),
+    ("flag", 2),
+)
+WORD_BITS = sum(bits for _, bits in FIELDS)
+
+_IN = {name.upper(): SRC_INPUT0 + k for k, (name, _, _) in enumerate(INPUTS)}
+_CONST = {"ZERO": SRC_ZERO, "PDMAX": SRC_PDMAX, "PCLAMP": SRC_PCLAMP}
+
+
+_U = MicroOp
+_ODO, _POSE, _TGT, _LAW = FLAG_ODOMETRY, FLAG_POSE, FLAG_TARGET, FLAG_LAW
+
+#: The program.  Upper-case operands are unit inputs or constants, lower-case ones register
+#: file entries; a MUL-class op without ``dst`` only updates ACC; CMPGT's ``dst`` names the
+#: predicate bit.  Each line mirrors one statement of ``ctrl_fixed.traj_tick``.
+PROGRAM: tuple[MicroOp, ...] = (
+    # Eq. (14): wheel increments, wrapped counter differences checked into DCOUNT.
+    _U(Op.MOV, "odo0", "ENC0", comment="odometry baseline := encoder snapshot"),
+    _U(Op.MOV, "odo1", "ENC1"),
+    _U(Op.SUB, "t", "ENC0", "ODO0", wrap="s32"),
+    _U(Op.MOV, "d1", "t", chk="s24", flag=_ODO, comment="d1 (eq. 14)"),
+    _U(Op.SUB, "t", "ENC1", "ODO1", wrap="s32"),
+    _U(Op.MOV, "d2", "t", chk="s24", flag=_ODO, comment="d2 (eq. 14)"),
+    _U(Op.ADD, "t", "d1", "d2"),
+    _U(Op.MUL, "ds", "K_DS", "t", rnd=16, chk="s26", flag=_ODO, comment="Δs = (d1+d2) K_DS"),
+    _U(Op.SUB, "t", "d1", "d2"),
+    _U(Op.MUL, "dth", "K_DT", "t", rnd=16, wrap="s32", comment="Δθ = (d1-d2) K_DT"),
+    # Eq. (15) at θ(k-1) or at the mid-step heading.
+    _U(Op.MOV, "h", "TH"),
+    _U(Op.ADDH, "h", "TH", "dth", wrap="u32", pred="midpoint", comment="h = θ + Δθ/2"),
+    _U(Op.COS, "t", "h"),
+    _U(Op.MUL, "t", "ds", "t", rnd=20),
+    _U(Op.ADD, "xb", "XB", "t", chk="s32", flag=_POSE, comment="x_b += Δs cos h (eq. 15)"),
+    _U(Op.SIN, "t", "h"),
+    _U(Op.MUL, "t", "ds", "t", rnd=20),
+    _U(Op.ADD, "yb", "YB", "t", chk="s32", flag=_POSE, comment="y_b += Δs sin h (eq. 15)"),
+    # Eq. (16) and the pen estimate, eq. (3).
+    _U(Op.ADD, "th", "TH", "dth", wrap="u32", comment="θ += Δθ (eq. 16)"),
+    _U(Op.COS, "c", "th"),
+    _U(Op.SIN, "s", "th"),
+    _U(Op.MUL, "t", "D_POS", "c", rnd=20),
+    _U(Op.SUB, "px", "xb", "t", chk="s32", flag=_POSE, comment="pen x (eq. 3)"),
+    _U(Op.MUL, "t", "D_POS", "s", rnd=20),
+    _U(Op.SUB, "py", "yb", "t", chk="s32", flag=_POSE, comment="pen y (eq. 3)"),
+    # d_max rule (section 3.2).
+    _U(Op.SUB, "dx", "TX", "px", chk="s33", flag=_TGT, pred="control"),
+    _U(Op.SUB, "dy", "TY", "py", chk="s33", flag=_TGT, pred="control"),
+    _U(Op.MAX, "m", "dx", "dy", pred="control", comment="m = max(|Δx|, |Δy|)"),
+    _U(Op.CMPGT, "dmax", "m", "DMAX", pred="control", comment="d_max rule active?"),
+    _U(Op.MUL, None, "dx", "DMAX", pred="dmax"),
+    _U(Op.DIV, "dx", None, "m", pred="dmax", comment="Δx = Δx d_max / m"),
+    _U(Op.MUL, None, "dy", "DMAX", pred="dmax"),
+    _U(Op.DIV, "dy", None, "m", pred="dmax", comment="Δy = Δy d_max / m"),
+    _U(Op.ADD, "n_dmax", "N_DMAX", "PDMAX", wrap="u32"),
+    # Eq. (11): ΔΩ = asin((Δx sin θ - Δy cos θ) / D).
+    _U(Op.MUL, None, "dx", "s", pred="control"),
+    _U(Op.MSU, "t", "dy", "c", pre56=True, rnd=16, flag=_LAW, pred="control", comment="num"),
+    _U(Op.MUL, "t", "INV_D", "t", rnd=28, chk="unit", pred="control", comment="u = num / D"),
+    _U(Op.ASIN, "domega", "t", pred="control", comment="ΔΩ (eq. 11)"),
+    # Eq. (12): ΔS = Δx cos θ + Δy sin θ - 2 D sin²(ΔΩ/2).
+    _U(Op.ADDH, "t", "ZERO", "domega", pred="control"),
+    _U(Op.SIN, "t", "t", pred="control", comment="sin(ΔΩ/2)"),
+    _U(Op.MUL, "t", "t", "t", rnd=20, pred="control", comment="sin²(ΔΩ/2)"),
+    _U(Op.ADD, "d2x", "D_POS", "D_POS", pred="control"),
+    _U(Op.MUL, None, "dx", "c", pred="control"),
+    _U(Op.MAC, None, "dy", "s", pred="control"),
+    _U(Op.MSU, "ds_law", "d2x", "t", pre56=True, rnd=20, chk="s26", flag=_LAW, pred="control",
+       comment="ΔS (eq. 12)"),  # fmt: skip
+    # Eq. (13) in counts: ΔΘ1,2 = (ΔS K_SC ± ΔΩ K_WC) / 2^40.
+    _U(Op.MUL, None, "K_SC", "ds_law", pred="control"),
+    _U(Op.MAC, "dt0", "K_WC", "domega", rnd=40, chk="s24", flag=_LAW, pred="control"),
+    _U(Op.MSU, None, "K_WC", "domega", pred="control"),
+    _U(Op.MSU, "dt1", "K_WC", "domega", rnd=40, chk="s24", flag=_LAW, pred="control"),
+    # ΔΘmax clamp.
+    _U(Op.MAX, "m", "dt0", "dt1", pred="control"),
+    _U(Op.CMPGT, "clamp", "m", "WSTEP", pred="control", comment="ΔΘmax clamp active?"),
+    _U(Op.MUL, None, "dt0", "WSTEP", pred="clamp"),
+    _U(Op.DIV, "dt0", None, "m", pred="clamp"),
+    _U(Op.MUL, None, "dt1", "WSTEP", pred="clamp"),
+    _U(Op.DIV, "dt1", None, "m", pred="clamp"),
+    _U(Op.ADD, "n_clamp", "N_CLAMP", "PCLAMP", wrap="u32"),
+    # Set-point accumulators.
+    _U(Op.MOV, "sp0", "SP0"),
+    _U(Op.ADD, "sp0", "SP0", "dt0", wrap="s32", pred="control"),
+    _U(Op.MOV, "sp1", "SP1"),
+    _U(Op.ADD, "sp1", "SP1", "dt1", wrap="s32", pred="control"),
+    _U(Op.END),
+)
+
+#: Register-file entries the unit exposes as results, in output order.
+RESULT_REGS = (
+    "odo0", "odo1", "xb", "yb", "th", "px", "py", "dx", "dy", "domega", "ds_law", "dt0", "dt1",
+    "sp0", "sp1", "n_dmax", "n_clamp",
+)  # fmt: skip
+
+
+def allocate(program: tuple[MicroOp, ...] = PROGRAM) -> dict[str, int]:
+    """Register file index of every lower-case name, results first, then by first use."""
+    names: dict[str, int] = {name: k for k, name in enumerate(RESULT_REGS)}
+    for u in program:
+        operands = (u.a, u.b) if u.op == Op.CMPGT else (u.dst, u.a, u.b)
+        for name in operands:
+            if name is not None and name.islower():
+                names.setdefault(name, len(names))
+    if len(names) > RF_DEPTH:
+        raise ValueError(f"micro-program needs {len(names)} registers > {RF_DEPTH}")
+    return names
+
+
+REGS = allocate()
+
+
+def _src(name: str | None) -> int:
+    if name is None:
+        return SRC_ZERO
+    if name.islower():
+        return REGS[name]
+    if name in _CONST:
+        return _CONST[name]
+    return _IN[name]
+
+
+def encode(u: MicroOp) -> int:
+    """The micro-op as a :data:`WORD_BITS`-bit word (fields as :data:`FIELDS`)."""
+    rnd = 12 if u.op in LUT_OPS else u.rnd
+    if u.op == Op.CMPGT:
+        dst, wr = PRED_BITS.index(u.dst or ""), 0
+    elif u.dst is None:
+        dst, wr = 0, 0
+    else:
+        dst, wr = REGS[u.dst], 1
+    values = {
+        "op": int(u.op),
+        "pred": PREDICATES.index(u.pred),
+        "wr": wr,
+        "dst": dst,
+        "a": _src(u.a),
+        "b": _src(u.b),
+        "rnd": ROUND_SHIFTS.index(rnd),
+        "pre56": int(u.pre56),
+        "wrap": WRAPS.index(u.wrap),
+        "chk": CHECKS.index(u.chk),
+        "flag": FLAGS.index(u.flag) if u.flag is not None else 0,
+    }
+    word, shift = 0, 0
+    for name, bits in FIELDS:
+        v = values[name]
+        if not 0 <= v < (1 << bits):
+            raise ValueError(f"{u}: field {name} = {v} does not fit {bits} bits")
+        word |= v << shift
+        shift += bits
+    return word
+
+
+WORDS: tuple[int, ...] = tuple(encode(u) for u in PROGRAM)
+
+
+@dataclass(frozen=True)
+class Slot:
+    """One line of the schedule: the micro-op at ``pc`` runs cycles ``first`` .. ``last``."""
+
+    pc: int
+    first: int
+    last: int
+    text: str
+
+
+def _text(u: MicroOp) -> str:
+    args = ", ".join(x for x in (u.a, u.b) if x is not None)
+    post = [f"rnd {u.rnd}"] if u.rnd else []
+    post += ["chk s56"] if u.pre56 else []
+    post += [f"wrap {u.wrap}"] if u.wrap else []
+    post += [f"chk {u.chk}"] if u.chk else []
+    pred = "" if u.pred == "always" else f" [{u.pred}]"
+    dst = f"{u.dst or 'ACC'} <- " if u.op != Op.END else ""
+    tail = f"  ({'; '.join(post)})" if post else ""
+    note = f"  -- {u.comment}" if u.comment else ""
+    return f"{dst}{u.op.name} {args}{tail}{pred}{note}".rstrip()
+
+
+def schedule() -> list[Slot]:
+    """Cycle slots of the program; cycle 0 is the start strobe, the first micro-op runs at 1."""
+    slots, cycle = [], 1
+    for pc, u in enumerate(PROGRAM):
+        n = op_cycles(u.op)
+        slots.append(Slot(pc, cycle, cycle + n - 1, _text(u)))
+        cycle += n
+    return slots
+
+
+#: Cycles from the start strobe (cycle 0) to the first cycle ``done`` reads 1: the END slot's
+#: cycle plus one.
+TOTAL_CYCLES = schedule()[-1].first + 1
+
+
+def schedule_table() -> str:
+    """The schedule as a Markdown table (docs/RTL_TRAJ.md)."""
+    rows = ["| pc | cycles | micro-op |", "| --- | --- | --- |"]
+    for s in schedule():
+        span = f"{s.first}" if s.first == s.last else f"{s.first}-{s.last}"
+        rows.append(f"| {s.pc} | {span} | `{s.text}` |")
+    return "\n".join(rows)
