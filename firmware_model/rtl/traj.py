@@ -39,8 +39,6 @@ from firmware_model.rtl.traj_ucode import (
     REGS,
     RF_WIDTH,
     SRC_INPUT0,
-    SRC_PCLAMP,
-    SRC_PDMAX,
     SRC_ZERO,
     Op,
 )
@@ -138,7 +136,9 @@ class TrajUnit(Elaboratable):
         # Table look-ups: address from A, data one cycle later, then interpolate.
         is_lut, is_asin = _op_in(op, LUT_OPS), op == Op.ASIN
         angle = Signal(32)
-        m.d.comb += angle.eq(opa + Mux(op == Op.COS, QUARTER_TURN, 0) + (1 << (32 - PHASE_BITS - 1)))
+        m.d.comb += angle.eq(
+            opa + Mux(op == Op.COS, QUARTER_TURN, 0) + (1 << (32 - PHASE_BITS - 1))
+        )
         ph = angle[32 - PHASE_BITS :]  # rshift_round(θ, 8) mod 2^24
         umag = Signal(UNIT_FRAC + 1)
         m.d.comb += umag.eq(magnitude(opa)[: UNIT_FRAC + 1])
@@ -217,11 +217,10 @@ class TrajUnit(Elaboratable):
         with m.If(self.start & ~seq.busy):
             m.d.sync += [p_dmax.eq(0), p_clamp.eq(0), sticky.eq(0)]
         with m.If(seq.last & en):
-            with m.If(f["wr"]):
-                with m.Switch(f["dst"]):
-                    for k, reg in enumerate(rf):
-                        with m.Case(k):
-                            m.d.sync += reg.eq(post.y)
+            with m.If(f["wr"]), m.Switch(f["dst"]):
+                for k, reg in enumerate(rf):
+                    with m.Case(k):
+                        m.d.sync += reg.eq(post.y)
             with m.If(is_mul):
                 m.d.sync += acc.eq(x)
             with m.If(op == Op.CMPGT):
@@ -229,11 +228,10 @@ class TrajUnit(Elaboratable):
                     m.d.sync += p_clamp.eq(opa > opb)
                 with m.Else():
                     m.d.sync += p_dmax.eq(opa > opb)
-            with m.If(post.ovf):
-                with m.Switch(f["flag"]):
-                    for code, flag in enumerate(FLAGS):
-                        with m.Case(code):
-                            m.d.sync += sticky.eq(sticky | flag)
+            with m.If(post.ovf), m.Switch(f["flag"]):
+                for code, flag in enumerate(FLAGS):
+                    with m.Case(code):
+                        m.d.sync += sticky.eq(sticky | flag)
 
         for name, bits, _ in RESULTS:
             m.d.comb += self.outputs[name].eq(rf[REGS[name]][:bits])

@@ -47,14 +47,13 @@ class Sequencer(Elaboratable):
                 with m.Case(int(o)):
                     m.d.comb += length.eq(op_cycles(o))
         m.d.comb += self.last.eq(self.busy & (op != Op.END) & (self.phase == length - 1))
-        with m.If(~self.busy):
-            with m.If(self.start):
-                m.d.sync += [
-                    self.busy.eq(1),
-                    self.done.eq(0),
-                    self.pc.eq(0),
-                    self.phase.eq(0),
-                ]
+        with m.If(~self.busy), m.If(self.start):
+            m.d.sync += [
+                self.busy.eq(1),
+                self.done.eq(0),
+                self.pc.eq(0),
+                self.phase.eq(0),
+            ]
         with m.Elif(op == Op.END):
             m.d.sync += [self.busy.eq(0), self.done.eq(1)]
         with m.Elif(self.last):

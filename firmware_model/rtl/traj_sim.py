@@ -2,7 +2,7 @@
 a simulator driver.
 
 * :class:`TrajInputs` / :class:`TrajOutputs`: one tick's inputs and results as plain integers,
-  named as :data:`~firmware_model.rtl.traj_ucode.INPUTS` and :data:`~firmware_model.rtl.traj.RESULTS`.
+  named as ``traj_ucode.INPUTS`` and ``traj.RESULTS``.
 * :func:`model_traj_tick`: the same tick by ``ctrl_fixed.traj_tick`` (the oracle), called
   directly on these integers (the encoder counters enter through a plant state whose counters
   read exactly the given counts).
@@ -18,6 +18,7 @@ from __future__ import annotations
 
 from collections.abc import Iterable
 from dataclasses import asdict, dataclass, fields
+from typing import Any
 
 import numpy as np
 from amaranth.sim import Simulator
@@ -150,7 +151,7 @@ def model_traj_tick(inp: TrajInputs) -> TrajOutputs:
     )
 
 
-async def run_traj_tick(ctx, unit: TrajUnit, inp: TrajInputs) -> TrajOutputs:  # type: ignore[no-untyped-def]
+async def run_traj_tick(ctx: Any, unit: TrajUnit, inp: TrajInputs) -> TrajOutputs:
     """Drive one tick of ``unit`` from an Amaranth testbench context ``ctx``.
 
     Sets the inputs, strobes ``start`` for one cycle, waits exactly ``TOTAL_CYCLES`` clock
@@ -185,7 +186,7 @@ def simulate(ticks: Iterable[TrajInputs]) -> list[TrajOutputs]:
     todo = list(ticks)
     results: list[TrajOutputs] = []
 
-    async def bench(ctx) -> None:  # type: ignore[no-untyped-def]
+    async def bench(ctx: Any) -> None:
         for inp in todo:
             results.append(await run_traj_tick(ctx, unit, inp))
 

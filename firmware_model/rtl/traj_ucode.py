@@ -209,8 +209,18 @@ PROGRAM: tuple[MicroOp, ...] = (
     _U(Op.ADD, "d2x", "D_POS", "D_POS", pred="control"),
     _U(Op.MUL, None, "dx", "c", pred="control"),
     _U(Op.MAC, None, "dy", "s", pred="control"),
-    _U(Op.MSU, "ds_law", "d2x", "t", pre56=True, rnd=20, chk="s26", flag=_LAW, pred="control",
-       comment="ΔS (eq. 12)"),  # fmt: skip
+    _U(
+        Op.MSU,
+        "ds_law",
+        "d2x",
+        "t",
+        pre56=True,
+        rnd=20,
+        chk="s26",
+        flag=_LAW,
+        pred="control",
+        comment="ΔS (eq. 12)",
+    ),
     # Eq. (13) in counts: ΔΘ1,2 = (ΔS K_SC ± ΔΩ K_WC) / 2^40.
     _U(Op.MUL, None, "K_SC", "ds_law", pred="control"),
     _U(Op.MAC, "dt0", "K_WC", "domega", rnd=40, chk="s24", flag=_LAW, pred="control"),
