@@ -20,7 +20,7 @@ from __future__ import annotations
 from amaranth import Array, Const, Elaboratable, Module, Mux, Signal, Value, signed
 
 from firmware_model.luts import QUARTER_TURN
-from firmware_model.qformats import PHASE_BITS, UNIT_FRAC
+from firmware_model.qformats import ANGLE, COUNT, DANGLE, DCOUNT, DPOS, PHASE_BITS, POS, UNIT_FRAC
 from firmware_model.rtl.traj_div import Divider
 from firmware_model.rtl.traj_mul import DigitMultiplier, magnitude
 from firmware_model.rtl.traj_post import PostUnit
@@ -28,6 +28,7 @@ from firmware_model.rtl.traj_rom import asin_rom, sine_rom
 from firmware_model.rtl.traj_seq import Sequencer
 from firmware_model.rtl.traj_ucode import (
     ACC_WIDTH,
+    COUNTER,
     DIV_QBITS,
     FLAGS,
     INPUTS,
@@ -37,6 +38,7 @@ from firmware_model.rtl.traj_ucode import (
     MUL_OPS,
     PREDICATES,
     REGS,
+    RESULT_REGS,
     RF_WIDTH,
     SRC_INPUT0,
     SRC_ZERO,
@@ -44,24 +46,10 @@ from firmware_model.rtl.traj_ucode import (
 )
 
 #: Result registers: (name, bits, signed).
-RESULTS: tuple[tuple[str, int, bool], ...] = (
-    ("odo0", 32, True),
-    ("odo1", 32, True),
-    ("xb", 32, True),
-    ("yb", 32, True),
-    ("th", 32, False),
-    ("px", 32, True),
-    ("py", 32, True),
-    ("dx", 26, True),
-    ("dy", 26, True),
-    ("domega", 32, True),
-    ("ds_law", 26, True),
-    ("dt0", 24, True),
-    ("dt1", 24, True),
-    ("sp0", 32, True),
-    ("sp1", 32, True),
-    ("n_dmax", 32, False),
-    ("n_clamp", 32, False),
+_RESULT_FORMATS = (COUNT, COUNT, POS, POS, ANGLE, POS, POS, DPOS, DPOS, DANGLE, DPOS, DCOUNT,
+                   DCOUNT, COUNT, COUNT, COUNTER, COUNTER)  # fmt: skip
+RESULTS: tuple[tuple[str, int, bool], ...] = tuple(
+    (name, f.bits, f.signed) for name, f in zip(RESULT_REGS, _RESULT_FORMATS, strict=True)
 )
 #: Sticky overflow flag bits (ctrl_layout.FLAG_*).
 FLAG_BITS = 5
@@ -194,7 +182,7 @@ class TrajUnit(Elaboratable):
         m.d.comb += [
             post.x.eq(x),
             post.rnd.eq(f["rnd"]),
-            post.pre56.eq(f["pre56"]),
+            post.preacc.eq(f["preacc"]),
             post.wrap.eq(f["wrap"]),
             post.chk.eq(f["chk"]),
             post.asin_sat.eq(is_asin & umag[UNIT_FRAC]),

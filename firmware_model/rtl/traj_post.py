@@ -1,7 +1,7 @@
 """The trajectory unit's write-back stage: rounding shift, wrap, checks and saturation.
 
 Combinational.  In this order, as ``ctrl_fixed.traj_tick`` applies the helpers of
-:mod:`firmware_model.fixedpoint`: an optional check of X to s56 (``_checked(.., ACC_BITS)``),
+:mod:`firmware_model.fixedpoint`: an optional check of X to ACC (``_checked(.., ACC_BITS)``),
 ``rshift_round`` by one of :data:`~firmware_model.rtl.traj_ucode.ROUND_SHIFTS`, the arcsine
 override (a quarter turn at ``|u| >= 1``, then the sign), an optional ``wrap_s``/``wrap_u`` to 32
 bits, then an optional ``_checked`` to s24/s26/s32/s33 or ``sat_sym`` to the UNIT range ±2^22.
@@ -34,12 +34,12 @@ def _fits(x: Value, bits: int) -> Value:
 
 
 class PostUnit(Elaboratable):
-    """``y = post(x)`` for the micro-op fields ``rnd``, ``pre56``, ``wrap``, ``chk``."""
+    """``y = post(x)`` for the micro-op fields ``rnd``, ``preacc``, ``wrap``, ``chk``."""
 
     def __init__(self) -> None:
         self.x = Signal(signed(ACC_WIDTH))
         self.rnd = Signal(3)
-        self.pre56 = Signal()
+        self.preacc = Signal()
         self.wrap = Signal(2)
         self.chk = Signal(3)
         self.asin_sat = Signal()
@@ -52,7 +52,7 @@ class PostUnit(Elaboratable):
         x1 = Signal(signed(ACC_WIDTH))
         pre_ovf = Signal()
         lo, hi = _limits(ACC_BITS)
-        m.d.comb += [pre_ovf.eq(self.pre56 & ~_fits(self.x, ACC_BITS)), x1.eq(self.x)]
+        m.d.comb += [pre_ovf.eq(self.preacc & ~_fits(self.x, ACC_BITS)), x1.eq(self.x)]
         with m.If(pre_ovf):
             m.d.comb += x1.eq(_bound(self.x, lo, hi))
         rounded = Signal(signed(ACC_WIDTH + 1))

@@ -8,9 +8,11 @@ the phase-rounding tie (low byte 0x80), gains of the form odd · 2^15 (every Δs
 tie), encoder deltas beyond DCOUNT, poses at the POS limits, targets far beyond d_max, small
 ΔΘmax (clamp active), large 1/D (arcsine argument saturated) and large D (ΔS beyond DPOS).
 
-Profile constants stay where the model's int64 arithmetic is exact (K_SC < 2^36: ΔS · K_SC +
-ΔΩ · K_WC < 2^63); beyond that the model wraps and the RTL, which keeps every product exact,
-does not (profile validation rejects such profiles).
+Profile constants stay inside what profile validation admits (D <= 1000 mm, d_max <= 30 mm,
+ΔΘmax < 2^22 counts, each constant inside its format, K_SC < 2^36 so that ΔS · K_SC + ΔΩ · K_WC
+< 2^63): there the model's int64 arithmetic is exact, as the RTL's products are; the mix of
+them (e.g. d_max against D) is free, so clamps and saturations a real profile never reaches
+are exercised too.
 """
 
 from __future__ import annotations
@@ -23,13 +25,17 @@ from firmware_model.fixedpoint import wrap_s
 from firmware_model.luts import cos_angle, sin_angle
 from firmware_model.params import fixed_params
 from firmware_model.profile import DEFAULT_PROFILE
+from firmware_model.qformats import INV_D, K_DS, K_DT, K_SC, K_WC, POS
 from firmware_model.rtl.traj_sim import TrajInputs
 
 #: ``draw(lo, hi)``: an integer in [lo, hi].
 Draw = Callable[[int, int], int]
 
 _PAPER = fixed_params(DEFAULT_PROFILE)
-K_SC_MAX = (1 << 36) - 1
+K_SC_MAX = min(K_SC.max_int, (1 << 36) - 1)
+D_POS_MAX = 1000 * 1000 << POS.frac  # D <= 1000 mm
+DMAX_MAX = 30 * 1000 << POS.frac  # d_max <= 30 mm
+WSTEP_MAX = (1 << 22) - 1
 
 
 def _edge(draw: Draw, bits: int, signed: bool) -> int:
@@ -80,7 +86,7 @@ def draw_inputs(draw: Draw) -> TrajInputs:
     yb = _edge(draw, 32, True) if big_pose else draw(-(1 << 28), 1 << 28)
     # Target around the pen estimate of eq. (3) at θ (within d_max, or far beyond).
     reach = (1 << 12, 1 << 19, 1 << 22, 1 << 26, 1 << 31)[draw(0, 4)]
-    d_pos = _const(draw, int(_PAPER[P.IP_D_POS]), 1, (1 << 31) - 1)
+    d_pos = _const(draw, int(_PAPER[P.IP_D_POS]), 1, D_POS_MAX)
     return TrajInputs(
         enc0=wrap_s(odo0 + _delta(draw), 32),
         enc1=wrap_s(odo1 + _delta(draw), 32),
@@ -95,14 +101,14 @@ def draw_inputs(draw: Draw) -> TrajInputs:
         ty=_clamp32(yb - (d_pos * sin_angle(th) >> 20) + draw(-reach, reach)),
         n_dmax=_edge(draw, 32, False),
         n_clamp=_edge(draw, 32, False),
-        k_ds=_const(draw, int(_PAPER[P.IP_K_DS]), 0, u32),
-        k_dt=_const(draw, int(_PAPER[P.IP_K_DT]), 0, u32),
+        k_ds=_const(draw, int(_PAPER[P.IP_K_DS]), 0, K_DS.max_int),
+        k_dt=_const(draw, int(_PAPER[P.IP_K_DT]), 0, K_DT.max_int),
         k_sc=_const(draw, int(_PAPER[P.IP_K_SC]), 0, K_SC_MAX),
-        k_wc=_const(draw, int(_PAPER[P.IP_K_WC]), 0, u32),
-        inv_d=_const(draw, int(_PAPER[P.IP_INV_D]), 0, u32),
+        k_wc=_const(draw, int(_PAPER[P.IP_K_WC]), 0, K_WC.max_int),
+        inv_d=_const(draw, int(_PAPER[P.IP_INV_D]), 0, INV_D.max_int),
         d_pos=d_pos,
-        dmax=_const(draw, int(_PAPER[P.IP_DMAX]), 1, (1 << 25) - 1),
-        wstep=_const(draw, int(_PAPER[P.IP_WSTEP]), 1, (1 << 23) - 1),
+        dmax=_const(draw, int(_PAPER[P.IP_DMAX]), 1, DMAX_MAX),
+        wstep=_const(draw, int(_PAPER[P.IP_WSTEP]), 1, WSTEP_MAX),
         control=int(draw(0, 7) != 0),
         midpoint=draw(0, 1),
         flags_in=draw(0, 31),

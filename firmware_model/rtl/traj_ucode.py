@@ -8,7 +8,7 @@ the write-back), so the tick always takes :data:`TOTAL_CYCLES` cycles.
 
 A micro-op computes a wide value X from operands A and B (register file entries, unit inputs
 or constants) and writes ``post(X)`` to register ``dst``, where ``post`` is, in this order: an
-optional check to s56 (the ACC format), a round-half-up shift right by ``rnd``, an optional wrap
+optional check to the ACC format, a round-half-up shift right by ``rnd``, an optional wrap
 (s32, u32) and an optional check (s24, s26, s32, s33; a failed check saturates and sets the
 micro-op's overflow flag) or the UNIT saturation to ±2^22, exactly the helpers of
 :mod:`firmware_model.fixedpoint` that ``ctrl_fixed.traj_tick`` applies.
@@ -20,6 +20,22 @@ from dataclasses import dataclass
 from enum import IntEnum
 
 from firmware_model.ctrl_layout import FLAG_LAW, FLAG_ODOMETRY, FLAG_POSE, FLAG_TARGET
+from firmware_model.qformats import (
+    ANGLE,
+    COUNT,
+    DCOUNT,
+    DPOS,
+    INV_D,
+    K_DS,
+    K_DT,
+    K_SC,
+    K_WC,
+    POS,
+    QFormat,
+)
+
+#: The step counters n_dmax, n_clamp: u32, wrapping.
+COUNTER = QFormat("COUNTER", False, 32, 0, "steps", "wrap", "d_max / clamp step counters")
 
 
 class Op(IntEnum):
@@ -79,29 +95,30 @@ PREDICATES = ("always", "control", "dmax", "clamp", "midpoint")
 PRED_BITS = ("dmax", "clamp")
 
 #: Unit inputs (name, bits, signed) in operand-source order (sources 35...).
-INPUTS: tuple[tuple[str, int, bool], ...] = (
-    ("enc0", 32, True),
-    ("enc1", 32, True),
-    ("odo0", 32, True),
-    ("odo1", 32, True),
-    ("xb", 32, True),
-    ("yb", 32, True),
-    ("th", 32, False),
-    ("sp0", 32, True),
-    ("sp1", 32, True),
-    ("tx", 32, True),
-    ("ty", 32, True),
-    ("n_dmax", 32, False),
-    ("n_clamp", 32, False),
-    ("k_ds", 32, False),
-    ("k_dt", 32, False),
-    ("k_sc", 40, False),
-    ("k_wc", 32, False),
-    ("inv_d", 32, False),
-    ("d_pos", 32, True),
-    ("dmax", 26, True),
-    ("wstep", 24, True),
+_FORMATS: tuple[tuple[str, QFormat], ...] = (
+    ("enc0", COUNT),
+    ("enc1", COUNT),
+    ("odo0", COUNT),
+    ("odo1", COUNT),
+    ("xb", POS),
+    ("yb", POS),
+    ("th", ANGLE),
+    ("sp0", COUNT),
+    ("sp1", COUNT),
+    ("tx", POS),
+    ("ty", POS),
+    ("n_dmax", COUNTER),
+    ("n_clamp", COUNTER),
+    ("k_ds", K_DS),
+    ("k_dt", K_DT),
+    ("k_sc", K_SC),
+    ("k_wc", K_WC),
+    ("inv_d", INV_D),
+    ("d_pos", POS),
+    ("dmax", DPOS),
+    ("wstep", DCOUNT),
 )
+INPUTS: tuple[tuple[str, int, bool], ...] = tuple((n, f.bits, f.signed) for n, f in _FORMATS)
 #: Register file entries (signed, this wide): enough for every value the program stores
 #: (K_SC u40 is the widest operand, read straight from the input).
 RF_WIDTH = 42
@@ -124,7 +141,7 @@ class MicroOp:
     a: str | None = None
     b: str | None = None
     rnd: int = 0
-    pre56: bool = False
+    preacc: bool = False
     wrap: str | None = None
     chk: str | None = None
     flag: int | None = None
@@ -141,7 +158,7 @@ FIELDS: tuple[tuple[str, int], ...] = (
     ("a", 6),
     ("b", 6),
     ("rnd", 3),
-    ("pre56", 1),
+    ("preacc", 1),
     ("wrap", 2),
     ("chk", 3),
     ("flag", 2),
@@ -199,7 +216,7 @@ PROGRAM: tuple[MicroOp, ...] = (
     _U(Op.ADD, "n_dmax", "N_DMAX", "PDMAX", wrap="u32"),
     # Eq. (11): ΔΩ = asin((Δx sin θ - Δy cos θ) / D).
     _U(Op.MUL, None, "dx", "s", pred="control"),
-    _U(Op.MSU, "t", "dy", "c", pre56=True, rnd=16, flag=_LAW, pred="control", comment="num"),
+    _U(Op.MSU, "t", "dy", "c", preacc=True, rnd=16, flag=_LAW, pred="control", comment="num"),
     _U(Op.MUL, "t", "INV_D", "t", rnd=28, chk="unit", pred="control", comment="u = num / D"),
     _U(Op.ASIN, "domega", "t", pred="control", comment="ΔΩ (eq. 11)"),
     # Eq. (12): ΔS = Δx cos θ + Δy sin θ - 2 D sin²(ΔΩ/2).
@@ -214,7 +231,7 @@ PROGRAM: tuple[MicroOp, ...] = (
         "ds_law",
         "d2x",
         "t",
-        pre56=True,
+        preacc=True,
         rnd=20,
         chk="s26",
         flag=_LAW,
@@ -292,7 +309,7 @@ def encode(u: MicroOp) -> int:
         "a": _src(u.a),
         "b": _src(u.b),
         "rnd": ROUND_SHIFTS.index(rnd),
-        "pre56": int(u.pre56),
+        "preacc": int(u.preacc),
         "wrap": WRAPS.index(u.wrap),
         "chk": CHECKS.index(u.chk),
         "flag": FLAGS.index(u.flag) if u.flag is not None else 0,
@@ -323,7 +340,7 @@ class Slot:
 def _text(u: MicroOp) -> str:
     args = ", ".join(x for x in (u.a, u.b) if x is not None)
     post = [f"rnd {u.rnd}"] if u.rnd else []
-    post += ["chk s56"] if u.pre56 else []
+    post += ["chk ACC"] if u.preacc else []
     post += [f"wrap {u.wrap}"] if u.wrap else []
     post += [f"chk {u.chk}"] if u.chk else []
     pred = "" if u.pred == "always" else f" [{u.pred}]"

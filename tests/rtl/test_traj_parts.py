@@ -13,6 +13,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from firmware_model.fixedpoint import div_trunc, ovf_s, rshift_round, sat_s, sat_sym, wrap_s, wrap_u
+from firmware_model.qformats import ACC_BITS
 from firmware_model.rtl.traj_div import Divider
 from firmware_model.rtl.traj_mul import DigitMultiplier
 from firmware_model.rtl.traj_post import PostUnit
@@ -38,10 +39,10 @@ def run(dut: Elaboratable, bench: Callable[[Any], Any], clock: bool = True) -> N
     sim.run()
 
 
-def post_reference(x: int, rnd: int, pre56: int, wrap: int, chk: int) -> tuple[int, int]:
+def post_reference(x: int, rnd: int, preacc: int, wrap: int, chk: int) -> tuple[int, int]:
     ovf = 0
-    if pre56 and ovf_s(x, 56):
-        x, ovf = sat_s(x, 56), 1
+    if preacc and ovf_s(x, ACC_BITS):
+        x, ovf = sat_s(x, ACC_BITS), 1
     n = ROUND_SHIFTS[rnd]
     y = rshift_round(x, n) if n else x
     if WRAPS[wrap] == "s32":
@@ -87,8 +88,8 @@ def test_post_unit_matches_fixedpoint_helpers(cases: list[tuple[int, int, int, i
     got: list[tuple[int, int]] = []
 
     async def bench(ctx) -> None:  # type: ignore[no-untyped-def]
-        for x, rnd, pre56, wrap, chk in cases:
-            for sig, v in ((dut.x, x), (dut.rnd, rnd), (dut.pre56, pre56), (dut.wrap, wrap)):
+        for x, rnd, preacc, wrap, chk in cases:
+            for sig, v in ((dut.x, x), (dut.rnd, rnd), (dut.preacc, preacc), (dut.wrap, wrap)):
                 ctx.set(sig, v)
             ctx.set(dut.chk, chk)
             got.append((ctx.get(dut.y), ctx.get(dut.ovf)))

@@ -16,8 +16,16 @@ from hypothesis import strategies as st
 
 from firmware_model.ctrl_layout import FLAG_LAW, FLAG_ODOMETRY, FLAG_POSE
 from firmware_model.luts import QUARTER_TURN
+from firmware_model.qformats import INV_D
 from firmware_model.rtl.traj_sim import TrajInputs, model_traj_tick, simulate
-from firmware_model.rtl.traj_stim import K_SC_MAX, draw_inputs, random_inputs
+from firmware_model.rtl.traj_stim import (
+    D_POS_MAX,
+    DMAX_MAX,
+    K_SC_MAX,
+    WSTEP_MAX,
+    draw_inputs,
+    random_inputs,
+)
 from firmware_model.rtl.traj_ucode import PROGRAM, TOTAL_CYCLES, op_cycles, schedule
 
 #: OWNERS.md: trajectory results commit at the Tc strobe + L_TRAJ.
@@ -82,9 +90,9 @@ def edge_cases() -> list[TrajInputs]:
         # clamp active: tiny ΔΘmax
         replace(near, wstep=3),
         # arcsine saturated (|u| >= 1), ΔS beyond DPOS, ΔΘ beyond DCOUNT
-        replace(paper, inv_d=(1 << 32) - 1, dmax=(1 << 25) - 1, d_pos=1 << 30, k_sc=K_SC_MAX,
-                tx=1 << 30, ty=-(1 << 30), xb=1 << 30, yb=0, wstep=(1 << 23) - 1),
-        replace(paper, inv_d=(1 << 32) - 1, dmax=(1 << 25) - 1, tx=-(1 << 28), ty=1 << 29,
+        replace(paper, inv_d=INV_D.max_int, dmax=DMAX_MAX, d_pos=D_POS_MAX, k_sc=K_SC_MAX,
+                tx=1 << 30, ty=-(1 << 30), xb=1 << 30, yb=0, wstep=WSTEP_MAX),
+        replace(paper, inv_d=INV_D.max_int, dmax=DMAX_MAX, tx=-(1 << 28), ty=1 << 29,
                 th=3 << 29, flags_in=0b10001),
     ]  # fmt: skip
 
