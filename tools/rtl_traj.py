@@ -29,8 +29,25 @@ from firmware_model.rtl.traj_ucode import TOTAL_CYCLES, schedule_table
 
 _TARGETS = {
     "ecp5": "synth_ecp5 -top traj_unit",
-    "cycloneive": "synth_intel -family cycloneive -top traj_unit",
+    # yosys's M9K map cannot take initial contents: the ROMs stay black boxes here (their M9K
+    # count is rom_m9k below) and the rest maps to logic elements.
+    "cycloneive": "hierarchy -top traj_unit; blackbox traj_unit.sin_rom traj_unit.asin_rom; "
+    "synth_intel -family cycloneive -top traj_unit -nobram",
 }
+#: Cyclone IV M9K true-dual-port shapes (depth, width): 9216 bits, at most 18 bits a port.
+_M9K_TDP = ((8192, 1), (4096, 2), (2048, 4), (1024, 9), (512, 18))
+
+
+def rom_m9k() -> dict[str, int]:
+    """ROM bits and the fewest M9K blocks (two read ports each) that hold them."""
+    from firmware_model.rtl.traj_rom import asin_rom, sine_rom
+
+    bits = blocks = 0
+    for rom in (sine_rom(), asin_rom()):
+        depth, width = len(rom.words), rom.width
+        bits += depth * width
+        blocks += min(-(-depth // d) * -(-width // w) for d, w in _M9K_TDP)
+    return {"rom_bits": bits, "rom_m9k": blocks}
 
 
 def check(ticks: int, seed: int, backend: str, chunk: int = 50) -> dict[str, object]:
@@ -68,7 +85,7 @@ def _cells(log: str) -> dict[str, int]:
     return cells
 
 
-def synth(out: Path) -> dict[str, dict[str, int]]:
+def synth(out: Path, targets: list[str]) -> dict[str, dict[str, int]]:
     """Synthesise the unit for each target; {target: cell counts}."""
     from amaranth.back import rtlil
 
@@ -82,8 +99,9 @@ def synth(out: Path) -> dict[str, dict[str, int]]:
     unit = TrajUnit()
     src = out / "traj_unit.il"
     src.write_text(rtlil.convert(unit, name="traj_unit", ports=unit.ports()))
-    figures = {}
-    for target, script in _TARGETS.items():
+    figures = {"roms": rom_m9k()}
+    for target in targets:
+        script = _TARGETS[target]
         proc = subprocess.run(
             [yosys, "-q", "-p", f"read_rtlil {src}; {script}; tee -o {out}/{target}.stat stat"],
             capture_output=True, text=True, check=False,
@@ -117,6 +135,7 @@ def main(argv: list[str]) -> int:
     c.add_argument("--json", action="store_true", help="one JSON line")
     s = sub.add_parser("synth", help="yosys cell counts for ECP5 and Cyclone IV E")
     s.add_argument("--out", type=Path, default=Path("build/rtl_traj"), help="output directory")
+    s.add_argument("--target", choices=sorted(_TARGETS), action="append", help="default: both")
     s.add_argument("--json", action="store_true", help="one JSON line")
     sub.add_parser("schedule", help="the micro-program schedule (Markdown)")
     args = parser.parse_args(argv)
@@ -134,7 +153,7 @@ def main(argv: list[str]) -> int:
             return 2
         result: object = check(args.ticks, args.seed, args.backend)
     else:
-        result = synth(args.out)
+        result = synth(args.out, args.target or sorted(_TARGETS))
     if args.json:
         print(json.dumps(result))
     else:
