@@ -7,7 +7,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from typing import Any
 
-from amaranth import Elaboratable
+from amaranth import Elaboratable, Signal
 from amaranth.sim import Simulator
 from hypothesis import given, settings
 from hypothesis import strategies as st
@@ -37,6 +37,32 @@ def run(dut: Elaboratable, bench: Callable[[Any], Any], clock: bool = True) -> N
         sim.add_clock(1e-6)
     sim.add_testbench(bench)
     sim.run()
+
+
+def load_and_step(
+    dut: DigitMultiplier | Divider,
+    ports: tuple[Signal, Signal],
+    cases: list[tuple[int, int]],
+    steps: int,
+    result: Signal,
+) -> list[int]:
+    """Per case: operands on ``ports``, one ``load`` cycle, ``steps`` ``step`` cycles, result."""
+    got: list[int] = []
+
+    async def bench(ctx) -> None:  # type: ignore[no-untyped-def]
+        for a, b in cases:
+            ctx.set(ports[0], a)
+            ctx.set(ports[1], b)
+            ctx.set(dut.load, 1)
+            await ctx.tick()
+            ctx.set(dut.load, 0)
+            ctx.set(dut.step, 1)
+            await ctx.tick().repeat(steps)
+            ctx.set(dut.step, 0)
+            got.append(ctx.get(result))
+
+    run(dut, bench)
+    return got
 
 
 def post_reference(x: int, rnd: int, preacc: int, wrap: int, chk: int) -> tuple[int, int]:
@@ -75,9 +101,10 @@ def post_case(draw: st.DrawFn) -> tuple[int, int, int, int, int]:
         )
     )
     wrap = draw(st.integers(0, len(WRAPS) - 1))
-    # Keep the result in the register file's width, as the micro-program does.
-    chk = draw(st.integers(1, len(CHECKS) - 1)) if wrap == 0 and n < 20 else 0
-    chk = draw(st.integers(0, len(CHECKS) - 1)) if wrap else chk
+    # As in the micro-program, a result neither wrapped nor checked fits the 42-bit register
+    # file: for |x| <= 2^60 that takes a shift of 20 or more.
+    needs_chk = wrap == 0 and n < 20
+    chk = draw(st.integers(1 if needs_chk else 0, len(CHECKS) - 1))
     return x, rnd, draw(st.integers(0, 1)), wrap, chk
 
 
@@ -115,21 +142,7 @@ _A = 1 << (RF_WIDTH - 1)
 )
 def test_digit_multiplier_is_exact(pairs: list[tuple[int, int]]) -> None:
     dut = DigitMultiplier(RF_WIDTH, MUL_DIGIT, MUL_DIGITS)
-    got: list[int] = []
-
-    async def bench(ctx) -> None:  # type: ignore[no-untyped-def]
-        for a, b in pairs:
-            ctx.set(dut.a, a)
-            ctx.set(dut.b, b)
-            ctx.set(dut.load, 1)
-            await ctx.tick()
-            ctx.set(dut.load, 0)
-            ctx.set(dut.step, 1)
-            await ctx.tick().repeat(MUL_DIGITS - 1)
-            ctx.set(dut.step, 0)
-            got.append(ctx.get(dut.p))
-
-    run(dut, bench)
+    got = load_and_step(dut, (dut.a, dut.b), pairs, MUL_DIGITS - 1, dut.p)
     assert got == [a * b for a, b in pairs]
 
 
@@ -147,19 +160,5 @@ def div_case(draw: st.DrawFn) -> tuple[int, int]:
 @given(st.lists(div_case(), min_size=20, max_size=20))
 def test_divider_truncates_toward_zero(cases: list[tuple[int, int]]) -> None:
     dut = Divider(ACC_WIDTH, RF_WIDTH, DIV_QBITS)
-    got: list[int] = []
-
-    async def bench(ctx) -> None:  # type: ignore[no-untyped-def]
-        for n, d in cases:
-            ctx.set(dut.n, n)
-            ctx.set(dut.d, d)
-            ctx.set(dut.load, 1)
-            await ctx.tick()
-            ctx.set(dut.load, 0)
-            ctx.set(dut.step, 1)
-            await ctx.tick().repeat(DIV_QBITS)
-            ctx.set(dut.step, 0)
-            got.append(ctx.get(dut.q))
-
-    run(dut, bench)
+    got = load_and_step(dut, (dut.n, dut.d), cases, DIV_QBITS, dut.q)
     assert got == [div_trunc(n, d) for n, d in cases]
