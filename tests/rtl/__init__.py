@@ -1,0 +1,1 @@
+"""Tests of the Amaranth RTL against firmware_model and the protocol package."""
