@@ -1,0 +1,502 @@
+"""Mutation testing for the core modules: does the suite notice a small, deliberate bug?
+
+For each listed module the tool enumerates mutants from the module's AST (an operator swapped,
+a comparison's edge moved, a constant off by one, a clamp or round-half-up removed, a state
+write deleted), applies each one to a temporary copy of the repo (never to the working tree)
+and runs only that module's test files there with ``pytest -x``.  A mutant is *killed* if a test
+fails, *survived* if all pass, *timeout* if the run exceeds its limit.  Mutants listed in
+tools/mutation_equivalents.toml (equivalent: no test can tell them apart, with the reason) are
+counted as *equivalent* and not run.
+
+Every run uses a fresh numba cache directory and no bytecode cache, so stale compiled kernels
+cannot mask a mutant (numba's own cache only re-validates a kernel against its own file, see
+firmware_model/_jitcache.py), and a fixed hypothesis seed, so results are reproducible.
+
+    python tools/mutation.py                      # every module, summary table
+    python tools/mutation.py --module protocol/lanes.py --json
+    python tools/mutation.py --list --module firmware_model/luts.py
+    python tools/mutation.py --module protocol/link.py --ids 3,17   # re-run chosen mutants
+
+Score = killed / (killed + survived); timeouts are shown apart.  Expect tens of minutes for
+the whole set on 2 cores; run it under ``nice``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import ast
+import concurrent.futures
+import dataclasses
+import json
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+import tomllib
+from collections.abc import Iterator
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parent.parent
+EQUIVALENTS = Path(__file__).resolve().parent / "mutation_equivalents.toml"
+
+#: Module -> its test files, fastest first (``-x`` stops at the first failure).
+MODULES: dict[str, tuple[str, ...]] = {
+    "protocol/lanes.py": (
+        "tests/protocol/test_proto_lanes.py",
+        "tests/protocol/test_proto_link.py",
+    ),
+    "protocol/framing.py": (
+        "tests/protocol/test_proto_golden_hex.py",
+        "tests/protocol/test_proto_roundtrip.py",
+        "tests/protocol/test_proto_fuzz.py",
+        "tests/protocol/test_proto_golden_doc.py",
+        "tests/protocol/test_proto_bit_errors.py",
+    ),
+    "protocol/link.py": (
+        "tests/protocol/test_proto_lanes.py",
+        "tests/protocol/test_proto_link.py",
+        "tests/protocol/test_proto_fuzz.py",
+        "tests/protocol/test_proto_soak.py",
+    ),
+    "firmware_model/fixedpoint.py": (
+        "tests/firmware/test_fixedpoint.py",
+        "tests/firmware/test_luts.py",
+        "tests/firmware/test_pid.py",
+    ),
+    "firmware_model/luts.py": (
+        "tests/firmware/test_luts.py",
+        "tests/firmware/test_lut_rounding.py",
+    ),
+    "firmware_model/ctrl_fixed.py": (
+        "tests/firmware/test_pid.py",
+        "tests/firmware/test_pid_clamp.py",
+        "tests/firmware/test_overflow.py",
+        "tests/firmware/test_tracking.py",
+        "tests/firmware/test_fixed_vs_float.py",
+    ),
+    "host/planner/bspline.py": ("tests/planner/test_bspline.py",),
+}
+
+#: Helpers whose call can be replaced by one argument: name -> index of the passed-through
+#: argument.  ``sat*``/``wrap*``/``_checked`` remove a clamp or a wrap; ``rshift_round`` is
+#: handled apart (round half up -> floor).
+PASSTHROUGH = {"sat_s": 0, "sat_sym": 0, "wrap_s": 0, "wrap_u": 0, "_checked": 1}
+
+_BINOP_SWAP: dict[type[ast.operator], type[ast.operator]] = {
+    ast.Add: ast.Sub,
+    ast.Sub: ast.Add,
+    ast.Mult: ast.Add,
+    ast.FloorDiv: ast.Mult,
+    ast.Div: ast.Mult,
+    ast.Mod: ast.FloorDiv,
+    ast.LShift: ast.RShift,
+    ast.RShift: ast.LShift,
+    ast.BitAnd: ast.BitOr,
+    ast.BitOr: ast.BitAnd,
+    ast.BitXor: ast.BitOr,
+    ast.Pow: ast.Mult,
+}
+_CMP_SWAP: dict[type[ast.cmpop], type[ast.cmpop]] = {
+    ast.Lt: ast.LtE,
+    ast.LtE: ast.Lt,
+    ast.Gt: ast.GtE,
+    ast.GtE: ast.Gt,
+    ast.Eq: ast.NotEq,
+    ast.NotEq: ast.Eq,
+    ast.Is: ast.IsNot,
+    ast.IsNot: ast.Is,
+    ast.In: ast.NotIn,
+    ast.NotIn: ast.In,
+}
+
+
+@dataclasses.dataclass(frozen=True)
+class Mutant:
+    """One mutation site: where, which operator, the original and the mutated source."""
+
+    module: str
+    index: int
+    line: int
+    scope: str  # enclosing function/class, dotted
+    operator: str
+    original: str
+    replacement: str
+    span: tuple[int, int]  # byte offsets of the replaced text in the module source
+
+
+def _line_offsets(data: bytes) -> list[int]:
+    offsets = [0]
+    for line in data.splitlines(keepends=True):
+        offsets.append(offsets[-1] + len(line))
+    return offsets
+
+
+def _is_docstring(node: ast.AST, parent: ast.AST | None) -> bool:
+    return (
+        isinstance(node, ast.Expr)
+        and isinstance(node.value, ast.Constant)
+        and isinstance(node.value.value, str)
+    )
+
+
+class _Finder(ast.NodeVisitor):
+    """Collects (node, operator, mutated node or source) in a deterministic walk order."""
+
+    def __init__(self) -> None:
+        self.sites: list[tuple[ast.AST, str, str, str]] = []  # node, scope, operator, new src
+        self.scope: list[str] = []
+
+    def _add(self, node: ast.AST, operator: str, new: str) -> None:
+        self.sites.append((node, ".".join(self.scope) or "<module>", operator, new))
+
+    def _scoped(self, node: ast.FunctionDef | ast.AsyncFunctionDef | ast.ClassDef) -> None:
+        self.scope.append(node.name)
+        # Skip decorators, annotations and default-argument annotations: not behaviour.
+        body = node.body
+        for stmt in body:
+            self.visit(stmt)
+        if isinstance(node, ast.FunctionDef | ast.AsyncFunctionDef):
+            for default in node.args.defaults + [d for d in node.args.kw_defaults if d]:
+                self.visit(default)
+        self.scope.pop()
+
+    visit_FunctionDef = _scoped
+    visit_AsyncFunctionDef = _scoped
+    visit_ClassDef = _scoped
+
+    def visit_AnnAssign(self, node: ast.AnnAssign) -> None:
+        if node.value is not None:
+            self.visit(node.value)
+
+    def visit_Import(self, node: ast.Import) -> None:
+        return
+
+    def visit_ImportFrom(self, node: ast.ImportFrom) -> None:
+        return
+
+    def visit_Expr(self, node: ast.Expr) -> None:
+        if _is_docstring(node, None):
+            return
+        if isinstance(node.value, ast.Call) and self.scope:
+            self._add(node, "delete-call", "pass")
+        self.generic_visit(node)
+
+    def visit_Assign(self, node: ast.Assign) -> None:
+        if self.scope and all(isinstance(t, ast.Attribute | ast.Subscript) for t in node.targets):
+            self._add(node, "delete-store", "pass")
+        self.generic_visit(node)
+
+    def visit_AugAssign(self, node: ast.AugAssign) -> None:
+        swap = _BINOP_SWAP.get(type(node.op))
+        if swap is not None:
+            new = ast.AugAssign(target=node.target, op=swap(), value=node.value)
+            self._add(node, "augassign", ast.unparse(new))
+        if self.scope:
+            self._add(node, "delete-store", "pass")
+        self.generic_visit(node)
+
+    def visit_BinOp(self, node: ast.BinOp) -> None:
+        swap = _BINOP_SWAP.get(type(node.op))
+        if swap is not None:
+            new = ast.BinOp(left=node.left, op=swap(), right=node.right)
+            self._add(node, "binop", f"({ast.unparse(new)})")
+        self.generic_visit(node)
+
+    def visit_Compare(self, node: ast.Compare) -> None:
+        for k, op in enumerate(node.ops):
+            swap = _CMP_SWAP.get(type(op))
+            if swap is not None:
+                ops = list(node.ops)
+                ops[k] = swap()
+                new = ast.Compare(left=node.left, ops=ops, comparators=node.comparators)
+                self._add(node, "compare", f"({ast.unparse(new)})")
+        if len(node.ops) == 1 and isinstance(node.ops[0], ast.Lt | ast.LtE | ast.Gt | ast.GtE):
+            right = node.comparators[0]
+            if not isinstance(right, ast.Constant):  # constants get "const" already
+                bumped = ast.BinOp(left=right, op=ast.Add(), right=ast.Constant(1))
+                new = ast.Compare(left=node.left, ops=node.ops, comparators=[bumped])
+                self._add(node, "bound", f"({ast.unparse(new)})")
+        self.generic_visit(node)
+
+    def visit_BoolOp(self, node: ast.BoolOp) -> None:
+        other = ast.Or() if isinstance(node.op, ast.And) else ast.And()
+        self._add(node, "boolop", f"({ast.unparse(ast.BoolOp(op=other, values=node.values))})")
+        self.generic_visit(node)
+
+    def visit_UnaryOp(self, node: ast.UnaryOp) -> None:
+        if isinstance(node.op, ast.Not | ast.USub | ast.Invert):
+            self._add(node, "unary", f"({ast.unparse(node.operand)})")
+        self.generic_visit(node)
+
+    def visit_Constant(self, node: ast.Constant) -> None:
+        if isinstance(node.value, bool):
+            self._add(node, "const", str(not node.value))
+        elif isinstance(node.value, int):
+            self._add(node, "const", str(node.value + 1))
+
+    def visit_Call(self, node: ast.Call) -> None:
+        name = node.func.id if isinstance(node.func, ast.Name) else None
+        if name == "rshift_round" and len(node.args) == 2:
+            x, n = (ast.unparse(a) for a in node.args)
+            self._add(node, "round-floor", f"(({x}) >> ({n}))")
+        elif name in PASSTHROUGH and len(node.args) > PASSTHROUGH[name]:
+            self._add(node, "unclamp", f"({ast.unparse(node.args[PASSTHROUGH[name]])})")
+        self.generic_visit(node)
+
+
+def mutants(module: str) -> list[Mutant]:
+    """Every mutant of ``module`` (a path relative to the repo), in a stable order."""
+    data = (REPO / module).read_bytes()
+    tree = ast.parse(data)
+    offsets = _line_offsets(data)
+    finder = _Finder()
+    finder.visit(tree)
+    out: list[Mutant] = []
+    for node, scope, operator, new in finder.sites:
+        start = offsets[node.lineno - 1] + node.col_offset  # type: ignore[attr-defined]
+        end = offsets[node.end_lineno - 1] + node.end_col_offset  # type: ignore[attr-defined]
+        original = data[start:end].decode()
+        out.append(
+            Mutant(module, len(out), node.lineno, scope, operator, original, new, (start, end))  # type: ignore[attr-defined]
+        )
+    return out
+
+
+def apply(mutant: Mutant, data: bytes) -> bytes:
+    """The module source with ``mutant`` applied."""
+    start, end = mutant.span
+    return data[:start] + mutant.replacement.encode() + data[end:]
+
+
+def _squash(text: str) -> str:
+    return " ".join(text.split())
+
+
+def load_equivalents(path: Path = EQUIVALENTS) -> list[dict[str, str]]:
+    """The table of equivalent mutants (module, scope, operator, original, replacement, reason)."""
+    if not path.exists():
+        return []
+    with path.open("rb") as f:
+        return list(tomllib.load(f).get("equivalent", []))
+
+
+def equivalent_reason(mutant: Mutant, table: list[dict[str, str]]) -> str | None:
+    """The table's reason if ``mutant`` is listed as equivalent (matched on scope and code, not
+    on line numbers, so the table survives edits elsewhere in the module)."""
+    for row in table:
+        if (
+            row["module"] == mutant.module
+            and row["scope"] == mutant.scope
+            and row["operator"] == mutant.operator
+            and _squash(row["original"]) == _squash(mutant.original)
+            and _squash(row["replacement"]) == _squash(mutant.replacement)
+        ):
+            return row["reason"]
+    return None
+
+
+_IGNORE = shutil.ignore_patterns(
+    ".git",
+    ".venv",
+    "__pycache__",
+    ".hypothesis",
+    ".pytest_cache",
+    ".mypy_cache",
+    ".ruff_cache",
+    "*.egg-info",
+    "build",
+    "omnipen-out",
+    "*.nbi",
+    "*.nbc",
+)
+
+
+def _copy_repo(dest: Path) -> Path:
+    root = dest / "repo"
+    shutil.copytree(REPO, root, ignore=_IGNORE)
+    return root
+
+
+def _pytest(root: Path, tests: tuple[str, ...], timeout: float, cache: Path) -> tuple[str, float]:
+    env = dict(os.environ)
+    env.update(
+        PYTHONPATH=str(root),
+        PYTHONDONTWRITEBYTECODE="1",
+        NUMBA_CACHE_DIR=str(cache),
+        HYPOTHESIS_PROFILE="ci",
+        HYPOTHESIS_SEED="0",
+    )
+    cmd = [sys.executable, "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider", "-o",
+           "addopts=", "--no-header", *tests]  # fmt: skip
+    t0 = time.monotonic()
+    try:
+        proc = subprocess.run(
+            cmd, cwd=root, env=env, timeout=timeout, capture_output=True, check=False
+        )
+    except subprocess.TimeoutExpired:
+        return "timeout", time.monotonic() - t0
+    finally:
+        shutil.rmtree(cache, ignore_errors=True)
+    elapsed = time.monotonic() - t0
+    if proc.returncode == 0:
+        return "survived", elapsed
+    if proc.returncode in (1, 2):  # tests failed / collection or import error
+        return "killed", elapsed
+    raise RuntimeError(f"pytest exited {proc.returncode}: {proc.stdout[-2000:]!r}")
+
+
+@dataclasses.dataclass
+class ModuleResult:
+    module: str
+    baseline_s: float
+    killed: int = 0
+    survived: int = 0
+    timeout: int = 0
+    equivalent: int = 0
+    survivors: list[dict[str, object]] = dataclasses.field(default_factory=list)
+    timeouts: list[dict[str, object]] = dataclasses.field(default_factory=list)
+    equivalents: list[dict[str, object]] = dataclasses.field(default_factory=list)
+
+    @property
+    def score(self) -> float | None:
+        n = self.killed + self.survived
+        return self.killed / n if n else None
+
+
+def _describe(m: Mutant) -> dict[str, object]:
+    return {
+        "index": m.index,
+        "line": m.line,
+        "scope": m.scope,
+        "operator": m.operator,
+        "original": _squash(m.original),
+        "replacement": _squash(m.replacement),
+    }
+
+
+def run_module(
+    module: str, selected: list[Mutant], jobs: int, progress: bool
+) -> ModuleResult:
+    """Run ``selected`` mutants of ``module`` and classify them."""
+    tests = tuple(t for t in MODULES[module] if (REPO / t).exists())
+    table = load_equivalents()
+    with tempfile.TemporaryDirectory(prefix="omnipen-mut-") as tmp:
+        base = Path(tmp)
+        roots = [_copy_repo(base / f"w{k}") for k in range(jobs)]
+        verdict, baseline = _pytest(roots[0], tests, 1800.0, base / "cache-base")
+        if verdict != "survived":
+            raise SystemExit(f"{module}: the unmutated tests do not pass ({verdict})")
+        result = ModuleResult(module, round(baseline, 1))
+        timeout = 3.0 * baseline + 30.0
+        original = (REPO / module).read_bytes()
+        to_run: list[Mutant] = []
+        for m in selected:
+            reason = equivalent_reason(m, table)
+            if reason is None:
+                to_run.append(m)
+            else:
+                result.equivalent += 1
+                result.equivalents.append({**_describe(m), "reason": reason})
+        free = list(range(jobs))
+
+        def one(m: Mutant) -> tuple[Mutant, str]:
+            slot = free.pop()
+            root = roots[slot]
+            try:
+                (root / module).write_bytes(apply(m, original))
+                verdict, _ = _pytest(root, tests, timeout, base / f"cache-{slot}-{m.index}")
+            finally:
+                (root / module).write_bytes(original)
+                free.append(slot)
+            return m, verdict
+
+        done = 0
+        with concurrent.futures.ThreadPoolExecutor(max_workers=jobs) as pool:
+            for m, verdict in pool.map(one, to_run):
+                done += 1
+                if verdict == "killed":
+                    result.killed += 1
+                elif verdict == "survived":
+                    result.survived += 1
+                    result.survivors.append(_describe(m))
+                else:
+                    result.timeout += 1
+                    result.timeouts.append(_describe(m))
+                if progress:
+                    print(
+                        f"\r{module}: {done}/{len(to_run)} killed {result.killed} "
+                        f"survived {result.survived} timeout {result.timeout}",
+                        end="",
+                        file=sys.stderr,
+                        flush=True,
+                    )
+        if progress:
+            print(file=sys.stderr)
+    return result
+
+
+def _select(module: str, ids: list[int] | None, max_mutants: int | None) -> Iterator[Mutant]:
+    all_m = mutants(module)
+    if ids is not None:
+        yield from (all_m[i] for i in ids)
+        return
+    yield from all_m[:max_mutants]
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--module", action="append", choices=sorted(MODULES), help="module(s) to mutate (default: all)")
+    ap.add_argument("--max-mutants", type=int, default=None, help="first N mutants per module")
+    ap.add_argument("--ids", default=None, help="comma-separated mutant indices (one module)")
+    ap.add_argument("--jobs", type=int, default=1, help="parallel pytest runs (default 1)")
+    ap.add_argument("--list", action="store_true", help="list the mutants and exit")
+    ap.add_argument("--json", action="store_true", help="print the figures as JSON")
+    args = ap.parse_args(argv)
+    modules = args.module or list(MODULES)
+    ids = [int(x) for x in args.ids.split(",")] if args.ids else None
+    if ids is not None and len(modules) != 1:
+        ap.error("--ids needs exactly one --module")
+    if args.list:
+        table = load_equivalents()
+        for module in modules:
+            for m in _select(module, ids, args.max_mutants):
+                eq = " [equivalent]" if equivalent_reason(m, table) else ""
+                print(f"{module}:{m.index} line {m.line} {m.scope} {m.operator}: "
+                      f"{_squash(m.original)!r} -> {_squash(m.replacement)!r}{eq}")  # fmt: skip
+        return 0
+    results = [
+        run_module(mod, list(_select(mod, ids, args.max_mutants)), args.jobs, not args.json)
+        for mod in modules
+    ]
+    killed = sum(r.killed for r in results)
+    survived = sum(r.survived for r in results)
+    total = {
+        "killed": killed,
+        "survived": survived,
+        "timeout": sum(r.timeout for r in results),
+        "equivalent": sum(r.equivalent for r in results),
+        "score": killed / (killed + survived) if killed + survived else None,
+    }
+    if args.json:
+        out = {"modules": [{**dataclasses.asdict(r), "score": r.score} for r in results]}
+        print(json.dumps({**out, "total": total}, indent=2))
+        return 0
+    print(f"{'module':32} {'killed':>6} {'survived':>8} {'timeout':>7} {'equiv':>5} {'score':>6}")
+    for r in results:
+        score = f"{r.score:.3f}" if r.score is not None else "-"
+        print(f"{r.module:32} {r.killed:6} {r.survived:8} {r.timeout:7} {r.equivalent:5} {score:>6}")
+    score = f"{total['score']:.3f}" if total["score"] is not None else "-"
+    print(f"{'total':32} {killed:6} {survived:8} {total['timeout']:7} {total['equivalent']:5} {score:>6}")
+    for r in results:
+        for s in r.survivors:
+            print(f"survived {r.module}:{s['index']} line {s['line']} {s['scope']} "
+                  f"{s['operator']}: {s['original']!r} -> {s['replacement']!r}")  # fmt: skip
+        for s in r.timeouts:
+            print(f"timeout  {r.module}:{s['index']} line {s['line']} {s['operator']}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
