@@ -453,6 +453,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--jobs", type=int, default=1, help="parallel pytest runs (default 1)")
     ap.add_argument("--list", action="store_true", help="list the mutants and exit")
     ap.add_argument("--json", action="store_true", help="print the figures as JSON")
+    ap.add_argument("--progress", action="store_true", help="progress on stderr even if not a tty")
     args = ap.parse_args(argv)
     modules = args.module or list(MODULES)
     ids = [int(x) for x in args.ids.split(",")] if args.ids else None
@@ -467,7 +468,7 @@ def main(argv: list[str] | None = None) -> int:
                       f"{_squash(m.original)!r} -> {_squash(m.replacement)!r}{eq}")  # fmt: skip
         return 0
     results = [
-        run_module(mod, list(_select(mod, ids, args.max_mutants)), args.jobs, not args.json)
+        run_module(mod, list(_select(mod, ids, args.max_mutants)), args.jobs, sys.stderr.isatty() or args.progress)
         for mod in modules
     ]
     killed = sum(r.killed for r in results)
