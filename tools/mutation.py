@@ -30,7 +30,6 @@ import dataclasses
 import json
 import os
 import shutil
-import subprocess
 import sys
 import tempfile
 import time
@@ -66,8 +65,8 @@ MODULES: dict[str, tuple[str, ...]] = {
         "tests/firmware/test_pid.py",
     ),
     "firmware_model/luts.py": (
-        "tests/firmware/test_luts.py",
         "tests/firmware/test_lut_rounding.py",
+        "tests/firmware/test_luts.py",
     ),
     "firmware_model/ctrl_fixed.py": (
         "tests/firmware/test_pid.py",
@@ -319,32 +318,72 @@ def _copy_repo(dest: Path) -> Path:
     return root
 
 
-def _pytest(root: Path, tests: tuple[str, ...], timeout: float, cache: Path) -> tuple[str, float]:
-    env = dict(os.environ)
-    env.update(
-        PYTHONPATH=str(root),
-        PYTHONDONTWRITEBYTECODE="1",
-        NUMBA_CACHE_DIR=str(cache),
-        HYPOTHESIS_PROFILE="ci",
-        HYPOTHESIS_SEED="0",
-    )
-    cmd = [sys.executable, "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider", "-o",
-           "addopts=", "--no-header", *tests]  # fmt: skip
-    t0 = time.monotonic()
+#: Third-party packages the tests import, loaded once in this process so that each forked
+#: run only imports the (mutated) project code.  No project module may be imported here.
+_PRELOAD = ("numpy", "scipy.linalg", "numba", "construct", "cobs", "cv2", "hypothesis", "pytest")
+
+
+def _preload() -> None:
+    import importlib
+
+    for name in _PRELOAD:
+        try:
+            importlib.import_module(name)
+        except ImportError:
+            pass
+
+
+def _child(root: Path, tests: tuple[str, ...], cache: Path) -> None:
+    """In a forked child: run pytest on ``tests`` in the copy at ``root``; never returns."""
+    code = 3
     try:
-        proc = subprocess.run(
-            cmd, cwd=root, env=env, timeout=timeout, capture_output=True, check=False
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, 1)
+        os.dup2(devnull, 2)
+        os.chdir(root)
+        sys.path[:] = [str(root), *(p for p in sys.path if Path(p or ".").resolve() != REPO)]
+        os.environ.update(
+            PYTHONPATH=str(root),
+            NUMBA_CACHE_DIR=str(cache),
+            HYPOTHESIS_PROFILE="ci",
+            HYPOTHESIS_SEED="0",
         )
-    except subprocess.TimeoutExpired:
-        return "timeout", time.monotonic() - t0
+        import numba
+
+        numba.config.CACHE_DIR = str(cache)  # numba read the variable when it was imported
+        import pytest
+
+        args = ["-x", "-q", "-p", "no:cacheprovider", "-o", "addopts=", "--no-header", *tests]
+        code = int(pytest.main(args))
     finally:
-        shutil.rmtree(cache, ignore_errors=True)
+        os._exit(code)
+
+
+def _pytest(root: Path, tests: tuple[str, ...], timeout: float, cache: Path) -> tuple[str, float]:
+    """Run the tests in a forked child; (verdict, seconds)."""
+    t0 = time.monotonic()
+    pid = os.fork()
+    if pid == 0:
+        _child(root, tests, cache)
+    status = None
+    while time.monotonic() - t0 < timeout:
+        done, status = os.waitpid(pid, os.WNOHANG)
+        if done:
+            break
+        time.sleep(0.05)
+    else:
+        os.kill(pid, 9)
+        os.waitpid(pid, 0)
+    shutil.rmtree(cache, ignore_errors=True)
     elapsed = time.monotonic() - t0
-    if proc.returncode == 0:
+    if status is None:
+        return "timeout", elapsed
+    code = os.waitstatus_to_exitcode(status)
+    if code == 0:
         return "survived", elapsed
-    if proc.returncode in (1, 2):  # tests failed / collection or import error
+    if code in (1, 2, 3):  # tests failed / collection or import error / crashed mutant
         return "killed", elapsed
-    raise RuntimeError(f"pytest exited {proc.returncode}: {proc.stdout[-2000:]!r}")
+    raise RuntimeError(f"pytest exited {code} in {root}")
 
 
 @dataclasses.dataclass
@@ -382,6 +421,7 @@ def run_module(
     """Run ``selected`` mutants of ``module`` and classify them."""
     tests = tuple(t for t in MODULES[module] if (REPO / t).exists())
     table = load_equivalents()
+    _preload()
     with tempfile.TemporaryDirectory(prefix="omnipen-mut-") as tmp:
         base = Path(tmp)
         roots = [_copy_repo(base / f"w{k}") for k in range(jobs)]
@@ -414,7 +454,8 @@ def run_module(
 
         done = 0
         with concurrent.futures.ThreadPoolExecutor(max_workers=jobs) as pool:
-            for m, verdict in pool.map(one, to_run):
+            verdicts = map(one, to_run) if jobs == 1 else pool.map(one, to_run)
+            for m, verdict in verdicts:
                 done += 1
                 if verdict == "killed":
                     result.killed += 1
@@ -437,18 +478,21 @@ def run_module(
     return result
 
 
-def _select(module: str, ids: list[int] | None, max_mutants: int | None) -> Iterator[Mutant]:
+def _select(
+    module: str, ids: list[int] | None, max_mutants: int | None, sample: int = 1
+) -> Iterator[Mutant]:
     all_m = mutants(module)
     if ids is not None:
         yield from (all_m[i] for i in ids)
         return
-    yield from all_m[:max_mutants]
+    yield from all_m[::sample][:max_mutants]
 
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--module", action="append", choices=sorted(MODULES), help="module(s) to mutate (default: all)")
     ap.add_argument("--max-mutants", type=int, default=None, help="first N mutants per module")
+    ap.add_argument("--sample", type=int, default=1, help="every K-th mutant only (default 1: all)")
     ap.add_argument("--ids", default=None, help="comma-separated mutant indices (one module)")
     ap.add_argument("--jobs", type=int, default=1, help="parallel pytest runs (default 1)")
     ap.add_argument("--list", action="store_true", help="list the mutants and exit")
@@ -462,13 +506,13 @@ def main(argv: list[str] | None = None) -> int:
     if args.list:
         table = load_equivalents()
         for module in modules:
-            for m in _select(module, ids, args.max_mutants):
+            for m in _select(module, ids, args.max_mutants, args.sample):
                 eq = " [equivalent]" if equivalent_reason(m, table) else ""
                 print(f"{module}:{m.index} line {m.line} {m.scope} {m.operator}: "
                       f"{_squash(m.original)!r} -> {_squash(m.replacement)!r}{eq}")  # fmt: skip
         return 0
     results = [
-        run_module(mod, list(_select(mod, ids, args.max_mutants)), args.jobs, sys.stderr.isatty() or args.progress)
+        run_module(mod, list(_select(mod, ids, args.max_mutants, args.sample)), args.jobs, sys.stderr.isatty() or args.progress)
         for mod in modules
     ]
     killed = sum(r.killed for r in results)

@@ -17,7 +17,16 @@ from host.client.drawing import DrawRequest, draw
 from host.client.outputs import trace_error, trace_ink
 from host.planner.pipeline import plan_image
 from protocol import messages as m
-from tests.e2e.conftest import Run, draw_cli, port_args
+from tests.e2e.conftest import (
+    ACCEPTANCE_MM,
+    EMU_TRACKING_MM,
+    Run,
+    draw_cli,
+    drawn_png_figures,
+    error_png_figures,
+    port_args,
+    svg_strokes,
+)
 
 REQUIRED_KEYS = (
     "duration_s", "wall_s", "points", "ink_length_mm", "travel_length_mm", "max_error_mm",
@@ -26,6 +35,9 @@ REQUIRED_KEYS = (
 )  # fmt: skip
 FAULTS = "flip=0.01,drop=0.005,dup=0.001"
 EXAMPLE = Path(__file__).resolve().parents[2] / "examples" / "house.png"
+#: Regression margin for the two-sided distance of the emulator's ink from the plan (ideal
+#: plant): measured ink->plan 0.0248 mm, plan->ink 0.0236 mm (acceptance target 0.5 mm).
+HAUSDORFF_MM = 0.05
 
 
 def densify(strokes: list[np.ndarray], step_mm: float = 0.05) -> np.ndarray:
@@ -50,16 +62,23 @@ def hausdorff_parts(a: list[np.ndarray], b: list[np.ndarray]) -> tuple[float, fl
 
 
 def test_clean_drawing_writes_the_four_outputs_and_meets_the_targets(
-    clean_run: Run, plan: Any
+    clean_run: Run, plan: Any, port_option: str
 ) -> None:
     assert clean_run.code == 0
-    for name in ("plan.svg", "drawn.png", "error.png", "report.json"):
-        assert (clean_run.out / name).stat().st_size > 0, name
-    assert (clean_run.out / "drawn.png").read_bytes()[:4] == b"\x89PNG"
+    assert svg_strokes(clean_run.out / "plan.svg") == sum(len(s) > 1 for s in plan.strokes)
+    shape, plan_px, covered = drawn_png_figures(clean_run.out / "drawn.png")
+    eshape, ecols = error_png_figures(clean_run.out / "error.png")
     rep = clean_run.report
+    print(
+        f"\nclean run: max e(k) {rep['max_error_mm']:.4f} mm; drawn.png {shape}, "
+        f"{plan_px} plan px, {covered:.3f} under ink; error.png {eshape}, curve {ecols:.3f}"
+    )
+    # drawn.png is 8 x 6.4 in at 120 dpi; measured: 2875 plan px, 0.991 of them under ink.
+    assert shape == (768, 960, 3) and plan_px > 2000 and covered >= 0.97
+    assert eshape[1] == 960 and ecols >= 0.6  # measured 0.820: the curve spans the time axis
     assert set(REQUIRED_KEYS) <= rep.keys()
     assert rep["completed"] and rep["points"] == rep["points_executed"] == len(plan.points_mm)
-    assert rep["max_error_mm"] <= 0.5
+    assert rep["max_error_mm"] <= (EMU_TRACKING_MM if port_option == "emu" else ACCEPTANCE_MM)
     assert rep["underruns"] == 0
     assert rep["duration_s"] >= len(plan.points_mm) * plan.tc_s  # one point per Tc at most
 
@@ -72,7 +91,8 @@ def test_drawn_ink_matches_the_plan_within_half_a_millimetre(
     ink = trace_ink(trace)
     assert len(ink) == len(plan.strokes)
     ink_to_plan, plan_to_ink = hausdorff_parts(ink, plan.strokes)
-    assert ink_to_plan <= 0.5 and plan_to_ink <= 0.5
+    print(f"\nHausdorff parts: ink->plan {ink_to_plan:.4f} mm, plan->ink {plan_to_ink:.4f} mm")
+    assert ink_to_plan <= HAUSDORFF_MM and plan_to_ink <= HAUSDORFF_MM
     assert len(clean_run.report["ink_trace_sha256"]) == 64
     # error.png plots the same e(k) that the device summarised in SIM_REPORT (µm rounding)
     _, err, _, _ = trace_error(trace)

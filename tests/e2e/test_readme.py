@@ -13,6 +13,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+from tests.e2e.conftest import EMU_PLANT_ARGS, EMU_TRACKING_MM, drawn_png_figures, svg_strokes
+
 REPO = Path(__file__).resolve().parents[2]
 
 
@@ -37,7 +39,7 @@ def test_readme_first_command_draws_the_example(tmp_path: Path) -> None:
     assert argv[0].endswith("omnipen") and argv[1] == "draw"
     (tmp_path / "examples").symlink_to(REPO / "examples")
     proc = subprocess.run(
-        [sys.executable, "-m", "host", *argv[1:], "--no-progress"],
+        [sys.executable, "-m", "host", *argv[1:], "--no-progress", *EMU_PLANT_ARGS],
         cwd=tmp_path,
         capture_output=True,
         text=True,
@@ -45,9 +47,18 @@ def test_readme_first_command_draws_the_example(tmp_path: Path) -> None:
         env={"PYTHONPATH": str(REPO), "PATH": "/usr/bin:/bin"},
     )
     assert proc.returncode == 0, proc.stderr
-    assert "estimated drawing time" in proc.stdout
     out = tmp_path / "omnipen-out" / "house"
-    for name in ("plan.svg", "drawn.png", "error.png", "report.json"):
-        assert (out / name).stat().st_size > 0
     report = json.loads((out / "report.json").read_text())
-    assert report["completed"] and report["underruns"] == 0 and report["max_error_mm"] <= 0.5
+    estimate = re.search(r"estimated drawing time[^\d]*([\d.]+) ?s", proc.stdout)
+    assert estimate is not None, proc.stdout
+    shape, plan_px, covered = drawn_png_figures(out / "drawn.png")
+    print(
+        f"\nhouse: max e(k) {report['max_error_mm']:.4f} mm, estimate {estimate.group(1)} s, "
+        f"duration {report['duration_s']:.2f} s; drawn.png {plan_px} plan px, {covered:.3f} inked"
+    )
+    assert svg_strokes(out / "plan.svg") > 0 and (out / "error.png").is_file()
+    assert shape == (768, 960, 3) and covered >= 0.97  # measured 0.993 of 6299 plan px
+    assert report["completed"] and report["underruns"] == 0
+    # measured: estimate 55.2 s for 57.72 s of robot time; e(k) 0.0100 mm (ideal plant)
+    assert abs(float(estimate.group(1)) - report["duration_s"]) <= 0.1 * report["duration_s"]
+    assert report["max_error_mm"] <= EMU_TRACKING_MM

@@ -39,25 +39,6 @@ def test_rom_words_are_round_half_up_of_the_exact_function() -> None:
     assert luts.ASIN_ROM.tolist() == expected_asin_rom()
 
 
-def test_sine_interpolation_rounds_half_up_for_every_phase() -> None:
-    rom = np.array(expected_sin_rom(), dtype=np.int64)
-    ties_up = ties_down = 0
-    chunk = 1 << 21
-    for start in range(0, 1 << 24, chunk):
-        phase = np.arange(start, start + chunk, dtype=np.int64)
-        i, f = phase // (1 << INTERP), phase % (1 << INTERP)
-        a, b = rom[i], rom[(i + 1) % SIN_WORDS]
-        want = interpolate(a, b, f)
-        got = luts.sin_phase_many(phase)
-        assert np.array_equal(got, want), int(np.flatnonzero(got != want)[0]) + start
-        tie = (b - a) * f % (1 << INTERP) == HALF
-        ties_up += int(np.count_nonzero(tie & (b > a)))
-        ties_down += int(np.count_nonzero(tie & (b < a)))
-    # Exact ties exist on rising and falling slopes, so "half up" (toward +inf) was tested
-    # against "half away from zero" and "half down" too, not only against floor.
-    assert ties_up > 1000 and ties_down > 1000
-
-
 def test_angle_is_rounded_half_up_to_phase_and_wraps() -> None:
     rng = np.random.default_rng(14)
     edges = [0, 127, 128, 255, 256, 383, 384, 2**31 - 129, 2**31 - 128, 2**32 - 129, 2**32 - 128]
@@ -78,3 +59,22 @@ def test_arcsine_interpolation_rounds_half_up_and_saturates() -> None:
     over = np.array([1 << 22, (1 << 22) + 1, (1 << 23) - 1], dtype=np.int64)
     assert luts.asin_unit_many(over).tolist() == [1 << 30] * 3
     assert luts.asin_unit_many(-over - 1).tolist() == [-(1 << 30)] * 3
+
+
+def test_sine_interpolation_rounds_half_up_for_every_phase() -> None:
+    rom = np.array(expected_sin_rom(), dtype=np.int64)
+    ties_up = ties_down = 0
+    chunk = 1 << 21
+    for start in range(0, 1 << 24, chunk):
+        phase = np.arange(start, start + chunk, dtype=np.int64)
+        i, f = phase // (1 << INTERP), phase % (1 << INTERP)
+        a, b = rom[i], rom[(i + 1) % SIN_WORDS]
+        want = interpolate(a, b, f)
+        got = luts.sin_phase_many(phase)
+        assert np.array_equal(got, want), int(np.flatnonzero(got != want)[0]) + start
+        tie = (b - a) * f % (1 << INTERP) == HALF
+        ties_up += int(np.count_nonzero(tie & (b > a)))
+        ties_down += int(np.count_nonzero(tie & (b < a)))
+    # Exact ties exist on rising and falling slopes, so "half up" (toward +inf) was tested
+    # against "half away from zero" and "half down" too, not only against floor.
+    assert ties_up > 1000 and ties_down > 1000

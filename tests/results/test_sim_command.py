@@ -16,6 +16,15 @@ from host.cli import main
 from host.planner import PlanConfig, save_plan
 from host.planner.pipeline import plan_image
 
+#: Options that pin the plant the tracking margins below were measured on (today the only, ideal
+#: plant; once `omnipen sim` defaults to the realistic plant this becomes ["--plant", "ideal"]).
+PLANT: list[str] = []
+#: Regression margin for the discrete law on the paper's circle and square at 50 mm/s, ideal
+#: plant: measured max e(k) 0.0117 mm (circle) and 0.0118 mm (square); the float reference
+#: differs from the fixed-point run by 0.00007 and 0.00064 mm.  (Acceptance target: 0.5 mm.)
+TRACKING_MM = 0.025
+FIXED_VS_FLOAT_MM = 0.002
+
 REQUIRED = (
     "joint_displacement_rad",
     "max_error_mm",
@@ -96,18 +105,20 @@ def test_user_errors_are_one_line(
 
 
 @pytest.mark.parametrize("path", ["circle", "square"])
-def test_discrete_law_tracks_within_half_a_millimetre(
+def test_discrete_law_tracks_within_its_margin(
     capsys: pytest.CaptureFixture[str], path: str
 ) -> None:
-    out = _json(capsys, ["sim", path, "--D", "50", "--speed-mm-s", "50", "--json"])
+    out = _json(capsys, ["sim", path, "--D", "50", "--speed-mm-s", "50", "--json", *PLANT])
     for key in REQUIRED:
         assert isinstance(out[key], float)
     assert out["fixed_point"] is True and out["overflow_flags"] == 0
-    assert 0.0 < float(out["max_error_mm"]) <= 0.5
-    ref = _json(capsys, ["sim", path, "--D", "50", "--float", "--json"])
+    assert 0.0 < float(out["max_error_mm"]) <= TRACKING_MM
+    ref = _json(capsys, ["sim", path, "--D", "50", "--float", "--json", *PLANT])
     assert ref["fixed_point"] is False
     assert ref["ink_digest"] != out["ink_digest"]
-    assert float(ref["max_error_mm"]) == pytest.approx(float(out["max_error_mm"]), abs=0.02)
+    assert float(ref["max_error_mm"]) == pytest.approx(
+        float(out["max_error_mm"]), abs=FIXED_VS_FLOAT_MM
+    )
 
 
 def test_discrete_and_continuous_joint_displacement_agree(
@@ -127,9 +138,10 @@ def test_plan_file(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     plan = plan_image(img, PlanConfig(width_mm=60.0, height_mm=40.0))
     path = tmp_path / "rect.json"
     save_plan(plan, path)
-    out = _json(capsys, ["sim", str(path), "--json"])
+    out = _json(capsys, ["sim", str(path), "--json", *PLANT])
     assert out["duration_s"] == pytest.approx((len(plan.points_mm) - 1) * plan.tc_s, abs=1.0)
-    assert float(out["max_error_mm"]) < 0.5
+    print(f"\nrectangle plan: max e(k) {out['max_error_mm']:.4f} mm")
+    assert float(out["max_error_mm"]) < TRACKING_MM  # measured 0.0078 mm, ideal plant
     cont = _json(capsys, ["sim", str(path), "--law", "continuous", "--dt-ms", "5", "--json"])
     steps = np.diff(plan.points_mm, axis=0)
     assert cont["path_length_mm"] == pytest.approx(float(np.hypot(*steps.T).sum()))
