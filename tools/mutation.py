@@ -75,7 +75,10 @@ MODULES: dict[str, tuple[str, ...]] = {
         "tests/firmware/test_tracking.py",
         "tests/firmware/test_fixed_vs_float.py",
     ),
-    "host/planner/bspline.py": ("tests/planner/test_bspline.py",),
+    "host/planner/bspline.py": (
+        "tests/planner/test_bspline.py",
+        "tests/planner/test_pipeline.py",
+    ),
 }
 
 #: Helpers whose call can be replaced by one argument: name -> index of the passed-through
@@ -381,8 +384,8 @@ def _pytest(root: Path, tests: tuple[str, ...], timeout: float, cache: Path) -> 
     code = os.waitstatus_to_exitcode(status)
     if code == 0:
         return "survived", elapsed
-    if code in (1, 2, 3):  # tests failed / collection or import error / crashed mutant
-        return "killed", elapsed
+    if code in (1, 2, 3) or code < 0:  # failed / collection error / exception / signal (a
+        return "killed", elapsed  # jitted kernel indexing out of bounds can segfault)
     raise RuntimeError(f"pytest exited {code} in {root}")
 
 

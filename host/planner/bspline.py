@@ -254,15 +254,17 @@ def _new_knots(
     new = [worst[~mask[worst]]]
     split = mask[worst] & (length >= 2)
     new.append(kpos[wspan[split]] + length[split] // 2)
-    stuck = wspan[mask[worst] & (length < 2)]
-    for side in (-1, 1):
-        nb = stuck + side
-        ok = (nb >= 0) & (nb + 1 < len(kpos))
-        nb = nb[ok]
-        same = curve[kpos[nb]] == curve[kpos[stuck[ok]]]
-        same &= curve[kpos[nb + 1]] == curve[kpos[nb]]
-        nb = nb[same & (kpos[nb + 1] - kpos[nb] >= 2)]
-        new.append(kpos[nb] + (kpos[nb + 1] - kpos[nb]) // 2)
+    # A length-1 span whose worst point is a knot: split the nearest splittable span of the
+    # same curve on each side (the immediate neighbour may have length 1 too).
+    for s in wspan[mask[worst] & (length < 2)]:
+        c = curve[kpos[s]]
+        for side in (-1, 1):
+            nb = s + side
+            while 0 <= nb < len(kpos) - 1 and curve[kpos[nb]] == c == curve[kpos[nb + 1]]:
+                if kpos[nb + 1] - kpos[nb] >= 2:
+                    new.append(np.array([kpos[nb] + (kpos[nb + 1] - kpos[nb]) // 2]))
+                    break
+                nb += side
     add = np.concatenate(new)
     return np.unique(add[~mask[add]])
 

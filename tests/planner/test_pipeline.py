@@ -8,20 +8,49 @@ from pathlib import Path
 import cv2
 import numpy as np
 import pytest
+from scipy.interpolate import BSpline
 
 from host.planner import PlanConfig, plan_image, save_plan
 from host.planner.image import canny_thresholds, load_gray
-from host.planner.pipeline import plan_stages
+from host.planner.pipeline import Stages, plan_stages
 from host.planner.samples import PICTURES, natural_scene, portrait
 from protocol.errors import ImageError
 
 
-def test_fit_error_within_1_5_px_on_a_natural_picture_for_epsilon_1() -> None:
+def parameter_residuals(st: Stages) -> np.ndarray:
+    """|y_t - x_t| at every traced pixel t, with each fitted curve evaluated independently by
+    SciPy's B-spline on the open knot vector {t_1 x (d+1), t_2, ..., t_(n-1), t_n x (d+1)}."""
+    s = st.spline
+    out = []
+    for i in range(s.count):
+        pts = st.points_px[st.offsets[i] : st.offsets[i + 1]]
+        k = s.knots[s.knot_offsets[i] : s.knot_offsets[i + 1]].astype(np.float64)
+        t = np.concatenate([np.full(s.degree + 1, k[0]), k[1:-1], np.full(s.degree + 1, k[-1])])
+        y = BSpline(t, s.control_points(i), s.degree)(np.arange(len(pts), dtype=np.float64))
+        out.append(np.hypot(*(y - pts).T))
+    return np.concatenate(out)
+
+
+def test_refined_fit_meets_its_tolerance_at_every_pixel_on_a_natural_picture() -> None:
     cfg = PlanConfig(epsilon_px=1.0)
-    stats = plan_image(natural_scene(1024, 768), cfg).stats
+    st = plan_stages(natural_scene(1024, 768), cfg)
+    stats = st.plan.stats
     assert stats.edge_pixels > 20_000
-    assert stats.fit_max_error_px <= 1.5
+    resid = parameter_residuals(st)
+    # Before the fix of the stuck-span case in bspline._new_knots one pixel stayed at 1.012 px.
+    assert resid.max() <= cfg.fit_tolerance_px
+    assert stats.fit_max_error_px <= resid.max() + 1e-9  # distance to the curve <= residual
     assert stats.fit_rms_error_px < stats.fit_max_error_px
+
+
+def test_unrefined_fit_error_is_the_papers_least_squares_figure() -> None:
+    # The paper's knots only (no refinement): measured max 8.94 px (distance to the curve),
+    # RMS 0.749 px, max parameter residual 11.33 px on this 512 x 384 picture.
+    st = plan_stages(natural_scene(512, 384), PlanConfig(epsilon_px=1.0, fit_tolerance_px=0.0))
+    stats = st.plan.stats
+    assert 4.5 <= stats.fit_max_error_px <= 12.0
+    assert 0.5 <= stats.fit_rms_error_px <= 1.0
+    assert stats.fit_max_error_px <= parameter_residuals(st).max() <= 15.0
 
 
 def test_without_refinement_the_paper_knots_are_used_as_they_are() -> None:
