@@ -327,13 +327,12 @@ _PRELOAD = ("numpy", "scipy.linalg", "numba", "construct", "cobs", "cv2", "hypot
 
 
 def _preload() -> None:
+    import contextlib
     import importlib
 
     for name in _PRELOAD:
-        try:
+        with contextlib.suppress(ImportError):
             importlib.import_module(name)
-        except ImportError:
-            pass
 
 
 def _child(root: Path, tests: tuple[str, ...], cache: Path) -> None:
@@ -418,9 +417,7 @@ def _describe(m: Mutant) -> dict[str, object]:
     }
 
 
-def run_module(
-    module: str, selected: list[Mutant], jobs: int, progress: bool
-) -> ModuleResult:
+def run_module(module: str, selected: list[Mutant], jobs: int, progress: bool) -> ModuleResult:
     """Run ``selected`` mutants of ``module`` and classify them."""
     tests = tuple(t for t in MODULES[module] if (REPO / t).exists())
     table = load_equivalents()
@@ -493,7 +490,9 @@ def _select(
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--module", action="append", choices=sorted(MODULES), help="module(s) to mutate (default: all)")
+    ap.add_argument(
+        "--module", action="append", choices=sorted(MODULES), help="module(s) (default: all)"
+    )
     ap.add_argument("--max-mutants", type=int, default=None, help="first N mutants per module")
     ap.add_argument("--sample", type=int, default=1, help="every K-th mutant only (default 1: all)")
     ap.add_argument("--ids", default=None, help="comma-separated mutant indices (one module)")
@@ -514,8 +513,9 @@ def main(argv: list[str] | None = None) -> int:
                 print(f"{module}:{m.index} line {m.line} {m.scope} {m.operator}: "
                       f"{_squash(m.original)!r} -> {_squash(m.replacement)!r}{eq}")  # fmt: skip
         return 0
+    progress = sys.stderr.isatty() or args.progress
     results = [
-        run_module(mod, list(_select(mod, ids, args.max_mutants, args.sample)), args.jobs, sys.stderr.isatty() or args.progress)
+        run_module(mod, list(_select(mod, ids, args.max_mutants, args.sample)), args.jobs, progress)
         for mod in modules
     ]
     killed = sum(r.killed for r in results)
@@ -531,12 +531,12 @@ def main(argv: list[str] | None = None) -> int:
         out = {"modules": [{**dataclasses.asdict(r), "score": r.score} for r in results]}
         print(json.dumps({**out, "total": total}, indent=2))
         return 0
+    rows = [(r.module, r.killed, r.survived, r.timeout, r.equivalent, r.score) for r in results]
+    rows.append(("total", killed, survived, total["timeout"], total["equivalent"], total["score"]))
     print(f"{'module':32} {'killed':>6} {'survived':>8} {'timeout':>7} {'equiv':>5} {'score':>6}")
-    for r in results:
-        score = f"{r.score:.3f}" if r.score is not None else "-"
-        print(f"{r.module:32} {r.killed:6} {r.survived:8} {r.timeout:7} {r.equivalent:5} {score:>6}")
-    score = f"{total['score']:.3f}" if total["score"] is not None else "-"
-    print(f"{'total':32} {killed:6} {survived:8} {total['timeout']:7} {total['equivalent']:5} {score:>6}")
+    for name, k, s, t, e, score in rows:
+        shown = f"{score:.3f}" if score is not None else "-"
+        print(f"{name:32} {k:6} {s:8} {t:7} {e:5} {shown:>6}")
     for r in results:
         for s in r.survivors:
             print(f"survived {r.module}:{s['index']} line {s['line']} {s['scope']} "

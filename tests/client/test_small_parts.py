@@ -13,6 +13,7 @@ from host.client.figures import render_drawn, render_error, runs
 from host.client.progress import Progress, cumulative_ink_mm
 from host.client.report import Report, write_report
 from protocol.errors import ConfigError
+from tests.figure_checks import drawn_png_figures, error_png_figures
 
 
 def test_backoff_grows_caps_and_respects_the_deadline() -> None:
@@ -70,5 +71,9 @@ def test_figures_are_png_files(tmp_path: Path) -> None:
     pen = t > 0.2
     a = render_drawn(tmp_path / "d.png", xy, pen, runs(xy, pen, True), title="t")
     b = render_error(tmp_path / "e.png", t, t**2, t, title="t", pen_down=pen)
-    for p in (a, b):
-        assert p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    shape, plan_px, covered = drawn_png_figures(a)
+    # 8 x 6.4 in at 120 dpi; the ink is the plan's own strokes: measured 0.995 covered (the
+    # plan line's round caps stick out past the ink's ends)
+    assert shape == (768, 960, 3) and plan_px > 100 and covered >= 0.99
+    eshape, columns = error_png_figures(b)
+    assert eshape == (696, 960, 3) and columns > 0.6  # 8 x 5.8 in; the curve spans the axis

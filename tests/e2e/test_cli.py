@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -20,6 +21,7 @@ from pathlib import Path
 
 import pytest
 
+from firmware_model.profile import DEFAULT_PROFILE
 from protocol import framing
 from protocol import messages as m
 from tests.e2e.conftest import port_args
@@ -153,10 +155,24 @@ def test_missing_input_is_a_one_line_error(tmp_path: Path) -> None:
 def test_ports_probes_each_port(fake_device: FakeDevice, device_port: str) -> None:
     proc = omnipen("ports", "--timeout", "0.3", device_port, fake_device.path, "/dev/omnipen-no")
     assert proc.returncode == 0, proc.stderr
-    rows = {line.split()[0]: line for line in proc.stdout.splitlines()}
-    assert "omnipen:" in rows[device_port] and "protocol 1." in rows[device_port]
-    assert "no answer to HELLO within 0.3 s" in rows[fake_device.path]
-    assert "no such device" in rows["/dev/omnipen-no"]
+    lines = proc.stdout.splitlines()
+    rows = {line.split()[0]: line for line in lines}
+    info = re.search(
+        r"omnipen: (emulator|robot) \S+, protocol (\d+)\.(\d+), boot epoch [0-9a-f]{8}, "
+        r"buffer (\d+) points, Tc ([\d.]+) ms, r ([\d.]+) mm, L ([\d.]+) mm, D ([\d.]+) mm",
+        rows[device_port],
+    )
+    assert info is not None, rows[device_port]
+    assert int(info.group(2)) == m.PROTO_MAJOR
+    if info.group(1) == "emulator":  # the emulator announces the default profile's geometry
+        p = DEFAULT_PROFILE
+        assert int(info.group(4)) == p.buffer_capacity and float(info.group(5)) == p.tc_ms
+        assert [float(info.group(k)) for k in (6, 7, 8)] == [p.r_mm, p.l_mm, p.d_mm]
+    assert rows[fake_device.path].endswith("no omnipen device: no answer to HELLO within 0.3 s")
+    missing = rows["/dev/omnipen-no"]
+    assert "no omnipen device:" in missing and "no such device" in missing
+    total = re.fullmatch(r"1 of (\d+) port\(s\) answered", lines[-1])  # + the host's own ports
+    assert total is not None and int(total.group(1)) == len(lines) - 1 >= 3
 
 
 def test_sigint_stops_the_robot_and_exits_130(

@@ -22,11 +22,9 @@ from tests.e2e.conftest import (
     EMU_TRACKING_MM,
     Run,
     draw_cli,
-    drawn_png_figures,
-    error_png_figures,
     port_args,
-    svg_strokes,
 )
+from tests.figure_checks import drawn_png_figures, error_png_figures, svg_strokes
 
 REQUIRED_KEYS = (
     "duration_s", "wall_s", "points", "ink_length_mm", "travel_length_mm", "max_error_mm",

@@ -13,7 +13,8 @@ import subprocess
 import sys
 from pathlib import Path
 
-from tests.e2e.conftest import EMU_PLANT_ARGS, EMU_TRACKING_MM, drawn_png_figures, svg_strokes
+from tests.e2e.conftest import EMU_PLANT_ARGS, EMU_TRACKING_MM
+from tests.figure_checks import drawn_png_figures, svg_strokes
 
 REPO = Path(__file__).resolve().parents[2]
 

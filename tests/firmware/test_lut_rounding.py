@@ -20,7 +20,9 @@ HALF = 1 << (INTERP - 1)
 
 
 def expected_sin_rom() -> list[int]:
-    return [math.floor(math.sin(2 * math.pi * i / SIN_WORDS) * 2**20 + 0.5) for i in range(SIN_WORDS)]
+    return [
+        math.floor(math.sin(2 * math.pi * i / SIN_WORDS) * 2**20 + 0.5) for i in range(SIN_WORDS)
+    ]
 
 
 def expected_asin_rom() -> list[int]:

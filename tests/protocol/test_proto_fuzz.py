@@ -27,7 +27,8 @@ def test_arbitrary_bytes_give_only_documented_errors(chunks: list[bytes]) -> Non
     out = _feed_all(decoder, chunks)
     assert all(type(r) in DOCUMENTED for r in out)
     assert not any(isinstance(r, Frame) for r in out)  # nothing was sent
-    assert decoder.pending <= framing.MAX_ENCODED + 1 + sum(map(len, chunks))
+    data = b"".join(chunks)
+    assert decoder.pending == len(data) - (data.rfind(b"\x00") + 1)  # the unfinished frame
     assert len(decoder._buf) <= framing.MAX_ENCODED + 1  # bounded memory
 
 

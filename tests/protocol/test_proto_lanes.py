@@ -181,9 +181,7 @@ def test_sender_matches_an_unwrapped_counter_oracle(
     naming absolute frame ``a`` acks ``a + 1 - acked`` frames iff ``acked <= a + 1 <= sent``."""
     lane = sender(window, 0, start_seq=start)
     acked = sent = pushed = start
-    now = 0
-    for op, arg in ops:
-        now += 1
+    for now, (op, arg) in enumerate(ops, start=1):
         if op == "push":
             for _ in range(arg):
                 assert lane.push(pose(pushed)).seq == pushed & 0xFF
