@@ -2,7 +2,7 @@
 
 Each body below is typed byte by byte from docs/PROTOCOL.md (header, then payload fields,
 little-endian).  The reference CRC (bitwise, as in the document's C snippet) and COBS
-encoder in this file share no code with the implementation.
+encoder (proto_reference.py) share no code with the implementation.
 """
 
 from __future__ import annotations
@@ -12,36 +12,10 @@ import hashlib
 import pytest
 from cobs import cobs
 
+from proto_reference import ref_cobs, ref_crc32
+
 from protocol import framing
 from protocol import messages as m
-
-
-def ref_crc32(data: bytes) -> int:
-    c = 0xFFFFFFFF
-    for byte in data:
-        c ^= byte
-        for _ in range(8):
-            c = (c >> 1) ^ (0xEDB88320 if c & 1 else 0)
-    return c ^ 0xFFFFFFFF
-
-
-def ref_cobs(data: bytes) -> bytes:
-    out, block = bytearray(), bytearray()
-    full = False  # the last block was a 254-byte run (code 0xFF, no implied zero)
-    for byte in data:
-        full = False
-        if byte == 0:
-            out += bytes([len(block) + 1]) + block
-            block.clear()
-        else:
-            block.append(byte)
-            if len(block) == 254:
-                out += b"\xff" + block
-                block.clear()
-                full = True
-    if full:
-        return bytes(out)
-    return bytes(out + bytes([len(block) + 1]) + block)
 
 
 def wire(body_hex: str) -> bytes:
