@@ -11,7 +11,6 @@ import hashlib
 
 import pytest
 from cobs import cobs
-
 from proto_reference import ref_cobs, ref_crc32
 
 from protocol import framing
