@@ -1,7 +1,8 @@
 """docs/RESULTS.md: every number in its table is what the command beside it prints.
 
 The table's commands are run in-process, as a reader would type them.  By default the rows
-the tool marks slow (the wide D sweeps) are left out; ``OMNIPEN_RESULTS_FULL=1`` runs them too.
+the tool marks slow (the wide D sweeps) are skipped, with that reason in the test report;
+``OMNIPEN_RESULTS_FULL=1`` runs them too.
 """
 
 from __future__ import annotations
@@ -105,14 +106,19 @@ def test_table_round_trip() -> None:
     assert rp.lookup({"m": [5, 6]}, "m[1]") == 6
 
 
-def _commands() -> list[str]:
+def _commands() -> list[Any]:
+    """Every distinct command of the table; the slow ones are skipped (and say so) unless
+    ``OMNIPEN_RESULTS_FULL=1``."""
     full = os.environ.get("OMNIPEN_RESULTS_FULL") == "1"
     slow = {r.command for r in rp.table_rows() if r.slow}
+    skip = pytest.mark.skip(reason="slow row (a wide D sweep): set OMNIPEN_RESULTS_FULL=1")
     seen: list[str] = []
     for row in _published_rows():
-        if row["command"] not in seen and (full or row["command"] not in slow):
+        if row["command"] not in seen:
             seen.append(row["command"])
-    return seen
+    return [
+        pytest.param(c, marks=skip) if c in slow and not full else pytest.param(c) for c in seen
+    ]
 
 
 @pytest.mark.parametrize("command", _commands())
