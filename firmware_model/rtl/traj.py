@@ -27,7 +27,9 @@ from firmware_model.rtl.traj_post import PostUnit
 from firmware_model.rtl.traj_rom import asin_rom, sine_rom
 from firmware_model.rtl.traj_seq import Sequencer
 from firmware_model.rtl.traj_ucode import (
+    A_SOURCES,
     ACC_WIDTH,
+    B_SOURCES,
     COUNTER,
     DIV_QBITS,
     FLAGS,
@@ -40,8 +42,6 @@ from firmware_model.rtl.traj_ucode import (
     REGS,
     RESULT_REGS,
     RF_WIDTH,
-    SRC_INPUT0,
-    SRC_ZERO,
     Op,
 )
 
@@ -110,16 +110,18 @@ class TrajUnit(Elaboratable):
         p_dmax, p_clamp = Signal(), Signal()
         sticky = Signal(FLAG_BITS)
 
-        # Operand sources: register file, constants, unit inputs.
-        sources: list[Value] = [*rf]
-        sources += [Const(0)] * (SRC_ZERO - len(sources))
-        sources += [Const(0), p_dmax, p_clamp]
-        assert len(sources) == SRC_INPUT0
-        sources += [self.inputs[name] for name, _, _ in INPUTS]
-        sources += [Const(0)] * (64 - len(sources))
-        table = Array(sources)
+        # Operand multiplexers: each over the sources the program uses for it.
+        def source(name: str) -> Value:
+            if name.islower():
+                return rf[REGS[name]]
+            consts: dict[str, Value] = {"ZERO": Const(0), "PDMAX": p_dmax, "PCLAMP": p_clamp}
+            return consts[name] if name in consts else self.inputs[name.lower()]
+
         opa, opb = Signal(signed(RF_WIDTH)), Signal(signed(RF_WIDTH))
-        m.d.comb += [opa.eq(table[f["a"]]), opb.eq(table[f["b"]])]
+        for operand, names, field in ((opa, A_SOURCES, "a"), (opb, B_SOURCES, "b")):
+            values = [source(n) for n in names]
+            values += [Const(0)] * ((1 << len(f[field])) - len(values))
+            m.d.comb += operand.eq(Array(values)[f[field]])
 
         # Table look-ups: address from A, data one cycle later, then interpolate.
         is_lut, is_asin = _op_in(op, LUT_OPS), op == Op.ASIN

@@ -55,11 +55,19 @@ class PostUnit(Elaboratable):
         m.d.comb += [pre_ovf.eq(self.preacc & ~_fits(self.x, ACC_BITS)), x1.eq(self.x)]
         with m.If(pre_ovf):
             m.d.comb += x1.eq(_bound(self.x, lo, hi))
+        # One adder for every shift: add half an output LSB, then select the shift (wiring).
+        half = Signal(max(ROUND_SHIFTS))
+        with m.Switch(self.rnd):
+            for code, n in enumerate(ROUND_SHIFTS):
+                with m.Case(code):
+                    m.d.comb += half.eq((1 << (n - 1)) if n else 0)
+        biased = Signal(signed(ACC_WIDTH + 1))
+        m.d.comb += biased.eq(x1 + half)
         rounded = Signal(signed(ACC_WIDTH + 1))
         with m.Switch(self.rnd):
             for code, n in enumerate(ROUND_SHIFTS):
                 with m.Case(code):
-                    m.d.comb += rounded.eq(x1 if n == 0 else (x1 + (1 << (n - 1))) >> n)
+                    m.d.comb += rounded.eq(biased >> n)
         y2 = Signal(signed(ACC_WIDTH + 1))
         m.d.comb += y2.eq(rounded)
         with m.If(self.asin_sat):

@@ -123,11 +123,6 @@ INPUTS: tuple[tuple[str, int, bool], ...] = tuple((n, f.bits, f.signed) for n, f
 #: (K_SC u40 is the widest operand, read straight from the input).
 RF_WIDTH = 42
 RF_DEPTH = 32
-#: Operand sources: 0..31 register file, then these constants, then :data:`INPUTS`.
-SRC_ZERO = 32
-SRC_PDMAX = 33
-SRC_PCLAMP = 34
-SRC_INPUT0 = 35
 #: Width of the accumulator and of X (products are < 2^76).
 ACC_WIDTH = 80
 
@@ -147,26 +142,6 @@ class MicroOp:
     flag: int | None = None
     pred: str = "always"
     comment: str = ""
-
-
-# Field layout of an encoded micro-op word, LSB first: (name, bits).
-FIELDS: tuple[tuple[str, int], ...] = (
-    ("op", 4),
-    ("pred", 3),
-    ("wr", 1),
-    ("dst", 5),
-    ("a", 6),
-    ("b", 6),
-    ("rnd", 3),
-    ("preacc", 1),
-    ("wrap", 2),
-    ("chk", 3),
-    ("flag", 2),
-)
-WORD_BITS = sum(bits for _, bits in FIELDS)
-
-_IN = {name.upper(): SRC_INPUT0 + k for k, (name, _, _) in enumerate(INPUTS)}
-_CONST = {"ZERO": SRC_ZERO, "PDMAX": SRC_PDMAX, "PCLAMP": SRC_PCLAMP}
 
 
 _U = MicroOp
@@ -282,14 +257,41 @@ def allocate(program: tuple[MicroOp, ...] = PROGRAM) -> dict[str, int]:
 REGS = allocate()
 
 
-def _src(name: str | None) -> int:
-    if name is None:
-        return SRC_ZERO
-    if name.islower():
-        return REGS[name]
-    if name in _CONST:
-        return _CONST[name]
-    return _IN[name]
+def _sources(field: str) -> tuple[str, ...]:
+    names = ["ZERO"]
+    for u in PROGRAM:
+        name = getattr(u, field)
+        if name is not None and name not in names:
+            names.append(name)
+    return tuple(names)
+
+
+#: What each operand multiplexer selects from (the ``a``/``b`` field is an index here): only
+#: the sources the program uses for that operand.  Lower case: register file entries; ZERO,
+#: PDMAX, PCLAMP: constants and predicate bits; the rest: unit inputs.
+A_SOURCES = _sources("a")
+B_SOURCES = _sources("b")
+
+
+def _bits(sources: tuple[str, ...]) -> int:
+    return max(1, (len(sources) - 1).bit_length())
+
+
+# Field layout of an encoded micro-op word, LSB first: (name, bits).
+FIELDS: tuple[tuple[str, int], ...] = (
+    ("op", 4),
+    ("pred", 3),
+    ("wr", 1),
+    ("dst", 5),
+    ("a", _bits(A_SOURCES)),
+    ("b", _bits(B_SOURCES)),
+    ("rnd", 3),
+    ("preacc", 1),
+    ("wrap", 2),
+    ("chk", 3),
+    ("flag", 2),
+)
+WORD_BITS = sum(bits for _, bits in FIELDS)
 
 
 def encode(u: MicroOp) -> int:
@@ -306,8 +308,8 @@ def encode(u: MicroOp) -> int:
         "pred": PREDICATES.index(u.pred),
         "wr": wr,
         "dst": dst,
-        "a": _src(u.a),
-        "b": _src(u.b),
+        "a": A_SOURCES.index(u.a or "ZERO"),
+        "b": B_SOURCES.index(u.b or "ZERO"),
         "rnd": ROUND_SHIFTS.index(rnd),
         "preacc": int(u.preacc),
         "wrap": WRAPS.index(u.wrap),
