@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import itertools
 from dataclasses import replace
+from pathlib import Path
 
 from hypothesis import given, settings
 from hypothesis import strategies as st
@@ -26,7 +27,7 @@ from firmware_model.rtl.traj_stim import (
     draw_inputs,
     random_inputs,
 )
-from firmware_model.rtl.traj_ucode import PROGRAM, TOTAL_CYCLES, op_cycles, schedule
+from firmware_model.rtl.traj_ucode import PROGRAM, TOTAL_CYCLES, op_cycles, schedule, schedule_table
 
 #: OWNERS.md: trajectory results commit at the Tc strobe + L_TRAJ.
 L_TRAJ = 1024
@@ -110,3 +111,9 @@ def test_edge_cases_match_model_and_cover_what_they_claim() -> None:
     assert any(m.law and abs(m.domega) == QUARTER_TURN for m in model)
     assert any(m.n_dmax == 0 and t.n_dmax for t, m in zip(ticks, model, strict=True))
     assert mismatches(ticks) == []
+
+
+def test_docs_schedule_is_the_programs() -> None:
+    doc = (Path(__file__).resolve().parents[2] / "docs" / "RTL_TRAJ.md").read_text()
+    assert schedule_table() in doc
+    assert f"cycle **{TOTAL_CYCLES}**" in doc
