@@ -54,14 +54,16 @@ from firmware_model.device_types import DeviceEvent, DeviceStatus, TrackingStats
 from firmware_model.ink import Ink
 from firmware_model.params import fixed_params, float_params, pos_to_um
 from firmware_model.plant import (
-    PS_TH,
+    PS_CONTACT,
     PS_YAW,
     encoder,
     new_plant_state,
     pen_position,
     place,
     plant_params,
+    wheel_angle,
 )
+from firmware_model.plant_profile import IDEAL_PLANT, PlantProfile
 from firmware_model.profile import DEFAULT_PROFILE, RobotProfile
 from firmware_model.qformats import POS
 from protocol.errors import DeviceStateError
@@ -113,7 +115,8 @@ class _Point(NamedTuple):
 class DeviceCore:
     """The cycle-accurate device: controller (fixed point or float reference) plus plant.
 
-    ``seed`` sets the encoders' initial phase within a count.  ``fixed=False`` runs the float64
+    ``seed`` sets the encoders' initial phase within a count and draws the unit's
+    manufacturing spread from ``plant`` (the physical world; default: the ideal plant).  ``fixed=False`` runs the float64
     reference controller on the same plant.  ``record=True`` keeps one row per Tc tick
     (:data:`TICK_FIELDS`) and the whole 1 ms true path, for :mod:`firmware_model.sim`.
     """
@@ -125,11 +128,13 @@ class DeviceCore:
         seed: int = 0,
         fixed: bool = True,
         record: bool = False,
+        plant: PlantProfile = IDEAL_PLANT,
     ) -> None:
         self.plant_profile = profile
+        self.plant = plant
         self.fixed = fixed
         self.record = record
-        self._fp = plant_params(profile)
+        self._fp = plant_params(profile, plant, seed)
         self._ps = new_plant_state(seed)
         self._k: ModuleType = ctrl_fixed if fixed else ctrl_float
         self._cs: NDArray[Any] = np.zeros(CS_SIZE, dtype=np.int64 if fixed else np.float64)
@@ -392,6 +397,7 @@ class DeviceCore:
 
     def _servo(self, n: int) -> None:
         scratch = self._scratch
+        self._ps[PS_CONTACT] = 1.0 if self._contact else 0.0
         self._k.servo_run(
             n, self._cs, self._params, self._ps, self._fp, scratch, 0, 1.0 if self._contact else 0.0
         )
@@ -480,7 +486,6 @@ class DeviceCore:
         cs = self._cs
         ex, ey, eth = self._est()
         scale = _POS_PER_MM if self.fixed else 1.0
-        g = self._fp_gear()
         self._rows.append(
             (
                 c,
@@ -504,15 +509,12 @@ class DeviceCore:
                 float(cs[CS_SP + 1]),
                 float(cs[CS_DT]) if point is not None else 0.0,
                 float(cs[CS_DT + 1]) if point is not None else 0.0,
-                float(self._ps[PS_TH]) / g,
-                float(self._ps[3 + PS_TH]) / g,
+                float(wheel_angle(self._ps, self._fp, 0)),
+                float(wheel_angle(self._ps, self._fp, 1)),
                 int(self._pen_cmd),
                 int(self._contact),
             )
         )
-
-    def _fp_gear(self) -> float:
-        return float(self.plant_profile.gear_ratio)
 
     @property
     def free_slots(self) -> int:

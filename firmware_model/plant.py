@@ -23,6 +23,30 @@ The body moves, over each Ts, along the circular arc that the two wheel incremen
 at heading ``θ + Δθ/2`` (eqs. 1-2 integrated).  The pen tip is eq. (3):
 ``(x, y) = (x_b, y_b) - D (cos θ, sin θ)``.  Wheel 1 is the one whose forward motion turns
 the robot counter-clockwise (eq. 2).
+"
+Plant profiles (:mod:`firmware_model.plant_profile`).  The ``ideal`` plant is the model
+above, exactly.  Any other plant runs :func:`_real_step` instead, ``N_SUB`` sub-steps per Ts:
+
+* the true wheel radii r1, r2, half wheel distance L and pen offset D of this unit (drawn
+  from the plant seed) replace the believed ones in the body kinematics and eq. (3);
+* each motor's current is integrated exactly over a sub-step with its speed held; the
+  shaft speeds see the motor torque, viscous friction, Coulomb friction and, while stuck,
+  static friction (Karnopp's stick-slip model: a shaft at rest stays there while the
+  torque on it is below the breakaway torque), and the load of the pen-tip drag and the
+  caster's rolling resistance, through the inertia of the rotors plus the body's mass
+  and yaw inertia reflected to the motors (a coupled 2 x 2 inertia; with ``mass_kg = 0``
+  the profile's lumped per-motor inertia).  PWM voltage is the plant's supply;
+* the wheel follows the gear output through a dead band of ``backlash_deg`` (play
+  operator): it moves only when the gear pushes it, so each reversal loses the band;
+* each wheel's contact with the paper moves with the wheel's surface unless that needs an
+  acceleration above the traction limit mu N / m_w (N the wheel's share of the weight,
+  m_w the body mass the wheel carries, the diagonal of the reflected inertia): then the
+  wheel slips and the body lags.  The motor-side load is not reduced while slipping, and
+  lateral slip is not modelled;
+* the body then moves along the arc of the two contact displacements, as above.
+
+The encoders stay on the motor shafts, so backlash and slip are invisible to odometry,
+as on the paper's robot.
 """
 
 from __future__ import annotations
@@ -35,6 +59,7 @@ from numpy.typing import NDArray
 from scipy.linalg import expm
 
 from firmware_model.fixedpoint import wrap_s
+from firmware_model.plant_profile import IDEAL_PLANT, PlantProfile
 from firmware_model.profile import RobotProfile
 from firmware_model.qformats import COUNT_BITS
 
@@ -47,7 +72,13 @@ PS_YB = 7
 PS_YAW = 8
 PS_PHASE1 = 9
 PS_PHASE2 = 10
-PS_SIZE = 11
+# Non-ideal plants only: wheel angles after the backlash (rad), contact ground speeds
+# (mm/s), stick flags of the motors, and pen contact (1.0 while the pen touches the paper).
+PS_PSI = 11  # 11..12
+PS_U = 13  # 13..14
+PS_STUCK = 15  # 15..16
+PS_CONTACT = 17
+PS_SIZE = 18
 
 # Plant parameters ``fp`` (float64).
 FP_AD = 0  # 3x3 ZOH state matrix, row major (the θm column is exactly e3)
@@ -57,8 +88,29 @@ FP_COUNTS_PER_RAD = 13  # encoder counts per motor-shaft radian
 FP_GEAR = 14
 FP_R = 15
 FP_L = 16
-FP_D = 17
-FP_SIZE = 18
+FP_D = 17  # the true pen offset
+FP_REAL = 18  # 0: ideal plant (exact linear ZOH), 1: plant profile with imperfections
+FP_H = 19  # sub-step, s
+FP_EI = 20  # exp(-h R / La)
+FP_KE = 21  # V s/rad = N m/A
+FP_RES = 22  # ohm
+FP_VISC = 23  # N m s/rad
+FP_JINV = 24  # 2x2 inverse motor-space inertia, row major, 1/(kg m²), 24..27
+FP_R1 = 28  # true wheel radii, mm (28..29)
+FP_LT = 30  # true half wheel distance, mm
+FP_BACKLASH = 31  # dead band at the wheel, rad
+FP_T_COULOMB = 32  # N m at the motor shaft
+FP_T_STATIC = 33
+FP_AMAX = 34  # traction-limited contact acceleration per wheel, mm/s² (34..35; inf: none)
+FP_F_PEN = 36  # pen drag force while down, N
+FP_F_CASTER = 37  # caster rolling resistance, N
+FP_SIZE = 38
+
+#: Sub-steps per Ts of a non-ideal plant (0.1 ms at Ts = 1 ms; τe = 0.5 ms).
+N_SUB = 10
+#: Speed below which drag forces fade linearly (regularised Coulomb drag), mm/s.
+DRAG_V_MM_S = 1.0
+G = 9.81
 
 
 def motor_constants(p: RobotProfile) -> dict[str, float]:
@@ -92,8 +144,11 @@ def motor_matrices(p: RobotProfile) -> tuple[NDArray[np.float64], NDArray[np.flo
     return ad, e[:3, 3].copy()
 
 
-def plant_params(p: RobotProfile) -> NDArray[np.float64]:
-    """The ``fp`` parameter vector of the jitted plant."""
+def plant_params(
+    p: RobotProfile, plant: PlantProfile = IDEAL_PLANT, seed: int = 0
+) -> NDArray[np.float64]:
+    """The ``fp`` parameter vector of the jitted plant: robot ``p`` as unit ``seed`` of
+    ``plant`` (see the module docstring)."""
     ad, bd = motor_matrices(p)
     fp = np.zeros(FP_SIZE)
     fp[FP_AD : FP_AD + 9] = ad.ravel()
@@ -104,6 +159,49 @@ def plant_params(p: RobotProfile) -> NDArray[np.float64]:
     fp[FP_R] = p.r_mm
     fp[FP_L] = p.l_mm
     fp[FP_D] = p.d_mm
+    if plant.is_ideal:
+        return fp
+    unit = plant.unit(seed)
+    c = motor_constants(p)
+    n = float(p.gear_ratio)
+    h = p.ts_ms * 1e-3 / N_SUB
+    fp[FP_REAL] = 1.0
+    fp[FP_H] = h
+    fp[FP_EI] = math.exp(-h * c["r"] / c["la"])
+    fp[FP_KE] = c["ke"]
+    fp[FP_RES] = c["r"]
+    fp[FP_VISC] = c["b"]
+    if plant.supply_v > 0:
+        fp[FP_V_PER_PWM] = plant.supply_v / p.pwm_max
+    r1 = p.r_mm * unit.r1_scale
+    r2 = p.r_mm * unit.r2_scale
+    lt = p.l_mm * unit.l_scale
+    fp[FP_R1] = r1
+    fp[FP_R1 + 1] = r2
+    fp[FP_LT] = lt
+    fp[FP_D] = p.d_mm + unit.d_offset_mm
+    fp[FP_BACKLASH] = math.radians(plant.backlash_deg)
+    stall = c["kt"] * p.supply_v / c["r"]
+    fp[FP_T_COULOMB] = plant.coulomb_friction * stall
+    fp[FP_T_STATIC] = plant.static_friction * stall
+    fp[FP_F_PEN] = plant.pen_mu * plant.pen_normal_n
+    fp[FP_F_CASTER] = plant.caster_drag_n
+    fp[FP_AMAX : FP_AMAX + 2] = math.inf
+    if plant.mass_kg > 0:
+        lm = lt * 1e-3
+        # Wheel-space body mass: kinetic energy m v²/2 + Iz Ω²/2, v = (u1 + u2)/2,
+        # Ω = (u1 - u2)/2L.
+        mw = plant.mass_kg / 4.0 * np.ones((2, 2)) + plant.yaw_inertia_kgm2 / (
+            4.0 * lm * lm
+        ) * np.array([[1.0, -1.0], [-1.0, 1.0]])
+        ratio = np.diag([r1 * 1e-3 / n, r2 * 1e-3 / n])
+        jm = plant.rotor_inertia_kgm2 * np.eye(2) + ratio @ mw @ ratio
+        if plant.traction_mu > 0:
+            normal = plant.drive_load_fraction * plant.mass_kg * G / 2.0
+            fp[FP_AMAX : FP_AMAX + 2] = plant.traction_mu * normal / np.diag(mw) * 1e3
+    else:
+        jm = c["j"] * np.eye(2)
+    fp[FP_JINV : FP_JINV + 4] = np.linalg.inv(jm).ravel()
     return fp
 
 
@@ -113,6 +211,7 @@ def new_plant_state(seed: int) -> NDArray[np.float64]:
     phases = np.random.default_rng(seed).random(2)
     ps[PS_PHASE1] = phases[0]
     ps[PS_PHASE2] = phases[1]
+    ps[PS_STUCK : PS_STUCK + 2] = 1.0
     return ps
 
 
@@ -127,6 +226,8 @@ def place(
     for w in range(2):
         ps[3 * w + PS_I] = 0.0
         ps[3 * w + PS_W] = 0.0
+        ps[PS_U + w] = 0.0
+        ps[PS_STUCK + w] = 1.0  # at rest: held by static friction
 
 
 @njit(cache=True)
@@ -145,8 +246,31 @@ def pen_position(ps: NDArray[np.float64], fp: NDArray[np.float64]) -> tuple[floa
 
 
 @njit(cache=True)
+def wheel_angle(ps: NDArray[np.float64], fp: NDArray[np.float64], w: int) -> float:
+    """Wheel ``w``'s true angle (rad): after the gear, and after the backlash if any."""
+    if fp[FP_REAL] != 0.0:
+        return ps[PS_PSI + w]
+    return ps[3 * w + PS_TH] / fp[FP_GEAR]
+
+
+@njit(cache=True)
+def _arc(ps: NDArray[np.float64], ds: float, dyaw: float) -> None:
+    """Move the body along the arc of length ``ds`` turning by ``dyaw`` (eqs. 1-2)."""
+    h = 0.5 * dyaw
+    sinc = 1.0 - h * h / 6.0 if abs(h) < 0.0001 else math.sin(h) / h
+    heading = ps[PS_YAW] + h
+    chord = ds * sinc
+    ps[PS_XB] += chord * math.cos(heading)
+    ps[PS_YB] += chord * math.sin(heading)
+    ps[PS_YAW] += dyaw
+
+
+@njit(cache=True)
 def plant_step(ps: NDArray[np.float64], fp: NDArray[np.float64], pwm1: float, pwm2: float) -> None:
     """Advance the plant by one Ts with PWM duties ``pwm1``, ``pwm2`` (in PWM LSB) held."""
+    if fp[FP_REAL] != 0.0:
+        _real_step(ps, fp, pwm1, pwm2)
+        return
     dphi0 = 0.0
     dphi1 = 0.0
     for w in range(2):
@@ -164,12 +288,91 @@ def plant_step(ps: NDArray[np.float64], fp: NDArray[np.float64], pwm1: float, pw
         else:
             dphi1 = (th_new - th) / fp[FP_GEAR]
     r = fp[FP_R]
-    ds = r * (dphi0 + dphi1) * 0.5
-    dyaw = r * (dphi0 - dphi1) / (2.0 * fp[FP_L])
-    h = 0.5 * dyaw
-    sinc = 1.0 - h * h / 6.0 if abs(h) < 0.0001 else math.sin(h) / h
-    heading = ps[PS_YAW] + h
-    chord = ds * sinc
-    ps[PS_XB] += chord * math.cos(heading)
-    ps[PS_YB] += chord * math.sin(heading)
-    ps[PS_YAW] += dyaw
+    _arc(ps, r * (dphi0 + dphi1) * 0.5, r * (dphi0 - dphi1) / (2.0 * fp[FP_L]))
+
+
+@njit(cache=True)
+def _sign(x: float) -> float:
+    return 1.0 if x > 0.0 else (-1.0 if x < 0.0 else 0.0)
+
+
+@njit(cache=True)
+def _real_step(ps: NDArray[np.float64], fp: NDArray[np.float64], pwm1: float, pwm2: float) -> None:
+    """One Ts of a non-ideal plant in ``N_SUB`` sub-steps (module docstring)."""
+    h = fp[FP_H]
+    lt = fp[FP_LT]
+    d = fp[FP_D]
+    gear = fp[FP_GEAR]
+    ke = fp[FP_KE]
+    half_band = 0.5 * fp[FP_BACKLASH]
+    t_c = fp[FP_T_COULOMB]
+    t_s = fp[FP_T_STATIC]
+    f_pen = fp[FP_F_PEN] * ps[PS_CONTACT]
+    f_cas = fp[FP_F_CASTER]
+    vs = DRAG_V_MM_S
+    s0 = 0.0
+    s1 = 0.0
+    net = np.zeros(2)
+    for _ in range(N_SUB):
+        # Drag on the body from the contact speeds (mm/s): the pen tip, at -D along the
+        # heading, moves at v along it and -D Ω across it; the caster resists v.
+        u0 = ps[PS_U]
+        u1 = ps[PS_U + 1]
+        v = 0.5 * (u0 + u1)
+        om_b = (u0 - u1) / (2.0 * lt)
+        lat = -d * om_b
+        mag = math.sqrt(v * v + lat * lat + vs * vs)
+        f_long = -f_pen * v / mag - f_cas * v / math.sqrt(v * v + vs * vs)
+        torque = d * 1e-3 * f_pen * lat / mag  # (-D e) x (F_lat n), N m
+        f_w0 = 0.5 * f_long + torque / (2.0 * lt * 1e-3)
+        f_w1 = 0.5 * f_long - torque / (2.0 * lt * 1e-3)
+        for w in range(2):
+            k = 3 * w
+            volts = (pwm1 if w == 0 else pwm2) * fp[FP_V_PER_PWM]
+            om = ps[k + PS_W]
+            i_inf = (volts - ke * om) / fp[FP_RES]
+            i = i_inf + (ps[k + PS_I] - i_inf) * fp[FP_EI]
+            ps[k + PS_I] = i
+            load = (f_w0 if w == 0 else f_w1) * fp[FP_R1 + w] * 1e-3 / gear
+            drive = ke * i - fp[FP_VISC] * om + load
+            if ps[PS_STUCK + w] != 0.0:
+                if abs(drive) <= t_s:
+                    net[w] = 0.0
+                else:
+                    ps[PS_STUCK + w] = 0.0
+                    net[w] = drive - t_c * _sign(drive)
+            else:
+                net[w] = drive - t_c * _sign(om if om != 0.0 else drive)
+        for w in range(2):
+            k = 3 * w
+            om = ps[k + PS_W]
+            if ps[PS_STUCK + w] != 0.0:
+                om_new = 0.0
+            else:
+                acc = fp[FP_JINV + 2 * w] * net[0] + fp[FP_JINV + 2 * w + 1] * net[1]
+                om_new = om + h * acc
+                if om * om_new < 0.0 or (om != 0.0 and om_new == 0.0):
+                    # The shaft stops within the sub-step: it sticks unless the torque on it
+                    # breaks it away at once (Karnopp).
+                    om_new = 0.0
+                    if abs(net[w] + t_c * _sign(om)) <= t_s:
+                        ps[PS_STUCK + w] = 1.0
+            ps[k + PS_TH] += 0.5 * h * (om + om_new)
+            ps[k + PS_W] = om_new
+            # Backlash: the wheel follows the gear output through the dead band.
+            g = ps[k + PS_TH] / gear
+            psi_old = ps[PS_PSI + w]
+            psi = min(max(psi_old, g - half_band), g + half_band)
+            ps[PS_PSI + w] = psi
+            # Traction: the contact follows the wheel surface unless that needs more than
+            # the friction-limited acceleration.
+            surface = fp[FP_R1 + w] * (psi - psi_old) / h
+            lim = fp[FP_AMAX + w] * h
+            u = ps[PS_U + w]
+            u = min(max(surface, u - lim), u + lim)
+            ps[PS_U + w] = u
+            if w == 0:
+                s0 += u * h
+            else:
+                s1 += u * h
+    _arc(ps, 0.5 * (s0 + s1), (s0 - s1) / (2.0 * lt))

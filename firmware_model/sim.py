@@ -38,6 +38,7 @@ from numpy.typing import NDArray
 
 from firmware_model.device import TICK_FIELDS, DeviceCore
 from firmware_model.metrics import path_deviation
+from firmware_model.plant_profile import IDEAL_PLANT, PlantProfile
 from firmware_model.profile import DEFAULT_PROFILE, RobotProfile
 from firmware_model.reference import Reference
 from protocol.errors import ConfigError
@@ -114,15 +115,17 @@ def simulate(
     delta: float = 0.0,
     start_mm: tuple[float, float] | None = None,
     max_ticks: int | None = None,
+    plant: PlantProfile = IDEAL_PLANT,
 ) -> SimResult:
     """Run ``reference`` (one point per Tc) on the device model; see the module docstring.
 
-    ``fixed=False`` uses the float64 reference controller.  ``max_ticks`` bounds the run
+    ``fixed=False`` uses the float64 reference controller.  ``plant`` is the physical robot
+    (default ideal; ``seed`` also draws its manufacturing spread).  ``max_ticks`` bounds the run
     (default: four ticks per point plus 1000); ``SimResult.done`` says whether it finished.
     """
     if not math.isfinite(theta0) or not math.isfinite(delta):
         raise ConfigError("theta0 and delta must be finite")
-    core = DeviceCore(profile, seed=seed, fixed=fixed, record=True)
+    core = DeviceCore(profile, seed=seed, fixed=fixed, record=True, plant=plant)
     sx, sy = start_mm if start_mm is not None else (reference.x_mm[0], reference.y_mm[0])
     sx_um, sy_um = round(sx * 1000.0), round(sy * 1000.0)
     core.place_robot(sx_um / 1000.0, sy_um / 1000.0, theta0)
