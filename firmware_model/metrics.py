@@ -4,6 +4,12 @@
   point i is pen-down), densified.
 * :func:`path_deviation`: the largest distance from any pen-down sample of the true 1 ms path
   to those segments (how far the ink strays from where it should be, whatever the timing).
+* :func:`two_sided`: that distance (ink → plan) and the reverse one (plan → ink: how far a
+  part of the plan is from any ink, so skipped or shortened strokes count); the larger of the
+  two is the Hausdorff distance between ink and plan, what ``max_error_mm`` reports.
+
+These are geometric measures, unlike the paper's e(k) (the true pen at tick k against the
+point commanded at tick k - 1), which :mod:`firmware_model.sim` keeps beside them.
 """
 
 from __future__ import annotations
@@ -11,6 +17,9 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 from scipy.spatial import cKDTree
+
+#: Spacing the ink is densified to for plan → ink distances (bias at most half of it).
+INK_SPACING_MM = 0.005
 
 
 def drawn_polyline(
@@ -43,3 +52,43 @@ def path_deviation(
         return 0.0
     dist, _ = cKDTree(target).query(ink)
     return float(dist.max())
+
+
+def densify(strokes: list[NDArray[np.float64]], spacing_mm: float) -> NDArray[np.float64]:
+    """Points every ``spacing_mm`` (or closer) along each polyline of ``strokes``."""
+    parts: list[NDArray[np.float64]] = []
+    for s in strokes:
+        if len(s) < 2:
+            parts.append(np.asarray(s, np.float64).reshape(-1, 2))
+            continue
+        seg = np.diff(s, axis=0)
+        n = np.maximum(1, np.ceil(np.hypot(*seg.T) / spacing_mm).astype(np.int64))
+        frac = np.concatenate([np.arange(k) / k for k in n.tolist()])
+        base = np.repeat(np.arange(len(seg)), n)
+        parts.append(np.vstack([s[base] + seg[base] * frac[:, None], s[-1:]]))
+    return np.concatenate(parts) if parts else np.zeros((0, 2))
+
+
+def contact_strokes(
+    path_xy: NDArray[np.float64], contact: NDArray[np.bool_]
+) -> list[NDArray[np.float64]]:
+    """The runs of consecutive pen-down samples of a sampled path, as strokes."""
+    idx = np.flatnonzero(contact)
+    if not len(idx):
+        return []
+    cuts = np.flatnonzero(np.diff(idx) > 1) + 1
+    return [path_xy[run] for run in np.split(idx, cuts)]
+
+
+def two_sided(
+    ink: list[NDArray[np.float64]], ref_xy: NDArray[np.float64], ref_pen: NDArray[np.bool_]
+) -> tuple[float, float]:
+    """``(ink_to_plan_mm, plan_to_ink_mm)``: the two directed distances between the ink
+    strokes and the reference's drawn segments (0, 0 if either is empty)."""
+    target = drawn_polyline(ref_xy, ref_pen)
+    dense = densify(ink, INK_SPACING_MM)
+    if len(dense) == 0 or len(target) == 0:
+        return 0.0, 0.0
+    to_plan, _ = cKDTree(target).query(dense)
+    to_ink, _ = cKDTree(dense).query(target)
+    return float(to_plan.max()), float(to_ink.max())

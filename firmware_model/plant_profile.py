@@ -19,14 +19,13 @@ encoder phases), so the same seed is the same physical robot, bit for bit.
 
 from __future__ import annotations
 
+import argparse
 import dataclasses
 import math
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
-from typing import NamedTuple
-
-import numpy as np
+from typing import Any, NamedTuple
 
 from protocol.errors import ConfigError
 from protocol.tomlconfig import from_mapping, load_toml
@@ -215,6 +214,8 @@ class PlantProfile:
 
     def unit(self, seed: int) -> PlantUnit:
         """This unit's drawn manufacturing spread (deterministic in ``seed``)."""
+        import numpy as np
+
         u = np.random.default_rng([int(seed), 0x11]).uniform(-1.0, 1.0, 4)
         return PlantUnit(
             r1_scale=1.0 + float(u[0]) * self.wheel_radius_tol,
@@ -276,8 +277,50 @@ def _from_toml(path: Path, name: str) -> PlantProfile:
     table = data.get("plant", data)
     if not isinstance(table, dict):
         raise ConfigError(f"{path}: [plant] must be a table")
-    plant = from_mapping(PlantProfile, table, where=str(path))
+    try:
+        plant = from_mapping(PlantProfile, table, where=str(path))
+    except ConfigError as err:
+        text = str(err)
+        raise ConfigError(text if text.startswith(str(path)) else f"{path}: {text}") from None
     return plant if "name" in table else dataclasses.replace(plant, name=name)
 
 
 IDEAL_PLANT = PlantProfile(name="ideal")
+
+
+def plant_spec(text: str) -> str:
+    """argparse ``type=`` for ``--plant``: the spec itself, once it loads (one-line error)."""
+    try:
+        load_plant(text)
+    except ConfigError as err:
+        raise argparse.ArgumentTypeError(str(err)) from None
+    return text
+
+
+def _seed(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
+    if not 0 <= value < 2**32:
+        raise argparse.ArgumentTypeError(f"must be an integer 0 .. 2^32 - 1: {text!r}")
+    return value
+
+
+def add_plant_arguments(parser: Any) -> None:
+    """``--plant`` and ``--plant-seed`` on an argparse parser or argument group."""
+    parser.add_argument(
+        "--plant",
+        type=plant_spec,
+        default=DEFAULT_PLANT,
+        metavar="ideal|realistic|FILE.toml",
+        help=f"the physical robot's imperfections (default {DEFAULT_PLANT}; ideal = the "
+        "robot exactly as the firmware believes it)",
+    )
+    parser.add_argument(
+        "--plant-seed",
+        type=_seed,
+        default=0,
+        metavar="N",
+        help="which unit: seeds the manufacturing spread and encoder phases (default 0)",
+    )

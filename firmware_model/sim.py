@@ -12,7 +12,7 @@ Usage::
 
     res = simulate(circle(50.0, 50.0))            # fixed-point device, paper profile
     ref = simulate(circle(50.0, 50.0), fixed=False)   # float64 reference controller
-    print(res.max_error_mm, res.path_deviation_mm(), res.ink_digest)
+    print(res.ek_max_mm, res.max_error_mm, res.ink_digest)   # e(k), Hausdorff
 
 Initial conditions: the pen starts on the first reference point (or ``start_mm``) with true yaw
 ``theta0``; the odometry is told yaw ``theta0 + delta`` (an injected orientation-estimate
@@ -37,7 +37,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from firmware_model.device import TICK_FIELDS, DeviceCore
-from firmware_model.metrics import path_deviation
+from firmware_model.metrics import contact_strokes, path_deviation, two_sided
 from firmware_model.plant_profile import IDEAL_PLANT, PlantProfile
 from firmware_model.profile import DEFAULT_PROFILE, RobotProfile
 from firmware_model.reference import Reference
@@ -85,14 +85,30 @@ class SimResult:
     _cache: dict[str, float] = field(default_factory=dict, repr=False, compare=False)
 
     @property
-    def max_error_mm(self) -> float:
-        """Largest tracking error e(k) over the job (0 if there is none)."""
+    def ek_max_mm(self) -> float:
+        """Largest tracking error e(k) over the job (0 if there is none): the paper's measure."""
         e = self.error_mm[np.isfinite(self.error_mm)]
         return float(e.max()) if len(e) else 0.0
 
+    def two_sided_mm(self) -> tuple[float, float]:
+        """``(ink_to_plan, plan_to_ink)``, mm: :func:`firmware_model.metrics.two_sided` of
+        the pen-down 1 ms path against the reference's pen-down segments (µm-rounded)."""
+        if "ink_to_plan" not in self._cache:
+            ref = self.reference
+            xy = np.round(ref.xy * 1000.0) / 1000.0
+            ink = contact_strokes(self.path_xy, self.path_contact)
+            a, b = two_sided(ink, xy, ref.pen_down)
+            self._cache["ink_to_plan"], self._cache["plan_to_ink"] = a, b
+        return self._cache["ink_to_plan"], self._cache["plan_to_ink"]
+
+    @property
+    def max_error_mm(self) -> float:
+        """The Hausdorff distance between ink and plan: the larger of :meth:`two_sided_mm`."""
+        return max(self.two_sided_mm())
+
     @property
     def rms_error_mm(self) -> float:
-        """RMS tracking error e(k)."""
+        """RMS tracking error e(k) (the paper's measure)."""
         e = self.error_mm[np.isfinite(self.error_mm)]
         return float(np.sqrt(np.mean(e * e))) if len(e) else 0.0
 

@@ -8,8 +8,15 @@ the origin corner, counter-clockwise) or a plan file written by the planner.
 --law continuous integrates the float law of eq. 8 (fixed-step RK4, --dt-ms, default 1 ms);
 it is an analysis model outside the firmware datapath, used for the paper's Figs. 5 and 6.
 
-The pen starts on the path's first point with yaw --theta0.  Errors are ‖reference − true pen
-position‖ over the whole run (pen up and down); joint displacement is Θ = ∫ ‖(θ̇1, θ̇2)‖ dt.
+--plant (discrete law) is the physical robot: realistic (default) errs like a real one
+(wheel spread, backlash, friction, drag; firmware_model/plant_profile.py), ideal is exactly
+what the firmware believes; --plant-seed picks the unit.
+
+The pen starts on the path's first point with yaw --theta0.  Discrete law: max_error_mm is
+the Hausdorff distance between the ink and the path (the larger of ink_to_plan_mm and
+plan_to_ink_mm); ek_max_error_mm and rms_error_mm are the paper's e(k), the true pen at tick
+k against the point commanded at tick k - 1.  Continuous law: max/rms_error_mm are
+‖reference − true pen position‖ over the run.  Joint displacement is Θ = ∫ ‖(θ̇1, θ̇2)‖ dt.
 """
 
 from __future__ import annotations
@@ -21,6 +28,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from firmware_model.plant_profile import DEFAULT_PLANT, add_plant_arguments
 from host.commands.argtypes import number
 from protocol.errors import ConfigError
 
@@ -74,6 +82,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--float", dest="use_float", action="store_true", help="discrete law: float reference"
     )
     parser.add_argument("--profile", metavar="TOML", help="robot profile (default: the paper's)")
+    add_plant_arguments(parser)
     parser.add_argument("--json", action="store_true", help="print one JSON object")
 
 
@@ -89,6 +98,8 @@ def run(args: argparse.Namespace) -> int:
         dt_ms=args.dt_ms,
         use_float=args.use_float,
         profile_path=args.profile,
+        plant=args.plant if args.law == "discrete" else None,
+        plant_seed=args.plant_seed,
     )
     if args.json:
         print(json.dumps(summary, sort_keys=True))
@@ -122,8 +133,13 @@ def simulate_path(
     dt_ms: float | None = None,
     use_float: bool = False,
     profile_path: str | None = None,
+    plant: str | None = DEFAULT_PLANT,
+    plant_seed: int = 0,
 ) -> dict[str, Any]:
-    """Run one simulation and return the figures ``--json`` prints (ConfigError on bad input)."""
+    """Run one simulation and return the figures ``--json`` prints (ConfigError on bad input).
+
+    ``plant`` (discrete law only; None there means ideal) is ``ideal``, ``realistic`` or a
+    plant TOML file, ``plant_seed`` the unit."""
     if law not in LAWS:
         raise ConfigError(f"law must be one of {', '.join(LAWS)}, got {law!r}")
     if law == "discrete":
@@ -147,14 +163,20 @@ def simulate_path(
             continuous_summary(target, profile, theta0_deg, k, delta_deg or 0.0, dt_ms or 1.0)
         )
     else:
+        from firmware_model.plant_profile import IDEAL_PLANT, load_plant
         from firmware_model.sim import simulate
 
+        physical = IDEAL_PLANT if plant is None else load_plant(plant)
+        summary["plant"] = physical.name
+        summary["plant_seed"] = plant_seed
         res = simulate(
             reference_of(target),
             profile,
             fixed=not use_float,
             theta0=math.radians(theta0_deg),
             delta=math.radians(delta_deg or 0.0),
+            plant=physical,
+            seed=plant_seed,
         )
         summary.update(discrete_summary(res))
     return summary
@@ -222,12 +244,16 @@ def discrete_summary(res: Any) -> dict[str, Any]:
     if not res.done:
         raise ConfigError("the simulation did not finish (no EVENT done within the tick limit)")
     steps = np.diff(res.wheel_rad, axis=0)
+    ink_to_plan, plan_to_ink = res.two_sided_mm()
     return {
         "fixed_point": res.fixed,
         "duration_s": float(res.t_s[-1] - res.t_s[0]),
         "ticks": len(res.t_s),
         "joint_displacement_rad": float(np.hypot(steps[:, 0], steps[:, 1]).sum()),
-        "max_error_mm": res.max_error_mm,
+        "max_error_mm": max(ink_to_plan, plan_to_ink),
+        "ink_to_plan_mm": ink_to_plan,
+        "plan_to_ink_mm": plan_to_ink,
+        "ek_max_error_mm": res.ek_max_mm,
         "rms_error_mm": res.rms_error_mm,
         "path_deviation_mm": res.path_deviation_mm(),
         "final_yaw_deg": math.degrees(float(res.true_yaw[-1])),
