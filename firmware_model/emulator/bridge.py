@@ -30,6 +30,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from firmware_model.device import TICK_FIELDS, DeviceCore
+from firmware_model.plant_profile import IDEAL_PLANT, PlantProfile
 from firmware_model.profile import RobotProfile
 from protocol import messages as m
 from protocol.errors import ConfigError, DeviceStateError
@@ -73,8 +74,15 @@ class CoreLike(Protocol):
 class CoreBridge:
     """:class:`CoreLike` on the fixed-point DeviceCore (see the module docstring)."""
 
-    def __init__(self, profile: RobotProfile, *, seed: int = 0, record: bool = False) -> None:
-        self.core = DeviceCore(profile, seed=seed, record=record)
+    def __init__(
+        self,
+        profile: RobotProfile,
+        *,
+        seed: int = 0,
+        record: bool = False,
+        plant: PlantProfile = IDEAL_PLANT,
+    ) -> None:
+        self.core = DeviceCore(profile, seed=seed, record=record, plant=plant)
         self._last_kick = 0
         #: Every point appended to the buffer in this job, in index order (x_um, y_um, pen):
         #: what the device was given to execute, for checking that nothing corrupt got in.

@@ -14,6 +14,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from firmware_model.emulator.faults import FaultSpec
+from firmware_model.plant_profile import add_plant_arguments
 from protocol.errors import ConfigError
 
 if TYPE_CHECKING:
@@ -139,6 +140,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
     g = parser.add_argument_group("device")
     g.add_argument("--profile", type=Path, metavar="TOML", help="robot profile (default: paper)")
+    add_plant_arguments(g)
     g.add_argument(
         "--boot-epoch",
         type=_nonneg_int,
@@ -176,6 +178,7 @@ def build(args: argparse.Namespace) -> tuple[DeviceConfig, FrontendOptions]:
     from firmware_model.emulator.frontend import FrontendOptions
     from firmware_model.emulator.hold import HoldPolicy
     from firmware_model.emulator.paper import PaperStyle
+    from firmware_model.plant_profile import load_plant
     from firmware_model.profile import DEFAULT_PROFILE, load_profile
 
     profile = load_profile(args.profile) if args.profile else DEFAULT_PROFILE
@@ -184,7 +187,13 @@ def build(args: argparse.Namespace) -> tuple[DeviceConfig, FrontendOptions]:
         epoch = int.from_bytes(os.urandom(4), "little")
     if epoch > 0xFFFF_FFFF:
         raise ConfigError("--boot-epoch must fit 32 bits")
-    config = DeviceConfig(profile=profile, status_hz=args.status_hz, boot_epoch=epoch)
+    config = DeviceConfig(
+        profile=profile,
+        status_hz=args.status_hz,
+        boot_epoch=epoch,
+        plant=load_plant(args.plant),
+        plant_seed=args.plant_seed,
+    )
     enabled = {"on": True, "off": False, "auto": args.speed != 1.0}[args.hold]
     margin = max(1, round(args.hold_margin_ms * profile.clock_hz / 1000))
     wd_margin = max(1, round(args.hold_watchdog_margin_ms * profile.clock_hz / 1000))

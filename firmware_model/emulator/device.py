@@ -43,6 +43,7 @@ from firmware_model.emulator.faults import FaultInjector, FaultSpec
 from firmware_model.emulator.line import SerialLine
 from firmware_model.emulator.record import Recorder
 from firmware_model.emulator.timing import Timing
+from firmware_model.plant_profile import IDEAL_PLANT, PlantProfile
 from firmware_model.profile import DEFAULT_PROFILE, RobotProfile
 from protocol import messages as m
 from protocol.errors import SessionError
@@ -65,7 +66,8 @@ class DeviceConfig:
     profile: RobotProfile = DEFAULT_PROFILE
     status_hz: float = 10.0  # unsolicited STATUS rate; 0 = only on STATUS_REQUEST
     boot_epoch: int = 1  # uint32, HELLO_REPLY nonce of this "power-on"
-    plant_seed: int = 0  # encoder phases of the plant (firmware_model.plant)
+    plant_seed: int = 0  # the plant unit: encoder phases and manufacturing spread
+    plant: PlantProfile = IDEAL_PLANT  # the physical robot's imperfections
     firmware_id: str = FIRMWARE_ID
     link: LinkConfig = field(default_factory=LinkConfig)
 
@@ -81,6 +83,7 @@ class DeviceConfig:
             "status_hz": self.status_hz,
             "boot_epoch": self.boot_epoch,
             "plant_seed": self.plant_seed,
+            "plant": dataclasses.asdict(self.plant),
             "firmware_id": self.firmware_id,
             "link": dataclasses.asdict(self.link),
         }
@@ -92,6 +95,7 @@ class DeviceConfig:
             status_hz=float(data["status_hz"]),
             boot_epoch=int(data["boot_epoch"]),
             plant_seed=int(data["plant_seed"]),
+            plant=PlantProfile(**data.get("plant", {"name": "ideal"})),
             firmware_id=str(data["firmware_id"]),
             link=LinkConfig(**data["link"]),
         )
@@ -128,7 +132,9 @@ class EmulatedDevice:
         p = self.config.profile
         self.timing = Timing.of(p)
         self.core: CoreLike = (
-            core if core is not None else CoreBridge(p, seed=self.config.plant_seed, record=trace)
+            core if core is not None else CoreBridge(
+                p, seed=self.config.plant_seed, record=trace, plant=self.config.plant
+            )
         )
         identity = m.HelloReply(
             proto_major=m.PROTO_MAJOR,

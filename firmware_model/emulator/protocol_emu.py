@@ -9,7 +9,8 @@
 ``open()`` starts an emulator child process (:func:`firmware_model.emulator.spawn.spawn`)
 and opens its pty; ``close()`` stops it and keeps its exit summary in ``port.summary``.
 Query parameters are spawn's keyword arguments: ``speed``, ``faults``, ``seed``,
-``status_hz``, ``hold_grace``, ``boot_epoch``, ``trace``, ``record``, ``profile`` and
+``status_hz``, ``hold_grace``, ``boot_epoch``, ``trace``, ``record``, ``profile``,
+``plant`` (ideal, realistic or a FILE.toml; default realistic), ``plant_seed`` and
 ``paper`` (repeatable).  ``port.emulator`` is the :class:`EmulatorProcess` while open.
 """
 
@@ -33,6 +34,8 @@ _SCALARS = {
     "trace": str,
     "record": str,
     "profile": str,
+    "plant": str,
+    "plant_seed": int,
 }
 
 

@@ -108,6 +108,8 @@ def emulator_args(
     hold_grace: float | None = None,
     profile: str | Path | None = None,
     boot_epoch: int | None = None,
+    plant: str | Path | None = None,
+    plant_seed: int | None = None,
 ) -> list[str]:
     """The command-line options for these settings (shared by spawn and tests)."""
     args = ["--speed", str(speed), "--seed", str(seed)]
@@ -123,6 +125,8 @@ def emulator_args(
         "--hold-grace": hold_grace,
         "--profile": profile,
         "--boot-epoch": boot_epoch,
+        "--plant": plant,
+        "--plant-seed": plant_seed,
     }
     for flag, value in optional.items():
         if value is not None:
@@ -143,6 +147,8 @@ def spawn(
     hold_grace: float | None = None,
     profile: str | Path | None = None,
     boot_epoch: int | None = None,
+    plant: str | Path | None = None,
+    plant_seed: int | None = None,
     extra_args: Sequence[str] = (),
     startup_timeout: float = 60.0,
 ) -> EmulatorProcess:
@@ -166,6 +172,8 @@ def spawn(
         hold_grace=hold_grace,
         profile=profile,
         boot_epoch=boot_epoch,
+        plant=plant,
+        plant_seed=plant_seed,
     )
     ready_file = workdir / "ready.json"
     args += ["--ready-file", str(ready_file), "--summary", str(workdir / "summary.json")]

@@ -58,7 +58,9 @@ class DrawRequest:
     input_name: str = "plan"
     speed: str = "1"  # emulator only
     faults: str = ""  # emulator only
-    seed: int = 0  # emulator only
+    seed: int = 0  # emulator only: fault seed
+    plant: str = "realistic"  # emulator only: ideal, realistic or a plant FILE.toml
+    plant_seed: int = 0  # emulator only
     emulator_args: tuple[str, ...] = ()  # emulator only: extra command-line options
     theta0_deg: float = 0.0
     restart_on_reboot: bool = False
@@ -94,6 +96,8 @@ def _device(
         faults=request.faults,
         seed=request.seed,
         trace=trace,
+        plant=request.plant,
+        plant_seed=request.plant_seed,
         extra_args=request.emulator_args,
     )
     try:

@@ -7,7 +7,11 @@ Where the figures come from:
 * any other device: the odometry trace from STATUS telemetry, and the tracking error of each
   sample against the reference segment being executed (:mod:`host.client.telemetry`).
 
-Error figures in report.json prefer the device's SIM_REPORT (emulators), else odometry.
+Error figures in report.json: ``max_error_mm`` is the Hausdorff distance between the ink
+(the emulator's true pen path, else the odometry's) and the plan's pen-down segments, the
+larger of ``ink_to_plan_mm`` and ``plan_to_ink_mm`` (:func:`firmware_model.metrics.two_sided`);
+``ek_max_error_mm`` and ``rms_error_mm`` are the paper's e(k), from the device's SIM_REPORT
+(emulators), else from odometry.
 """
 
 from __future__ import annotations
@@ -105,16 +109,30 @@ def build_report(
     if sim is not None:
         rep.error_source = "sim"
         rep.ink_length_mm = sim.ink_length_um / 1000
-        rep.max_error_mm = sim.max_error_um / 1000
+        rep.ek_max_error_mm = rep.max_error_mm = sim.max_error_um / 1000
         rep.rms_error_mm = sim.rms_error_um / 1000
         rep.ink_trace_sha256 = sim.ink_sha256.hex()
     else:
         rep.error_source = "odometry"
         rep.ink_length_mm = odometry_ink_mm
         if len(odometry_error):
-            rep.max_error_mm = float(odometry_error.max())
+            rep.ek_max_error_mm = rep.max_error_mm = float(odometry_error.max())
             rep.rms_error_mm = float(np.sqrt(np.mean(odometry_error**2)))
     return rep
+
+
+def set_two_sided(
+    report: Report, ink: list[NDArray[np.float64]], points_mm: Any, pen_down: Any
+) -> None:
+    """Fill the two-sided error keys of ``report`` from ``ink`` against the plan."""
+    from firmware_model.metrics import two_sided
+
+    strokes = [np.asarray(s, np.float64) for s in ink if len(s)]
+    if not strokes or not len(points_mm):
+        return
+    a, b = two_sided(strokes, np.asarray(points_mm, np.float64), np.asarray(pen_down, bool))
+    report.ink_to_plan_mm, report.plan_to_ink_mm = a, b
+    report.max_error_mm = max(a, b)
 
 
 def write_outputs(
@@ -150,8 +168,6 @@ def write_outputs(
         odometry_error=odo_err,
         odometry_ink_mm=odo_len,
     )
-    write_report(report, paths["report"])
-
     true_err = trace_error(trace) if trace is not None else None
     if true_err is not None and not len(true_err[0]):
         true_err = None
@@ -159,6 +175,8 @@ def write_outputs(
         ink, label = trace_ink(trace), "drawn (emulator: true pen path)"
     else:
         ink, label = odo_ink, "drawn (odometry)"
+    set_two_sided(report, ink, plan.points_mm, plan.pen_down)
+    write_report(report, paths["report"])
     err_text = f"max error {report.max_error_mm:.3f} mm" if report.max_error_mm is not None else ""
     status = "complete" if result.completed else f"stopped ({result.stopped_by})"
     render_drawn(

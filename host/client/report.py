@@ -1,8 +1,10 @@
 """The drawing report: what one ``omnipen draw`` run did, as ``report.json``.
 
-Robot time (``duration_s``) is the device's own clock; ``wall_s`` is the host's.  On an
-emulator the error figures and ``ink_trace_sha256`` come from the emulator's SIM_REPORT (the
-true pen path); on real hardware they come from odometry telemetry and the digest is null.
+Robot time (``duration_s``) is the device's own clock; ``wall_s`` is the host's.  ``max_error_mm`` is the Hausdorff distance between the ink and the plan (the larger of
+``ink_to_plan_mm`` and ``plan_to_ink_mm``); ``ek_max_error_mm`` and ``rms_error_mm`` are the
+paper's e(k).  On an emulator the ink is its true pen path and e(k) and ``ink_trace_sha256``
+come from its SIM_REPORT; on real hardware both come from odometry telemetry and the digest
+is null.
 """
 
 from __future__ import annotations
@@ -14,7 +16,7 @@ from pathlib import Path
 from typing import Any
 
 #: Bumped when a key is removed or changes meaning (adding keys keeps the version).
-REPORT_SCHEMA = 1
+REPORT_SCHEMA = 2  # 2: max_error_mm became the two-sided (Hausdorff) distance
 
 
 @dataclass
@@ -32,8 +34,11 @@ class Report:
     points_executed: int = 0
     ink_length_mm: float = 0.0
     travel_length_mm: float = 0.0
-    max_error_mm: float | None = None
-    rms_error_mm: float | None = None
+    max_error_mm: float | None = None  # Hausdorff distance ink <-> plan
+    ink_to_plan_mm: float | None = None
+    plan_to_ink_mm: float | None = None
+    ek_max_error_mm: float | None = None  # the paper's e(k)
+    rms_error_mm: float | None = None  # e(k)
     error_source: str = "odometry"  # "sim" (true pen path) or "odometry"
     frames_sent: int = 0
     frames_retransmitted: int = 0

@@ -6,7 +6,9 @@ estimated drawing time are printed; while drawing, a progress bar shows the poin
 has executed, the mm of ink drawn, the ETA and the retransmitted frames.
 
 --port emu (the default) starts the emulator on a pseudo-terminal in a child process and stops
-it afterwards (--speed, --faults and --seed are passed to it).  Any other PORT is a device
+it afterwards (--speed, --faults, --seed, --plant and --plant-seed are passed to it; the
+default plant, realistic, errs like a real robot, --plant ideal is the robot exactly as the
+firmware believes it).  Any other PORT is a device
 path (/dev/rfcomm0, /dev/ttyUSB0, an emulator's /dev/pts/N) or a pyserial URL
 (socket://host:port, spy:///dev/rfcomm0 for a hexdump): the same client drives it.
 
@@ -37,6 +39,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from firmware_model.plant_profile import DEFAULT_PLANT, add_plant_arguments
 from host.commands.argtypes import number
 from host.commands.plan import add_plan_options, plan_config, plan_options_given
 from protocol.errors import ConfigError
@@ -107,6 +110,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="link faults, e.g. flip=0.01,drop=0.005,dup=0.001",
     )
     g.add_argument("--seed", type=number(int, at_least=0), default=0, help="fault seed (default 0)")
+    add_plant_arguments(g)
     add_plan_options(parser, speed_flag="--pen-speed", titles="{} (planning a picture INPUT)")
 
 
@@ -149,8 +153,11 @@ def run(args: argparse.Namespace) -> int:
     from host.client.drawing import DrawRequest, draw
     from host.client.robot import load_robot_settings
 
-    if args.port != EMU and (args.faults or args.speed != "1"):
-        raise ConfigError("--speed and --faults apply to the emulator only (--port emu)")
+    emulator_only = args.faults or args.speed != "1" or args.plant != DEFAULT_PLANT
+    if args.port != EMU and (emulator_only or args.plant_seed):
+        raise ConfigError(
+            "--speed, --faults, --plant and --plant-seed apply to the emulator only (--port emu)"
+        )
     plan = load_input(args)
     _print_plan(plan, args)
     out = args.out or Path("omnipen-out") / args.input.stem
@@ -162,6 +169,8 @@ def run(args: argparse.Namespace) -> int:
         speed=args.speed,
         faults=args.faults,
         seed=args.seed,
+        plant=args.plant,
+        plant_seed=args.plant_seed,
         theta0_deg=args.theta0,
         restart_on_reboot=args.restart,
         progress=not args.no_progress,
