@@ -65,9 +65,13 @@ from firmware_model.params import (
     IP_INTEG_MAX,
     IP_INV_D,
     IP_K_DS,
+    IP_K_DS2,
     IP_K_DT,
+    IP_K_DT2,
     IP_K_SC,
+    IP_K_SC2,
     IP_K_WC,
+    IP_K_WC2,
     IP_KD,
     IP_KI,
     IP_KP,
@@ -165,8 +169,14 @@ def traj_tick(
     cs[CS_ODO_PREV + 1] = e2
     cs[CS_ENC] = e1
     cs[CS_ENC + 1] = e2
-    ds = _checked(cs, rshift_round((d1 + d2) * ip[IP_K_DS], K_DS_FRAC), DPOS_BITS, FLAG_ODOMETRY)
-    dth = wrap_s(rshift_round((d1 - d2) * ip[IP_K_DT], K_DT_FRAC), DANGLE_BITS)
+    # Per-wheel radii: d1 K1 ± d2 K2 (= (d1 ± d2) K exactly when the radii are equal).
+    ds = _checked(
+        cs,
+        rshift_round(d1 * ip[IP_K_DS] + d2 * ip[IP_K_DS2], K_DS_FRAC),
+        DPOS_BITS,
+        FLAG_ODOMETRY,
+    )
+    dth = wrap_s(rshift_round(d1 * ip[IP_K_DT] - d2 * ip[IP_K_DT2], K_DT_FRAC), DANGLE_BITS)
     # Eq. (15) at θ(k-1) (paper) or at the mid-step heading θ(k-1) + Δθ/2.
     th = cs[CS_TH]
     heading = wrap_u(th + (dth >> 1), ANGLE_BITS) if ip[IP_MIDPOINT] else th
@@ -213,8 +223,10 @@ def traj_tick(
     # Eq. (13) in encoder counts: ΔΘ = ΔS · CPR/(2πr) ± ΔΩ · L CPR/(r 2^32).
     a = dbig * ip[IP_K_SC]
     b = domega * ip[IP_K_WC]
+    a2 = dbig * ip[IP_K_SC2]
+    b2 = domega * ip[IP_K_WC2]
     t1 = _checked(cs, rshift_round(a + b, K_SC_FRAC), DCOUNT_BITS, FLAG_LAW)
-    t2 = _checked(cs, rshift_round(a - b, K_SC_FRAC), DCOUNT_BITS, FLAG_LAW)
+    t2 = _checked(cs, rshift_round(a2 - b2, K_SC_FRAC), DCOUNT_BITS, FLAG_LAW)
     # ΔΘmax: scale both increments by the same factor (keeps the step's direction).
     mm = max(abs(t1), abs(t2))
     wmax = ip[IP_WSTEP]

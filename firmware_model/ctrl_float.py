@@ -48,6 +48,7 @@ from firmware_model.params import (
     CP_MIDPOINT,
     CP_PWM_MAX,
     CP_R,
+    CP_R2,
     CP_WSTEP,
 )
 from firmware_model.plant import encoder, pen_position, plant_step
@@ -103,6 +104,7 @@ def traj_tick(
     """One Tc, as :func:`firmware_model.ctrl_fixed.traj_tick`, target (tx, ty) in mm."""
     cpr = cp[CP_CPR]
     r = cp[CP_R]
+    r2 = cp[CP_R2]
     ll = cp[CP_L]
     dd = cp[CP_D]
     e1 = float(encoder(ps, fp, 0))
@@ -113,8 +115,12 @@ def traj_tick(
     cs[CS_ODO_PREV + 1] = e2
     cs[CS_ENC] = e1
     cs[CS_ENC + 1] = e2
-    ds = r * (a1 + a2) / 2.0  # eq. (14)
-    dth = r * (a1 - a2) / (2.0 * ll)
+    if r == r2:  # eq. (14); one radius, as before per-wheel radii existed
+        ds = r * (a1 + a2) / 2.0
+        dth = r * (a1 - a2) / (2.0 * ll)
+    else:
+        ds = (r * a1 + r2 * a2) / 2.0
+        dth = (r * a1 - r2 * a2) / (2.0 * ll)
     th = cs[CS_TH]
     heading = th + 0.5 * dth if cp[CP_MIDPOINT] != 0.0 else th
     cs[CS_XB] += ds * math.cos(heading)  # eq. (15)
@@ -143,9 +149,8 @@ def traj_tick(
     u = min(1.0, max(-1.0, u))
     domega = math.asin(u)  # eq. (11)
     dbig = dd * math.cos(domega) - dd + dx * c + dy * s  # eq. (12)
-    k = cpr / (_TWO_PI * r)
-    t1 = (dbig + ll * domega) * k  # eq. (13), in counts
-    t2 = (dbig - ll * domega) * k
+    t1 = (dbig + ll * domega) * (cpr / (_TWO_PI * r))  # eq. (13), in counts
+    t2 = (dbig - ll * domega) * (cpr / (_TWO_PI * r2))
     mm = max(abs(t1), abs(t2))
     wmax = cp[CP_WSTEP]
     if mm > wmax:

@@ -202,10 +202,17 @@ class DeviceCore:
         ki_q16: int,
         kd_q16: int,
         watchdog_ms: int,
+        geometry_nm: tuple[int, int, int, int] | None = None,
     ) -> RobotProfile:
         """CONFIGURE in wire units (protocol.messages.Configure): d_max in µm, ΔΘmax in counts
-        per Tc, PID gains in unsigned Q16.16 (exactly the GAIN registers), watchdog in ms."""
+        per Tc, PID gains in unsigned Q16.16 (exactly the GAIN registers), watchdog in ms;
+        protocol 1.1's geometry ``(r1, r2, L, D)`` in nm if given (None keeps it)."""
+        geometry: dict[str, float] = {}
+        if geometry_nm is not None:
+            r1, r2, ll, d = (v / 1e6 for v in geometry_nm)
+            geometry = {"r1_mm": r1, "r2_mm": r2, "l_mm": ll, "d_mm": d}
         return self.configure(
+            **geometry,
             d_max_mm=d_max_um / 1000.0,
             wheel_step_max_rad=wheel_step_max * 2.0 * math.pi / self.profile.counts_per_wheel_rev,
             pid_kp=kp_q16 / 65536.0,

@@ -47,7 +47,13 @@ IP_DMAX = 11
 IP_WSTEP = 12
 IP_MIDPOINT = 13
 IP_DSHIFT = 14
-IP_SIZE = 15
+# Wheel 2's constants of eqs. (13)-(14); wheel 1's are IP_K_DS .. IP_K_WC.  Equal to
+# wheel 1's for equal radii, where the datapath computes exactly as with one radius.
+IP_K_DS2 = 15
+IP_K_DT2 = 16
+IP_K_SC2 = 17
+IP_K_WC2 = 18
+IP_SIZE = 19
 
 # Float parameter vector ``cp`` of the float64 reference controller (same meanings, real units).
 CP_KP = 0
@@ -62,7 +68,8 @@ CP_DMAX = 8
 CP_WSTEP = 9  # counts per Tc
 CP_MIDPOINT = 10
 CP_DALPHA = 11  # derivative filter coefficient 2^-shift
-CP_SIZE = 12
+CP_R2 = 12  # wheel 2's radius (CP_R is wheel 1's)
+CP_SIZE = 13
 
 
 def quantize(value: float, fmt: QFormat, what: str) -> int:
@@ -91,7 +98,9 @@ def wheel_step_counts(p: RobotProfile) -> float:
 def fixed_params(p: RobotProfile) -> NDArray[np.int64]:
     """The ``ip`` vector for profile ``p``."""
     cpr = p.counts_per_wheel_rev
-    r_pos = p.r_mm * 1000.0 * 2**POS.frac
+    r1_mm, r2_mm = p.wheel_radii_mm
+    r_pos = r1_mm * 1000.0 * 2**POS.frac
+    r2_pos = r2_mm * 1000.0 * 2**POS.frac
     l_pos = p.l_mm * 1000.0 * 2**POS.frac
     d_pos = p.d_mm * 1000.0 * 2**POS.frac
     ip = np.zeros(IP_SIZE, dtype=np.int64)
@@ -104,6 +113,10 @@ def fixed_params(p: RobotProfile) -> NDArray[np.int64]:
     ip[IP_K_DT] = quantize(r_pos / (2.0 * l_pos) * 2.0**32 / cpr, K_DT, "r 2^32 / (2 L CPR)")
     ip[IP_K_SC] = quantize(cpr / (2.0 * math.pi * r_pos), K_SC, "CPR / (2 pi r)")
     ip[IP_K_WC] = quantize(l_pos * cpr / (r_pos * 2.0**32), K_WC, "L CPR / (r 2^32)")
+    ip[IP_K_DS2] = quantize(math.pi * r2_pos / cpr, K_DS, "r2 pi / CPR")
+    ip[IP_K_DT2] = quantize(r2_pos / (2.0 * l_pos) * 2.0**32 / cpr, K_DT, "r2 2^32 / (2 L CPR)")
+    ip[IP_K_SC2] = quantize(cpr / (2.0 * math.pi * r2_pos), K_SC, "CPR / (2 pi r2)")
+    ip[IP_K_WC2] = quantize(l_pos * cpr / (r2_pos * 2.0**32), K_WC, "L CPR / (r2 2^32)")
     ip[IP_INV_D] = quantize(1.0 / d_pos, INV_D, "1 / D")
     ip[IP_D_POS] = quantize(p.d_mm * 1000.0, POS, "D")
     ip[IP_DMAX] = quantize(p.d_max_mm * 1000.0, DPOS, "d_max")
@@ -121,7 +134,7 @@ def float_params(p: RobotProfile) -> NDArray[np.float64]:
     cp[CP_KD] = p.pid_kd
     cp[CP_PWM_MAX] = float(p.pwm_max)
     cp[CP_CPR] = float(p.counts_per_wheel_rev)
-    cp[CP_R] = p.r_mm
+    cp[CP_R], cp[CP_R2] = p.wheel_radii_mm
     cp[CP_L] = p.l_mm
     cp[CP_D] = p.d_mm
     cp[CP_DMAX] = p.d_max_mm

@@ -39,6 +39,10 @@ class RobotProfile:
     r_mm: float = 56.25
     l_mm: float = 12.25
     d_mm: float = 50.0
+    # Separate wheel radii (wheel 1 = right, eq. 2), e.g. from `omnipen calibrate` or a
+    # CONFIGURE of protocol 1.1; 0 = r_mm.  Equal radii compute exactly as r_mm does.
+    r1_mm: float = 0.0
+    r2_mm: float = 0.0
     # Drive train (section 6): no-load motor speed, gear ratio, encoder counts per motor rev.
     motor_no_load_rpm: float = 4290.0
     gear_ratio: int = 15
@@ -74,6 +78,11 @@ class RobotProfile:
 
     def __post_init__(self) -> None:
         _validate(self)
+
+    @property
+    def wheel_radii_mm(self) -> tuple[float, float]:
+        """(r1, r2): each wheel's radius as the odometry and eq. (13) use it."""
+        return (self.r1_mm or self.r_mm, self.r2_mm or self.r_mm)
 
     # ---- derived integers (exact) ---------------------------------------------------------
 
@@ -140,6 +149,12 @@ def _validate(p: RobotProfile) -> None:
     ):
         value = getattr(p, name)
         need(math.isfinite(value) and value > 0, f"{name} must be a positive number, got {value}")
+    for name in ("r1_mm", "r2_mm"):
+        value = getattr(p, name)
+        need(
+            math.isfinite(value) and (value == 0 or 1 <= value <= 500),
+            f"{name} must be 0 (= r_mm) or 1 .. 500 mm, got {value}",
+        )
     for name in ("pid_kp", "pid_ki", "pid_kd", "motor_no_load_current_a"):
         value = getattr(p, name)
         need(math.isfinite(value) and value >= 0, f"{name} must be >= 0, got {value}")

@@ -18,7 +18,7 @@ from typing import ClassVar
 
 #: Protocol version spoken by this code.  Same major + any minor interoperate.
 PROTO_MAJOR = 1
-PROTO_MINOR = 0
+PROTO_MINOR = 1  # 1.1: CONFIGURE may append Geometry (separate wheel radii, L, D)
 
 #: Most trajectory points one TRAJECTORY_BATCH may carry.
 MAX_BATCH_POINTS = 16
@@ -191,14 +191,28 @@ class Gains:
 
 
 @dataclass(frozen=True)
+class Geometry:
+    """Protocol 1.1: the robot's geometry as the odometry and eq. (13) should use it
+    (e.g. after ``omnipen calibrate``).  Wheel 1 is the right wheel (eq. 2)."""
+
+    r1_nm: int  # uint32, wheel 1 (right) radius
+    r2_nm: int  # uint32, wheel 2 (left) radius
+    l_nm: int  # uint32, half the wheel distance L
+    d_nm: int  # uint32, pen offset D
+
+
+@dataclass(frozen=True)
 class Configure:
-    """Host → device (bulk): limits, gains and watchdog timeout."""
+    """Host → device (bulk): limits, gains and watchdog timeout; since 1.1 optionally the
+    geometry (appended; a host sends it only to a device of minor ≥ 1, a 1.0 CONFIGURE
+    without it leaves the device's geometry as it is)."""
 
     TYPE: ClassVar[MsgType] = MsgType.CONFIGURE
     LANES: ClassVar[frozenset[Lane]] = _RELIABLE
     limits: Limits
     gains: Gains
     watchdog_ms: int  # uint16, 0 = watchdog off
+    geometry: Geometry | None = None  # 1.1, appended
 
 
 @dataclass(frozen=True)

@@ -26,6 +26,7 @@ from construct import (
     Int32sl,
     Int32ul,
     Nibble,
+    Optional,
     PascalString,
     PrefixedArray,
     Struct,
@@ -178,6 +179,16 @@ GAINS = _shape(
     ),
 )
 
+GEOMETRY = _shape(
+    m.Geometry,
+    Struct(
+        "r1_nm" / Int32ul * "wheel 1 (right) radius, nm",
+        "r2_nm" / Int32ul * "wheel 2 (left) radius, nm",
+        "l_nm" / Int32ul * "half wheel distance L, nm",
+        "d_nm" / Int32ul * "pen offset D, nm",
+    ),
+)
+
 _INDEX_DOC = "point index being executed, -1 = none"
 
 #: Payload layout of every message type.
@@ -220,6 +231,8 @@ PAYLOADS: dict[m.MsgType, Construct] = {
             "limits" / LIMITS * "Limits (8 bytes)",
             "gains" / GAINS * "Gains (20 bytes)",
             "watchdog_ms" / Int16ul * "watchdog timeout, ms, 0 = off",
+            # Protocol 1.1, appended: absent in a 1.0 frame (parsed as None).
+            "geometry" / Optional(GEOMETRY) * "1.1: Geometry (16 bytes), optional",
         ),
     ),
     m.MsgType.SET_POSE: _shape(

@@ -19,6 +19,7 @@ from construct import (
     FocusedSeq,
     FormatField,
     Renamed,
+    Select,
     SizeofError,
     StringEncoded,
     Struct,
@@ -56,6 +57,9 @@ SAMPLES: dict[m.MsgType, m.Message] = {
                 k1_q16=20 << 16, k2_q16=20 << 16, kp_q16=3 << 16, ki_q16=1 << 12, kd_q16=1 << 14
             ),
             watchdog_ms=500,
+            geometry=m.Geometry(
+                r1_nm=56_250_000, r2_nm=56_312_500, l_nm=12_250_000, d_nm=50_000_000
+            ),
         ),
         m.SetPose(x_um=-12_345, y_um=67_890, theta_bam=1 << 30),
         m.TrajectoryBatch(
@@ -175,6 +179,11 @@ def _rows(struct: Struct, prefix: str, offset: list[int | str]) -> list[str]:
     rows: list[str] = []
     for sub in struct.subcons:
         inner = _unwrap(sub)
+        if isinstance(inner, Select):  # Optional(...): a group appended by a newer minor
+            group = _unwrap(inner.subcons[0])
+            rows.append(f"| {offset[0]}{offset[1]} | `{prefix}{sub.name}` | optional | {sub.docs} |")
+            rows += _rows(group.subcon, f"{prefix}{sub.name}.", offset)
+            continue
         if type(inner).__name__ == "DataclassAdapter":
             rows += _rows(inner.subcon, f"{prefix}{sub.name}.", offset)
             continue
@@ -202,7 +211,15 @@ def _size(con: Construct) -> str:
     try:
         return f"{con.sizeof()} bytes"
     except SizeofError:
+        pass
+    subs = _unwrap(con).subcon.subcons
+    optional = [_unwrap(s) for s in subs if isinstance(_unwrap(s), Select)]
+    try:
+        base = sum(s.sizeof() for s in subs if not isinstance(_unwrap(s), Select))
+        extra = sum(o.subcons[0].sizeof() for o in optional)
+    except SizeofError:
         return "variable"
+    return f"{base} or {base + extra} bytes"
 
 
 def _hex(data: bytes) -> str:
@@ -275,7 +292,8 @@ def render() -> str:
     out += [
         "## Golden vectors",
         "",
-        "One block per message type, protocol 1.0.  `clean` is a complete frame (delimiter",
+        f"One block per message type, protocol {m.PROTO_MAJOR}.{m.PROTO_MINOR}.  `clean` is a "
+        "complete frame (delimiter",
         "included) that must decode to `message` with that `seq` and `flags`.  `changed` differs",
         "in one byte and must be rejected with `changed_error`.  `truncated` is the first half",
         "of the frame followed by the next delimiter: it must be rejected with",

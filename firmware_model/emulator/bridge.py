@@ -10,7 +10,8 @@ message                      DeviceCore call (NAK reason if refused)
 TRAJECTORY_BATCH             ``push_points`` (BAD_STATE in ESTOP/FAULT; BUFFER_FULL if
                              the in-order part did not fit)
 PAUSE / RESUME / ESTOP       ``pause`` / ``resume`` / ``estop`` (BAD_STATE)
-CONFIGURE                    ``configure_wire`` (d_max, ΔΘmax, PID gains, watchdog_ms;
+CONFIGURE                    ``configure_wire`` (d_max, ΔΘmax, PID gains, watchdog_ms,
+                             since 1.1 the geometry r1, r2, L, D;
                              BAD_STATE while running, BAD_VALUE); ``k1``/``k2`` are
                              not used by the discrete law (eqs. 10-13)
 SET_POSE                     ``set_pose`` (BAD_STATE while running or paused)
@@ -153,6 +154,9 @@ class CoreBridge:
                 ki_q16=msg.gains.ki_q16,
                 kd_q16=msg.gains.kd_q16,
                 watchdog_ms=msg.watchdog_ms,
+                geometry_nm=None if (g := msg.geometry) is None else (
+                    g.r1_nm, g.r2_nm, g.l_nm, g.d_nm
+                ),
             )
         except DeviceStateError:
             return m.NakReason.BAD_STATE

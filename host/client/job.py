@@ -228,7 +228,12 @@ class DrawJob:
         self._acked.clear()
         wanted = {m.MsgType.SET_POSE, m.MsgType.STATUS_REQUEST}
         if self.options.robot is not None and s.device is not None:
-            s.send(self.options.robot.configure(s.device.counts_per_rev))
+            d = s.device
+            s.send(
+                self.options.robot.configure(
+                    d.counts_per_rev, peer_minor=d.proto_minor, device_mm=(d.r_mm, d.l_mm, d.d_mm)
+                )
+            )
             wanted.add(m.MsgType.CONFIGURE)
         x, y = self.streamer.points[0].x_um, self.streamer.points[0].y_um
         theta = round(self.options.theta0_rad * _BAM_PER_RAD) & 0xFFFF_FFFF

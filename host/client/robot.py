@@ -1,10 +1,14 @@
-"""The robot settings the client can send in CONFIGURE: motion limits, gains, the watchdog.
+"""The robot settings the client can send in CONFIGURE: motion limits, gains, the watchdog,
+and (protocol 1.1) the geometry: each wheel's radius, L and D, e.g. from ``omnipen calibrate``.
 
 CONFIGURE is opt-in (``omnipen draw --robot FILE.toml``): a robot's firmware carries the
 tuning for its own motors, and CONFIGURE has no "keep" value, so sending host-side numbers by
 default could only detune it.  Keys missing from the file keep the defaults below, which are
 the paper's robot as the firmware profile describes it (the test suite checks that, and that
 a CONFIGURE of the defaults loads the very register values the firmware boots with).
+Geometry keys default to 0, "keep the device's"; the geometry goes out only to a device of
+protocol minor >= 1 (a 1.0 device gets the 1.0 CONFIGURE), completed from its HELLO_REPLY
+for the keys left at 0.
 """
 
 from __future__ import annotations
@@ -32,6 +36,10 @@ class RobotSettings:
     pid_ki: float = 0.001
     pid_kd: float = 6.0
     watchdog_ms: int = 1000  # 0 = off
+    r1_mm: float = 0.0  # protocol 1.1: wheel 1 (right) radius, 0 = the device's r
+    r2_mm: float = 0.0  # wheel 2 (left) radius
+    l_mm: float = 0.0  # half the wheel distance L
+    d_mm: float = 0.0  # pen offset D
 
     def __post_init__(self) -> None:
         for name in ("d_max_mm", "wheel_step_max_rad"):
@@ -44,10 +52,31 @@ class RobotSettings:
                 raise ConfigError(f"robot {name} must be in [0, 32768), got {value}")
         if not 0 <= self.watchdog_ms <= 65535:
             raise ConfigError(f"robot watchdog_ms must be 0..65535, got {self.watchdog_ms}")
+        for name in ("r1_mm", "r2_mm", "l_mm", "d_mm"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and (value == 0 or 1 <= value <= 1000)):
+                raise ConfigError(f"robot {name} must be 0 (keep) or 1 .. 1000 mm, got {value}")
 
-    def configure(self, counts_per_rev: int) -> m.Configure:
-        """The CONFIGURE message for a device with ``counts_per_rev`` encoder counts/rev."""
+    @property
+    def has_geometry(self) -> bool:
+        """Whether any geometry key is set (CONFIGURE then needs protocol 1.1)."""
+        return any((self.r1_mm, self.r2_mm, self.l_mm, self.d_mm))
+
+    def configure(
+        self,
+        counts_per_rev: int,
+        *,
+        peer_minor: int = 0,
+        device_mm: tuple[float, float, float] = (0.0, 0.0, 0.0),
+    ) -> m.Configure:
+        """The CONFIGURE message for a device with ``counts_per_rev`` encoder counts/rev,
+        speaking protocol 1.``peer_minor``, whose HELLO_REPLY gave ``device_mm`` = (r, L, D)."""
         step = round(self.wheel_step_max_rad * counts_per_rev / (2 * math.pi))
+        geometry = None
+        if peer_minor >= 1 and self.has_geometry:
+            r, ll, d = device_mm
+            mm = (self.r1_mm or r, self.r2_mm or r, self.l_mm or ll, self.d_mm or d)
+            geometry = m.Geometry(*(round(v * 1e6) for v in mm))
         return m.Configure(
             limits=m.Limits(d_max_um=round(self.d_max_mm * 1000), wheel_step_max=max(1, step)),
             gains=m.Gains(
@@ -58,6 +87,7 @@ class RobotSettings:
                 kd_q16=round(self.pid_kd * _Q16),
             ),
             watchdog_ms=self.watchdog_ms,
+            geometry=geometry,
         )
 
 
