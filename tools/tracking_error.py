@@ -41,9 +41,9 @@ def main() -> int:
             for theta0 in (0.0, math.pi / 2, math.pi, 3 * math.pi / 2):
                 res = simulate(ref, profile, theta0=theta0)
                 dev = res.path_deviation_mm()
-                worst = max(worst, res.max_error_mm, dev)
+                worst = max(worst, res.ek_max_mm, dev)
                 print(
-                    f"{name:<12} {heading:<9} {theta0:7.3f} {res.max_error_mm:12.4f}"
+                    f"{name:<12} {heading:<9} {theta0:7.3f} {res.ek_max_mm:12.4f}"
                     f" {res.rms_error_mm:12.4f} {dev:12.4f}"
                 )
             print(f"{name:<12} {heading:<9} {'worst':>7} {worst:12.4f}")

@@ -28,7 +28,7 @@ def test_result_arrays_are_consistent() -> None:
     assert executed.tolist() == list(range(len(ref)))
     # e(k) is defined exactly on the ticks after a step that completed its point.
     assert np.array_equal(np.isfinite(res.error_mm[1:]), res.reached[:-1])
-    assert math.isclose(res.max_error_mm, float(np.nanmax(res.error_mm)))
+    assert math.isclose(res.ek_max_mm, float(np.nanmax(res.error_mm)))
     # The first tick's estimate is the start pose; true and estimated yaw agree at delta 0.
     assert np.allclose(res.est_xy[0], ref.xy[0], atol=1e-3)
     assert abs(res.est_yaw[0] - 0.4) < 1e-6 and abs(res.true_yaw[0] - 0.4) < 1e-9

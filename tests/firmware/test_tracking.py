@@ -24,12 +24,12 @@ def test_tracking_error_at_50_mm_s(name: str, theta0: float) -> None:
     res = simulate(SHAPES[name], theta0=theta0)
     dev = res.path_deviation_mm()
     print(
-        f"\n{name} theta0={theta0:.3f}: max e(k) {res.max_error_mm:.4f} mm, "
+        f"\n{name} theta0={theta0:.3f}: max e(k) {res.ek_max_mm:.4f} mm, "
         f"rms {res.rms_error_mm:.4f} mm, path deviation {dev:.4f} mm"
     )
     assert res.done and res.underruns == 0 and res.overflow_flags == 0
     assert res.dmax_steps == 0 and res.clamp_steps == 0  # 1 mm per Tc is inside the limits
-    assert res.max_error_mm <= 0.5
+    assert res.ek_max_mm <= 0.5
     assert dev <= 0.5
 
 
@@ -45,10 +45,10 @@ def test_orientation_estimate_error_biases_the_drawing() -> None:
     base = simulate(square(100.0, 50.0), theta0=0.5)
     off = simulate(square(100.0, 50.0), theta0=0.5, delta=0.05)
     print(
-        f"\nsquare, delta 0.05 rad: max e(k) {off.max_error_mm:.3f} mm "
-        f"(delta 0: {base.max_error_mm:.3f} mm)"
+        f"\nsquare, delta 0.05 rad: max e(k) {off.ek_max_mm:.3f} mm "
+        f"(delta 0: {base.ek_max_mm:.3f} mm)"
     )
-    assert off.done and off.max_error_mm > 10 * base.max_error_mm
+    assert off.done and off.ek_max_mm > 10 * base.ek_max_mm
 
 
 def test_papers_first_order_odometry_is_worse() -> None:
@@ -56,7 +56,7 @@ def test_papers_first_order_odometry_is_worse() -> None:
     res = simulate(SHAPES["circle R=50"], paper, theta0=math.pi / 2)
     mid = simulate(SHAPES["circle R=50"], theta0=math.pi / 2)
     print(
-        f"\ncircle, eq. 15 heading theta(k-1): max e(k) {res.max_error_mm:.3f} mm; "
-        f"mid-step heading: {mid.max_error_mm:.3f} mm"
+        f"\ncircle, eq. 15 heading theta(k-1): max e(k) {res.ek_max_mm:.3f} mm; "
+        f"mid-step heading: {mid.ek_max_mm:.3f} mm"
     )
-    assert res.max_error_mm > 5 * mid.max_error_mm
+    assert res.ek_max_mm > 5 * mid.ek_max_mm

@@ -128,13 +128,30 @@ CASES = [
         " 01 00 00 00 02 00 00 00 03 00 00 00 04 00 00 00",
         id="sim_report",
     ),
+    pytest.param(  # protocol 1.1: CONFIGURE with the appended geometry
+        m.Configure(
+            m.Limits(d_max_um=2000, wheel_step_max=900),
+            m.Gains(20 << 16, 20 << 16, 1 << 16, 65, 6 << 16),
+            watchdog_ms=1000,
+            geometry=m.Geometry(r1_nm=56_250_000, r2_nm=56_312_500, l_nm=12_250_000, d_nm=1),
+        ),
+        3,
+        "11 02 03 01"  # v1.1, CONFIGURE, seq 3, SEQ
+        " d0 07 00 00  84 03 00 00"  # d_max_um = 2000, wheel_step_max = 900
+        " 00 00 14 00  00 00 14 00  00 00 01 00  41 00 00 00  00 00 06 00"  # k1 k2 kp ki kd
+        " e8 03"  # watchdog_ms = 1000
+        " 90 4e 5a 03  b4 42 5b 03  90 eb ba 00  01 00 00 00",  # r1, r2, L, D in nm
+        id="configure_1_1",
+    ),
 ]
 
 
 @pytest.mark.parametrize(("message", "seq", "body_hex"), CASES)
 def test_hand_written_frames(message: m.Message, seq: int, body_hex: str) -> None:
     expected = wire(body_hex)
-    assert framing.encode(message, seq, lane=_lane(body_hex)) == expected
+    head = bytes.fromhex(body_hex)[0]  # the frame's own version: 1.0 vectors stay 1.0
+    version = (head >> 4, head & 0x0F)
+    assert framing.encode(message, seq, lane=_lane(body_hex), version=version) == expected
     assert framing.decode(expected).message == message
 
 
@@ -144,8 +161,10 @@ def _lane(body_hex: str) -> m.Lane:
 
 def test_fully_literal_frames() -> None:
     # Typed out completely, COBS and CRC included.
-    assert framing.encode(m.Pause(), 7) == bytes.fromhex("09 10 10 07 03 8e ec 33 bb 00")
-    assert framing.encode(m.Hello(0x12345678)) == bytes.fromhex(
+    assert framing.encode(m.Pause(), 7, version=(1, 0)) == bytes.fromhex(
+        "09 10 10 07 03 8e ec 33 bb 00"
+    )
+    assert framing.encode(m.Hello(0x12345678), version=(1, 0)) == bytes.fromhex(
         "03 10 01 01 09 78 56 34 12 38 bd c7 31 00"
     )
 

@@ -281,7 +281,9 @@ def test_device_reset_is_reported_as_session_lost() -> None:
         pair.host.send(m.SetPose(1, 2, 3), pair.now)
 
 
-def _raw_frame(code: int, seq: int, flags: int, payload: bytes, minor: int = 1) -> bytes:
+def _raw_frame(
+    code: int, seq: int, flags: int, payload: bytes, minor: int = m.PROTO_MINOR + 1
+) -> bytes:
     body = bytes([0x10 | minor, code, seq, flags]) + payload
     return cobs.encode(body + zlib.crc32(body).to_bytes(4, "little")) + b"\x00"
 
@@ -299,10 +301,11 @@ def test_unknown_type_from_newer_minor_is_acked_and_nakked() -> None:
 
 def test_newer_minor_may_append_fields_same_minor_may_not() -> None:
     payload = schema.PAYLOADS[m.MsgType.SET_POSE].build(m.SetPose(1, 2, 3)) + b"\xaa\xbb"
-    newer = framing.decode(_raw_frame(m.MsgType.SET_POSE, 0, m.Flag.SEQ, payload, minor=1))
-    assert newer.message == m.SetPose(1, 2, 3) and newer.minor == 1
-    with pytest.raises(PayloadError, match="2 trailing bytes"):
-        framing.decode(_raw_frame(m.MsgType.SET_POSE, 0, m.Flag.SEQ, payload, minor=0))
+    newer = framing.decode(_raw_frame(m.MsgType.SET_POSE, 0, m.Flag.SEQ, payload))
+    assert newer.message == m.SetPose(1, 2, 3) and newer.minor == m.PROTO_MINOR + 1
+    for minor in range(m.PROTO_MINOR + 1):
+        with pytest.raises(PayloadError, match="2 trailing bytes"):
+            framing.decode(_raw_frame(m.MsgType.SET_POSE, 0, m.Flag.SEQ, payload, minor=minor))
 
 
 def test_stall_is_reported_once_after_the_configured_retries() -> None:
