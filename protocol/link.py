@@ -98,6 +98,7 @@ class Link:
         self.state = LinkState.IDLE
         self.stats = LinkStats()
         self.peer: m.HelloReply | None = None  # host: the device's HELLO_REPLY
+        self.peer_minor: int | None = None  # device: the minor of the session's HELLO
         self.last_ack: m.Ack | None = None  # the last ACK that was applied
         self.last_rx_us: int | None = None  # when the last CRC-valid frame arrived
         self._decoder = framing.FrameDecoder(version)
@@ -284,6 +285,8 @@ class Link:
     def _on_frame(self, frame: framing.Frame, now_us: int) -> list[LinkEvent]:
         lane = frame.lane
         if lane is m.Lane.CONTROL:
+            if isinstance(frame.message, m.Hello) and self.role is Role.DEVICE:
+                self.peer_minor = frame.minor  # additions go only to a new-enough host
             return self._on_control(frame.message, now_us)
         if not self._session_open():
             if self.role is Role.DEVICE:

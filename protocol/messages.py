@@ -355,8 +355,20 @@ class Event:
 
 
 @dataclass(frozen=True)
+class InkEnds:
+    """Protocol 1.1: where the job's true ink begins and ends (what a ruler on the paper
+    would measure, e.g. for ``omnipen calibrate --auto``)."""
+
+    first_x_um: int  # int32
+    first_y_um: int  # int32
+    last_x_um: int  # int32
+    last_y_um: int  # int32
+
+
+@dataclass(frozen=True)
 class SimReport:
-    """Device → host (bulk), emulators only: the ink trace digest and true tracking error."""
+    """Device → host (bulk), emulators only: the ink trace digest and true tracking error;
+    since 1.1 optionally the ends of the ink (sent only to a host of minor ≥ 1)."""
 
     TYPE: ClassVar[MsgType] = MsgType.SIM_REPORT
     LANES: ClassVar[frozenset[Lane]] = _RELIABLE
@@ -365,6 +377,7 @@ class SimReport:
     max_error_um: int  # uint32
     rms_error_um: int  # uint32
     samples: int  # uint32
+    ink_ends: InkEnds | None = None  # 1.1, appended
 
 
 Message = (

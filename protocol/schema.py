@@ -189,6 +189,16 @@ GEOMETRY = _shape(
     ),
 )
 
+INK_ENDS = _shape(
+    m.InkEnds,
+    Struct(
+        "first_x_um" / Int32sl * "first ink sample of the job, x, µm",
+        "first_y_um" / Int32sl * "first ink sample, y, µm",
+        "last_x_um" / Int32sl * "last ink sample of the job, x, µm",
+        "last_y_um" / Int32sl * "last ink sample, y, µm",
+    ),
+)
+
 _INDEX_DOC = "point index being executed, -1 = none"
 
 #: Payload layout of every message type.
@@ -311,6 +321,7 @@ PAYLOADS: dict[m.MsgType, Construct] = {
             "max_error_um" / Int32ul * "largest true tracking error, µm",
             "rms_error_um" / Int32ul * "RMS true tracking error, µm",
             "samples" / Int32ul * "samples behind the error figures",
+            "ink_ends" / Optional(INK_ENDS) * "1.1: InkEnds (16 bytes), optional",
         ),
     ),
 }

@@ -25,6 +25,7 @@ configuration time only (the core turns them into its own fixed-point constants)
 
 from __future__ import annotations
 
+import math
 from typing import Protocol
 
 import numpy as np
@@ -64,7 +65,7 @@ class CoreLike(Protocol):
     def status(
         self, *, crc_errors: int, frame_errors: int, duplicates: int, retransmits: int
     ) -> m.Status: ...
-    def sim_report(self) -> m.SimReport: ...
+    def sim_report(self, *, ink_ends: bool = False) -> m.SimReport: ...
     def ink_digest(self) -> bytes: ...
     def host_deadlines(self, now: int) -> tuple[int | None, int | None]: ...
     def busy(self) -> bool: ...
@@ -213,14 +214,20 @@ class CoreBridge:
             retransmits=retransmits & 0xFFFF_FFFF,
         )
 
-    def sim_report(self) -> m.SimReport:
+    def sim_report(self, *, ink_ends: bool = False) -> m.SimReport:
         err = self.core.tracking_error()
+        ends = None
+        strokes = [s for s in self.core.ink_strokes() if len(s)]
+        if ink_ends and strokes:
+            first, last = strokes[0][0], strokes[-1][-1]
+            ends = m.InkEnds(*(math.floor(v * 1000.0 + 0.5) for v in (*first, *last)))
         return m.SimReport(
             ink_sha256=self.core.ink_digest(),
             ink_length_um=min(self.core.ink_length_um(), 0xFFFF_FFFF),
             max_error_um=min(err.max_um, 0xFFFF_FFFF),
             rms_error_um=min(err.rms_um, 0xFFFF_FFFF),
             samples=err.samples,
+            ink_ends=ends,
         )
 
     def ink_digest(self) -> bytes:

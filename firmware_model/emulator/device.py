@@ -285,7 +285,8 @@ class EmulatedDevice:
             self._send(self._status(), now_us)
         elif isinstance(msg, m.SimReportRequest):
             reason = None
-            self._send(self.core.sim_report(), now_us)
+            minor = self.link.peer_minor or 0
+            self._send(self.core.sim_report(ink_ends=minor >= 1), now_us)
         elif isinstance(msg, m.TrajectoryBatch):
             reason = self.core.push(msg)
         elif isinstance(msg, m.Pause):

@@ -177,7 +177,7 @@ class FakeCore:
             h.update(struct.pack("<ii", x, y))
         return h.digest()
 
-    def sim_report(self) -> m.SimReport:
+    def sim_report(self, *, ink_ends: bool = False) -> m.SimReport:
         return m.SimReport(self.ink_digest(), 0, 0, 0, len(self.ink))
 
     def host_deadlines(self, now: int) -> tuple[int | None, int | None]:
