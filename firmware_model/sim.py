@@ -31,7 +31,9 @@ from __future__ import annotations
 
 import hashlib
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -132,16 +134,21 @@ def simulate(
     start_mm: tuple[float, float] | None = None,
     max_ticks: int | None = None,
     plant: PlantProfile = IDEAL_PLANT,
+    firmware: Mapping[str, Any] | None = None,
 ) -> SimResult:
     """Run ``reference`` (one point per Tc) on the device model; see the module docstring.
 
     ``fixed=False`` uses the float64 reference controller.  ``plant`` is the physical robot
-    (default ideal; ``seed`` also draws its manufacturing spread).  ``max_ticks`` bounds the run
+    (default ideal; ``seed`` also draws its manufacturing spread).  ``firmware`` changes
+    what the firmware believes (RobotProfile fields, as a CONFIGURE would, e.g. calibrated
+    wheel radii), leaving the physical robot built from ``profile``.  ``max_ticks`` bounds the run
     (default: four ticks per point plus 1000); ``SimResult.done`` says whether it finished.
     """
     if not math.isfinite(theta0) or not math.isfinite(delta):
         raise ConfigError("theta0 and delta must be finite")
     core = DeviceCore(profile, seed=seed, fixed=fixed, record=True, plant=plant)
+    if firmware:
+        core.configure(**firmware)
     sx, sy = start_mm if start_mm is not None else (reference.x_mm[0], reference.y_mm[0])
     sx_um, sy_um = round(sx * 1000.0), round(sy * 1000.0)
     core.place_robot(sx_um / 1000.0, sy_um / 1000.0, theta0)

@@ -17,7 +17,7 @@ from types import ModuleType
 from protocol.errors import OmnipenError
 
 #: Sub-commands in the order ``--help`` lists them.
-COMMANDS: tuple[str, ...] = ("plan", "draw", "ports", "sim", "emulator", "replay")
+COMMANDS: tuple[str, ...] = ("plan", "draw", "ports", "sim", "calibrate", "emulator", "replay")
 
 
 def _load(name: str) -> ModuleType:

@@ -82,7 +82,7 @@ class DrawOutcome:
 
 
 @contextlib.contextmanager
-def _device(
+def emulator_port(
     request: DrawRequest, trace: Path
 ) -> Iterator[tuple[str, Callable[[], dict[str, Any]]]]:
     """The port to open, and a function that stops the emulator (if we started one)."""
@@ -122,7 +122,7 @@ def draw(request: DrawRequest, *, say: Callable[[str], None] = print) -> DrawOut
         on_progress=request.on_progress,
     )
     summary: dict[str, Any] = {}
-    with _device(request, trace_path) as (port, stop):
+    with emulator_port(request, trace_path) as (port, stop):
         session = Session(port, link_config=link_config(request))
         job = DrawJob(session, plan.points_mm, plan.pen_down, plan.tc_s, options, say=say)
         result = job.run()

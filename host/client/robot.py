@@ -13,6 +13,7 @@ for the keys left at 0.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -61,6 +62,30 @@ class RobotSettings:
     def has_geometry(self) -> bool:
         """Whether any geometry key is set (CONFIGURE then needs protocol 1.1)."""
         return any((self.r1_mm, self.r2_mm, self.l_mm, self.d_mm))
+
+    def profile_changes(self) -> dict[str, float | int]:
+        """These settings as :class:`firmware_model.profile.RobotProfile` field changes
+        (what the firmware loads from this CONFIGURE; geometry keys only where set)."""
+        out: dict[str, float | int] = {
+            "d_max_mm": self.d_max_mm,
+            "wheel_step_max_rad": self.wheel_step_max_rad,
+            "pid_kp": self.pid_kp,
+            "pid_ki": self.pid_ki,
+            "pid_kd": self.pid_kd,
+            "watchdog_ms": self.watchdog_ms,
+        }
+        for name in ("r1_mm", "r2_mm", "l_mm", "d_mm"):
+            if getattr(self, name):
+                out[name] = getattr(self, name)
+        return out
+
+    def to_toml(self) -> str:
+        """The settings as a ``[robot]`` TOML table that :func:`load_robot_settings` reads."""
+        lines = ["[robot]"]
+        for f in dataclasses.fields(self):
+            value = getattr(self, f.name)
+            lines.append(f"{f.name} = {value!r}")
+        return "\n".join(lines) + "\n"
 
     def configure(
         self,

@@ -49,7 +49,7 @@ PLAN_SUFFIXES = (".json",)
 _POSITIVE = number(above=0)
 
 
-def _speed(text: str) -> str:
+def speed_value(text: str) -> str:
     if text == "max":
         return text
     try:
@@ -98,7 +98,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     g = parser.add_argument_group("emulator (--port emu)")
     g.add_argument(
         "--speed",
-        type=_speed,
+        type=speed_value,
         default="1",
         metavar="S",
         help="virtual time speed: 1 = real time (default), N = N times faster, max",

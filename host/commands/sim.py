@@ -82,6 +82,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--float", dest="use_float", action="store_true", help="discrete law: float reference"
     )
     parser.add_argument("--profile", metavar="TOML", help="robot profile (default: the paper's)")
+    parser.add_argument(
+        "--robot",
+        metavar="TOML",
+        help="discrete law: robot settings the firmware is configured with, as `omnipen draw "
+        "--robot` sends them (e.g. from `omnipen calibrate`); the physical robot is unchanged",
+    )
     add_plant_arguments(parser)
     parser.add_argument("--json", action="store_true", help="print one JSON object")
 
@@ -100,6 +106,7 @@ def run(args: argparse.Namespace) -> int:
         profile_path=args.profile,
         plant=args.plant if args.law == "discrete" else None,
         plant_seed=args.plant_seed,
+        robot_path=args.robot,
     )
     if args.json:
         print(json.dumps(summary, sort_keys=True))
@@ -135,6 +142,7 @@ def simulate_path(
     profile_path: str | None = None,
     plant: str | None = DEFAULT_PLANT,
     plant_seed: int = 0,
+    robot_path: str | None = None,
 ) -> dict[str, Any]:
     """Run one simulation and return the figures ``--json`` prints (ConfigError on bad input).
 
@@ -146,8 +154,8 @@ def simulate_path(
         for name, value in (("--k", k), ("--dt-ms", dt_ms)):
             if value is not None:
                 raise ConfigError(f"{name} applies to --law continuous only")
-    elif use_float:
-        raise ConfigError("--float applies to --law discrete only (the continuous law is float)")
+    elif use_float or robot_path:
+        raise ConfigError("--float and --robot apply to --law discrete only")
     profile = robot_profile(D_mm, profile_path)
     target = load_path(path, speed_mm_s, profile.tc_ms / 1000.0)
     summary: dict[str, Any] = {
@@ -166,7 +174,10 @@ def simulate_path(
         from firmware_model.plant_profile import IDEAL_PLANT, load_plant
         from firmware_model.sim import simulate
 
+        from host.client.robot import load_robot_settings
+
         physical = IDEAL_PLANT if plant is None else load_plant(plant)
+        firmware = load_robot_settings(robot_path).profile_changes() if robot_path else None
         summary["plant"] = physical.name
         summary["plant_seed"] = plant_seed
         res = simulate(
@@ -177,6 +188,7 @@ def simulate_path(
             delta=math.radians(delta_deg or 0.0),
             plant=physical,
             seed=plant_seed,
+            firmware=firmware,
         )
         summary.update(discrete_summary(res))
     return summary
