@@ -49,7 +49,7 @@ class CalibrationPlan:
     runs: int = 5
     speed_mm_s: float = 50.0
     estimate_d: bool = True
-    iterations: int = 2  # UMBmark passes, each correcting on top of the last
+    iterations: int = 1  # UMBmark passes, each correcting on top of the last
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.size_mm) and 5.0 <= self.size_mm <= 1000.0):
@@ -174,7 +174,9 @@ def calibrate(
                 got.append(e)
                 say(f"{tag} {direction} run {k + 1}/{plan.runs}: return error "
                     f"x {e[0]:+.3f} mm, y {e[1]:+.3f} mm")  # fmt: skip
-        return umbmark(errors[f"{tag}_cw"], errors[f"{tag}_ccw"], plan.size_mm, 2 * g.l_mm)
+        return umbmark(
+            errors[f"{tag}_cw"], errors[f"{tag}_ccw"], plan.size_mm, 2 * g.l_mm, d_mm=g.d_mm
+        )
 
     passes = []
     corrected = nominal

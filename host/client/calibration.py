@@ -10,7 +10,11 @@ so x is along its initial heading and y to its left.
 
 What is measured is the pen's return error.  With the pen at -D along the heading, a final
 yaw error Δθ moves the pen by -D Δθ along y only, so the x errors are those of the axle and
-UMBmark's formulas, which use x only, hold unchanged.  Borenstein & Feng (1996), "Measurement
+UMBmark's formulas, which use x only, hold unchanged.  The y errors carry the same two
+unknowns with a longer lever (see :func:`umbmark`), and unlike x they are nearly blind to
+gearbox backlash, which shifts x by ~0.4 mm per run in both directions and would be read as
+a wheel-base error; so by default α and β are the least-squares fit of all four centroid
+coordinates, which reduces to Borenstein & Feng's x formulas when y is left out.  Borenstein & Feng (1996), "Measurement
 and correction of systematic odometry errors in mobile robots", IEEE Trans. Robotics and
 Automation 12(6), eqs. (the numbering of the paper's section 5):
 
@@ -140,11 +144,36 @@ def _centroid(errors: Errors) -> tuple[float, float]:
     return float(a[:, 0].mean()), float(a[:, 1].mean())
 
 
-def umbmark(cw: Errors, ccw: Errors, size_mm: float, wheel_base_mm: float) -> UMBmark:
-    """Borenstein & Feng's formulas (module docstring) for return errors (x, y) in mm."""
+def umbmark(
+    cw: Errors,
+    ccw: Errors,
+    size_mm: float,
+    wheel_base_mm: float,
+    *,
+    d_mm: float | None = None,
+    lead_out_mm: float = LEAD_OUT_MM,
+) -> UMBmark:
+    """Borenstein & Feng's formulas (module docstring) for return errors (x, y) in mm.
+
+    ``d_mm=None``: α and β from x only, exactly the published formulas.  Else, to first
+    order in u = α + β and v = β - α (tests/client/test_calibration.py derives the signs)::
+
+        x_cw = -2 S u    y_cw = -K u    x_ccw = 2 S v    y_ccw = -K v,   K = 2 S + 4 D - 4 e
+
+    (the axle's error, the pen's -D Δθ with Δθ = 4u or 4v, and the lead-out e turned by Δθ),
+    and u, v are their least-squares solution.
+    """
     c_cw, c_ccw = _centroid(cw), _centroid(ccw)
-    alpha = (c_cw[0] + c_ccw[0]) / (-4.0 * size_mm)
-    beta = (c_cw[0] - c_ccw[0]) / (-4.0 * size_mm)
+    s = size_mm
+    if d_mm is None:
+        alpha = (c_cw[0] + c_ccw[0]) / (-4.0 * s)
+        beta = (c_cw[0] - c_ccw[0]) / (-4.0 * s)
+    else:
+        k = 2.0 * s + 4.0 * d_mm - 4.0 * lead_out_mm
+        norm = 4.0 * s * s + k * k
+        u = -(2.0 * s * c_cw[0] + k * c_cw[1]) / norm
+        v = (2.0 * s * c_ccw[0] - k * c_ccw[1]) / norm
+        alpha, beta = (u - v) / 2.0, (u + v) / 2.0
     if abs(beta) < 1e-12:
         ed = 1.0
     else:

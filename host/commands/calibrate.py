@@ -10,8 +10,8 @@ robot gives "5 0").  With --auto on an emulator the errors are read from its tru
 
 From the clockwise and counter-clockwise centroids it computes E_d (wheel diameter ratio)
 and E_b (wheel base error) with UMBmark's formulas (host/client/calibration.py) and runs
-UMBmark again on the corrected geometry, --iterations times in all (the formulas are first
-order: a second pass removes most of what the first leaves at errors of ~1 %), then draws a
+(x and, for the pen robot, y: see there) and can repeat UMBmark on the corrected geometry
+(--iterations; the formulas are first order), then draws a
 half turn on the spot with the corrected geometry, whose ends lie 2 D apart (type that
 distance, or --auto), for the pen offset D.  It then runs UMBmark again with the corrected
 geometry sent in CONFIGURE (protocol 1.1) and writes a robot TOML (--out) for
@@ -59,9 +59,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--iterations",
         type=number(int, above=0),
-        default=2,
+        default=1,
         metavar="N",
-        help="UMBmark passes, each correcting on top of the last (default 2)",
+        help="UMBmark passes, each correcting on top of the last (default 1)",
     )
     parser.add_argument("--no-d", action="store_true", help="skip the half turn (keep D)")
     parser.add_argument(

@@ -65,34 +65,45 @@ def _bench(believed: Geometry, size: float = 100.0) -> tuple[list, list]:
     )
 
 
-def test_umbmark_recovers_the_diameter_ratio_and_wheel_base() -> None:
-    cw, ccw = _bench(NOMINAL)
-    res = umbmark(cw, ccw, 100.0, 2 * NOMINAL.l_mm)
-    true_ed = TRUE.r1_mm / TRUE.r2_mm
+def _truth() -> tuple[float, float]:
     # E_b absorbs the common radius scale, which UMBmark cannot see (turn = r/L).
     mean_r = (TRUE.r1_mm + TRUE.r2_mm) / 2
-    true_eb = (TRUE.l_mm / NOMINAL.l_mm) * (NOMINAL.r1_mm / mean_r)
-    print(f"\nEd {res.ed:.6f} (true {true_ed:.6f}), Eb {res.eb:.6f} (true {true_eb:.6f})")
-    # First order: at ~1 % errors the formulas recover about 90 % of the error; the measured
-    # shortfalls are 8.6e-4 (E_d) and 2.7e-3 (E_b).
+    return TRUE.r1_mm / TRUE.r2_mm, (TRUE.l_mm / NOMINAL.l_mm) * (NOMINAL.r1_mm / mean_r)
+
+
+def test_published_x_formulas_recover_most_of_the_errors() -> None:
+    cw, ccw = _bench(NOMINAL)
+    res = umbmark(cw, ccw, 100.0, 2 * NOMINAL.l_mm)  # x only
+    true_ed, true_eb = _truth()
+    print(f"\nx only: Ed {res.ed:.6f} (true {true_ed:.6f}), Eb {res.eb:.6f} (true {true_eb:.6f})")
+    # First order: the measured shortfalls are 11 % of 1 - E_d and 26 % of 1 - E_b.
     assert abs(res.ed - true_ed) <= 0.15 * abs(1 - true_ed)
     assert abs(res.eb - true_eb) <= 0.3 * abs(1 - true_eb)
+    assert res.alpha_rad == pytest.approx((cw[0][0] + ccw[0][0]) / (-400.0), rel=1e-12)
+    assert res.beta_rad == pytest.approx((cw[0][0] - ccw[0][0]) / (-400.0), rel=1e-12)
 
 
-def test_two_passes_cut_e_max_syst_tenfold_on_the_kinematic_robot() -> None:
-    before = umbmark(*_bench(NOMINAL), 100.0, 2 * NOMINAL.l_mm)
-    once = NOMINAL.corrected(before)
-    middle = umbmark(*_bench(once), 100.0, 2 * once.l_mm)
-    corrected = once.corrected(middle)
-    after = umbmark(*_bench(corrected), 100.0, 2 * corrected.l_mm)
-    print(
-        f"\nE_max,syst {before.e_max_syst_mm:.3f} -> {middle.e_max_syst_mm:.3f} -> "
-        f"{after.e_max_syst_mm:.4f} mm"
-    )
-    # Measured 20.619 -> 3.303 -> 0.091 mm: the first-order formulas need the second pass.
-    assert middle.e_max_syst_mm <= before.e_max_syst_mm / 4
-    assert after.e_max_syst_mm <= 0.2
-    # The mean radius is kept (UMBmark's D_L, D_R corrections average to 1).
+def test_least_squares_with_y_recovers_the_diameter_ratio_and_wheel_base() -> None:
+    res = umbmark(*_bench(NOMINAL), 100.0, 2 * NOMINAL.l_mm, d_mm=NOMINAL.d_mm)
+    true_ed, true_eb = _truth()
+    print(f"\nx and y: Ed {res.ed:.6f} (true {true_ed:.6f}), Eb {res.eb:.6f} (true {true_eb:.6f})")
+    assert res.ed == pytest.approx(true_ed, abs=1e-4)  # measured 4.1e-5
+    assert res.eb == pytest.approx(true_eb, abs=5e-4)  # measured 1.1e-4
+
+
+@pytest.mark.parametrize(("d_mm", "passes", "limit_mm"), [(None, 2, 0.2), (50.0, 1, 0.3)])
+def test_correction_cuts_e_max_syst_on_the_kinematic_robot(
+    d_mm: float | None, passes: int, limit_mm: float
+) -> None:
+    # Measured: x only 20.619 -> 3.303 -> 0.091 mm (two passes); x and y 20.619 -> 0.147 mm.
+    g = NOMINAL
+    before = after = umbmark(*_bench(g), 100.0, 2 * g.l_mm, d_mm=d_mm)
+    for _ in range(passes):
+        g = g.corrected(after)
+        after = umbmark(*_bench(g), 100.0, 2 * g.l_mm, d_mm=d_mm)
+    print(f"\nE_max,syst {before.e_max_syst_mm:.3f} -> {after.e_max_syst_mm:.4f} mm")
+    assert before.e_max_syst_mm > 15.0 and after.e_max_syst_mm <= limit_mm
+    once = NOMINAL.corrected(before)  # UMBmark's D_L, D_R corrections keep the mean radius
     assert (once.r1_mm + once.r2_mm) / 2 == pytest.approx(NOMINAL.r1_mm, rel=1e-12)
 
 

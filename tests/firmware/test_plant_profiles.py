@@ -1,0 +1,107 @@
+"""Plant profiles: documented ranges, the ideal plant is today's, the realistic one errs like
+the paper's robot, deterministically; physical checks of the dead zone and the backlash."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+
+from firmware_model.plant import (
+    PS_PSI,
+    PS_TH,
+    PS_W,
+    new_plant_state,
+    plant_params,
+    plant_step,
+)
+from firmware_model.plant_profile import (
+    IDEAL_PLANT,
+    PARAMETERS,
+    SHIPPED,
+    PlantProfile,
+    load_plant,
+)
+from firmware_model.profile import DEFAULT_PROFILE as P
+from firmware_model.reference import Reference
+from firmware_model.sim import simulate
+from host.commands.sim import load_path
+from protocol.errors import ConfigError
+
+REALISTIC = load_plant("realistic")
+
+
+def _run(path: str, plant: PlantProfile, seed: int = 0) -> object:
+    target = load_path(path, 50.0, P.tc_ms / 1000)
+    return simulate(Reference.from_xy(target.xy, target.pen_down), P, plant=plant, seed=seed)
+
+
+@pytest.mark.parametrize("name", SHIPPED)
+def test_every_shipped_value_is_documented_and_inside_its_range(name: str) -> None:
+    plant = load_plant(name)
+    fields = {f.name for f in dataclasses.fields(PlantProfile)} - {"name"}
+    assert fields == set(PARAMETERS)
+    for key, spec in PARAMETERS.items():
+        assert spec.low <= getattr(plant, key) <= spec.high, key
+        assert spec.unit and spec.meaning and spec.source
+    assert plant.name == name
+
+
+def test_a_value_outside_its_range_is_a_one_line_error(tmp_path) -> None:  # type: ignore[no-untyped-def]
+    bad = tmp_path / "bad.toml"
+    bad.write_text("[plant]\nbacklash_deg = 9.0\n")
+    with pytest.raises(ConfigError) as err:
+        load_plant(str(bad))
+    text = str(err.value)
+    assert "\n" not in text and "backlash_deg = 9" in text and "[0, 5]" in text
+    with pytest.raises(ConfigError, match="must be ideal or realistic or a FILE.toml"):
+        load_plant("rubber")
+
+
+def test_the_ideal_plant_is_todays_plant_bit_for_bit() -> None:
+    assert load_plant("ideal").is_ideal and IDEAL_PLANT.is_ideal
+    res = _run("circle", load_plant("ideal"))
+    # The ink digest of `omnipen sim circle --D 50 --speed-mm-s 50` before plant profiles
+    # existed (main at 41c81a8).
+    assert res.ink_digest == "4aca4d2087569539755da7ae2e2faa86e0a8c368ca0c3fb702bc63476d4154f6"
+
+
+@pytest.mark.parametrize(("path", "measured"), [("circle", 2.356), ("square", 2.537)])
+def test_the_realistic_plant_errs_like_the_papers_robot(path: str, measured: float) -> None:
+    a = _run(path, REALISTIC)
+    b = _run(path, REALISTIC)
+    print(f"\n{path}: Hausdorff {a.max_error_mm:.3f} mm, e(k) {a.ek_max_mm:.3f} mm")
+    # The paper measured up to 3.0 mm on hardware; omnipen's figure sits near it.
+    assert 0.2 <= a.max_error_mm <= 3.0
+    assert a.max_error_mm == pytest.approx(measured, abs=0.01)
+    assert a.ink_digest == b.ink_digest and a.trace_digest == b.trace_digest  # same seed
+    assert _run(path, REALISTIC, seed=1).ink_digest != a.ink_digest  # another unit
+
+
+def _plant(**kw: float) -> tuple[np.ndarray, np.ndarray]:
+    fp = plant_params(P, dataclasses.replace(IDEAL_PLANT, **kw), 0)
+    return new_plant_state(0), fp
+
+
+def test_a_duty_below_the_dead_zone_does_not_turn_the_motor() -> None:
+    ps, fp = _plant(coulomb_friction=0.02, static_friction=0.03)
+    # Breakaway needs 3 % of the stall torque: 3 % of the PWM range at stall, i.e. ~61 LSB;
+    # the no-load current's friction adds a little.  40 LSB stays stuck, 120 LSB turns.
+    for _ in range(200):
+        plant_step(ps, fp, 40.0, 120.0)
+    assert ps[PS_W] == 0.0 and ps[PS_TH] == 0.0
+    assert ps[3 + PS_W] > 10.0
+
+
+def test_backlash_loses_the_dead_band_at_a_reversal() -> None:
+    band = math.radians(1.0)
+    ps, fp = _plant(backlash_deg=1.0)
+    gear = P.gear_ratio
+    for pwm in (300.0, -300.0):  # forward, then back
+        for _ in range(150):
+            plant_step(ps, fp, pwm, pwm)
+        lag = ps[PS_TH] / gear - ps[PS_PSI]
+        # The wheel trails the gear output by half the band in the direction of motion.
+        assert lag == pytest.approx(math.copysign(band / 2, pwm), abs=1e-12)
