@@ -116,8 +116,9 @@ class DeviceCore:
     """The cycle-accurate device: controller (fixed point or float reference) plus plant.
 
     ``seed`` sets the encoders' initial phase within a count and draws the unit's
-    manufacturing spread from ``plant`` (the physical world; default: the ideal plant).  ``fixed=False`` runs the float64
-    reference controller on the same plant.  ``record=True`` keeps one row per Tc tick
+    manufacturing spread from ``plant`` (the physical world; default: the ideal plant).
+    ``fixed=False`` runs the float64 reference controller on the same plant.
+    ``record=True`` keeps one row per Tc tick
     (:data:`TICK_FIELDS`) and the whole 1 ms true path, for :mod:`firmware_model.sim`.
     """
 

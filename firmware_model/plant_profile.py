@@ -207,9 +207,7 @@ class PlantProfile:
     def is_ideal(self) -> bool:
         """Every imperfection neutral: the plant runs today's exact linear integration."""
         return all(
-            getattr(self, f.name) == f.default
-            for f in dataclasses.fields(self)
-            if f.name != "name"
+            getattr(self, f.name) == f.default for f in dataclasses.fields(self) if f.name != "name"
         )
 
     def unit(self, seed: int) -> PlantUnit:

@@ -181,7 +181,9 @@ def _rows(struct: Struct, prefix: str, offset: list[int | str]) -> list[str]:
         inner = _unwrap(sub)
         if isinstance(inner, Select):  # Optional(...): a group appended by a newer minor
             group = _unwrap(inner.subcons[0])
-            rows.append(f"| {offset[0]}{offset[1]} | `{prefix}{sub.name}` | optional | {sub.docs} |")
+            rows.append(
+                f"| {offset[0]}{offset[1]} | `{prefix}{sub.name}` | optional | {sub.docs} |"
+            )
             rows += _rows(group.subcon, f"{prefix}{sub.name}.", offset)
             continue
         if type(inner).__name__ == "DataclassAdapter":

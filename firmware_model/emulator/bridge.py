@@ -155,9 +155,9 @@ class CoreBridge:
                 ki_q16=msg.gains.ki_q16,
                 kd_q16=msg.gains.kd_q16,
                 watchdog_ms=msg.watchdog_ms,
-                geometry_nm=None if (g := msg.geometry) is None else (
-                    g.r1_nm, g.r2_nm, g.l_nm, g.d_nm
-                ),
+                geometry_nm=None
+                if (g := msg.geometry) is None
+                else (g.r1_nm, g.r2_nm, g.l_nm, g.d_nm),
             )
         except DeviceStateError:
             return m.NakReason.BAD_STATE

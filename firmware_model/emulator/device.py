@@ -132,9 +132,9 @@ class EmulatedDevice:
         p = self.config.profile
         self.timing = Timing.of(p)
         self.core: CoreLike = (
-            core if core is not None else CoreBridge(
-                p, seed=self.config.plant_seed, record=trace, plant=self.config.plant
-            )
+            core
+            if core is not None
+            else CoreBridge(p, seed=self.config.plant_seed, record=trace, plant=self.config.plant)
         )
         identity = m.HelloReply(
             proto_major=m.PROTO_MAJOR,

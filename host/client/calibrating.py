@@ -1,8 +1,10 @@
-"""Run UMBmark on a connected robot and compute its calibrated geometry.
+"""Run UMBmark on a robot and compute its calibrated geometry.
 
-:func:`calibrate` draws the patterns of :mod:`host.client.calibration` one job each (a new
-session per job, SET_POSE at the origin with yaw 0, so the robot is "placed at the start"
-for every run as UMBmark asks; an emulator puts its virtual robot there), asks a
+:func:`calibrate` draws the patterns of :mod:`host.client.calibration` through a
+:data:`Drawer` (:func:`port_drawer`: one job and session per pattern on a connected robot,
+SET_POSE at the origin with yaw 0, so the robot is "placed at the start" for every run as
+UMBmark asks; an emulator puts its virtual robot there; tests draw on the firmware model
+in-process), asks a
 :data:`Measure` callback for each run's return error, and returns the corrected geometry
 with UMBmark's E_max,syst before and after the correction (the "after" runs are drawn with
 the corrected geometry sent in CONFIGURE, protocol 1.1).
@@ -17,7 +19,7 @@ import dataclasses
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, NamedTuple
 
 from host.client.calibration import (
     LEAD_OUT_MM,
@@ -31,14 +33,27 @@ from host.client.calibration import (
 )
 from host.client.job import DrawJob, JobOptions, JobResult
 from host.client.robot import RobotSettings
-from host.client.session import Session
+from host.client.session import DeviceInfo, Session
 from protocol.errors import ConfigError
 from protocol.events import LinkConfig
 
-#: ``measure(what, run, result)``: for a square run (``what`` "cw" or "ccw") where the pen's
+
+class Run(NamedTuple):
+    """One drawn pattern: the first and last true ink sample (mm) if the device reports them
+    (an emulator, protocol 1.1), else None, and the job result if drawn on a port."""
+
+    ink_ends: tuple[float, float, float, float] | None
+    result: JobResult | None = None
+
+
+#: ``draw(pattern, settings)``: draw one pattern with CONFIGURE ``settings``, from rest at
+#: the origin with yaw 0.
+Drawer = Callable[[Pattern, RobotSettings], Run]
+
+#: ``measure(what, run, drawn)``: for a square run (``what`` "cw" or "ccw") where the pen's
 #: line ends against where it began, (x, y) in mm; for "half-turn" the distance between the
-#: ink's ends in x.
-Measure = Callable[[str, int, JobResult], tuple[float, float]]
+#: line's ends in x.
+Measure = Callable[[str, int, Run], tuple[float, float]]
 
 
 @dataclass(frozen=True)
@@ -98,15 +113,14 @@ class Calibration:
         }
 
 
-def ink_measure(what: str, run: int, result: JobResult) -> tuple[float, float]:
+def ink_measure(what: str, run: int, drawn: Run) -> tuple[float, float]:
     """``--auto``: the return error from the emulator's true ink (SIM_REPORT ink ends)."""
-    rep = result.sim_report
-    if rep is None or rep.ink_ends is None:
+    if drawn.ink_ends is None:
         raise ConfigError(
             "--auto needs an emulator that reports its ink ends (SIM capability, protocol 1.1)"
         )
-    e = rep.ink_ends
-    dx, dy = (e.last_x_um - e.first_x_um) / 1000.0, (e.last_y_um - e.first_y_um) / 1000.0
+    x0, y0, x1, y1 = drawn.ink_ends
+    dx, dy = x1 - x0, y1 - y0
     return (math.hypot(dx, dy), 0.0) if what == "half-turn" else (dx, dy)
 
 
@@ -114,53 +128,68 @@ def _with_geometry(settings: RobotSettings, g: Geometry) -> RobotSettings:
     return dataclasses.replace(settings, r1_mm=g.r1_mm, r2_mm=g.r2_mm, l_mm=g.l_mm, d_mm=g.d_mm)
 
 
-class _Runner:
-    def __init__(self, port: str, link: LinkConfig | None, say: Callable[[str], None]) -> None:
-        self.port, self.link, self.say = port, link, say
+def port_device(port: str, link: LinkConfig | None = None) -> DeviceInfo:
+    """The HELLO_REPLY of the robot at ``port``; ConfigError if it cannot take a geometry."""
+    session = Session(port, link_config=link)
+    device = session.open()
+    session.close()
+    if device.proto_minor < 1:
+        raise ConfigError(
+            f"the device speaks protocol {device.proto_major}.{device.proto_minor}: it cannot "
+            "take the calibrated geometry (CONFIGURE geometry needs 1.1)"
+        )
+    return device
 
-    def draw(self, pattern: Pattern, settings: RobotSettings, tc_s: float) -> JobResult:
-        session = Session(self.port, link_config=self.link)
+
+def port_drawer(port: str, device: DeviceInfo, link: LinkConfig | None = None) -> Drawer:
+    """A :data:`Drawer` on the robot at ``port``: one job (and session) per pattern."""
+
+    def draw(pattern: Pattern, settings: RobotSettings) -> Run:
         job = DrawJob(
-            session,
+            Session(port, link_config=link),
             pattern.xy,
             pattern.pen_down,
-            tc_s,
+            device.tc_s,
             JobOptions(robot=settings, progress=False),
             say=lambda _text: None,
         )
         result = job.run()
         if not result.completed:
             raise ConfigError(f"calibration run stopped: {result.stopped_by}")
-        return result
+        rep = result.sim_report
+        if rep is None or rep.ink_ends is None:
+            return Run(None, result)
+        e = rep.ink_ends
+        ends = (e.first_x_um, e.first_y_um, e.last_x_um, e.last_y_um)
+        return Run(tuple(v / 1000.0 for v in ends), result)  # type: ignore[arg-type]
+
+    return draw
 
 
-def calibrate(
-    port: str,
-    plan: CalibrationPlan,
-    measure: Measure,
-    *,
-    base: RobotSettings | None = None,
-    link: LinkConfig | None = None,
-    say: Callable[[str], None] = print,
-) -> Calibration:
-    """UMBmark before and after the correction on the robot at ``port`` (module docstring)."""
-    runner = _Runner(port, link, say)
-    settings = base or RobotSettings()
-    info = Session(port, link_config=link)
-    device = info.open()
-    info.close()
-    if device.proto_minor < 1:
-        raise ConfigError(
-            f"the device speaks protocol {device.proto_major}.{device.proto_minor}: it cannot "
-            "take the calibrated geometry (CONFIGURE geometry needs 1.1)"
-        )
-    nominal = Geometry(
+def device_geometry(device: DeviceInfo, settings: RobotSettings) -> Geometry:
+    """The geometry the odometry uses: ``settings``' where set, else HELLO_REPLY's."""
+    return Geometry(
         settings.r1_mm or device.r_mm,
         settings.r2_mm or device.r_mm,
         settings.l_mm or device.l_mm,
         settings.d_mm or device.d_mm,
     )
-    step = plan.speed_mm_s * device.tc_s
+
+
+def calibrate(
+    draw: Drawer,
+    nominal: Geometry,
+    tc_s: float,
+    plan: CalibrationPlan,
+    measure: Measure,
+    *,
+    base: RobotSettings | None = None,
+    say: Callable[[str], None] = print,
+) -> Calibration:
+    """UMBmark before and after the correction, drawing with ``draw`` (module docstring);
+    ``nominal`` is the geometry the robot's odometry starts from, ``tc_s`` its Tc."""
+    settings = base or RobotSettings()
+    step = plan.speed_mm_s * tc_s
     errors: dict[str, list[tuple[float, float]]] = {}
 
     def bench(g: Geometry, tag: str) -> UMBmark:
@@ -169,7 +198,7 @@ def calibrate(
             square = square_pattern(plan.size_mm, g.d_mm, direction == "cw", step)
             got = errors.setdefault(f"{tag}_{direction}", [])
             for k in range(plan.runs):
-                end = measure(direction, k, runner.draw(square, s, device.tc_s))
+                end = measure(direction, k, draw(square, s))
                 e = (end[0] - LEAD_OUT_MM, end[1])  # the return error
                 got.append(e)
                 say(f"{tag} {direction} run {k + 1}/{plan.runs}: return error "
@@ -186,8 +215,7 @@ def calibrate(
     chord = None
     if plan.estimate_d:
         turn = half_turn_pattern(corrected.d_mm, step)
-        run = runner.draw(turn, _with_geometry(settings, corrected), device.tc_s)
-        chord = measure("half-turn", 0, run)[0]
+        chord = measure("half-turn", 0, draw(turn, _with_geometry(settings, corrected)))[0]
         say(f"half turn: ink ends {chord:.3f} mm apart")
         corrected = dataclasses.replace(corrected, d_mm=pen_offset_from_half_turn(chord))
     passes.append(bench(corrected, "after"))

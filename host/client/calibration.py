@@ -14,9 +14,10 @@ UMBmark's formulas, which use x only, hold unchanged.  The y errors carry the sa
 unknowns with a longer lever (see :func:`umbmark`), and unlike x they are nearly blind to
 gearbox backlash, which shifts x by ~0.4 mm per run in both directions and would be read as
 a wheel-base error; so by default α and β are the least-squares fit of all four centroid
-coordinates, which reduces to Borenstein & Feng's x formulas when y is left out.  Borenstein & Feng (1996), "Measurement
-and correction of systematic odometry errors in mobile robots", IEEE Trans. Robotics and
-Automation 12(6), eqs. (the numbering of the paper's section 5):
+coordinates, which reduces to Borenstein & Feng's x formulas when y is left out.
+
+Borenstein & Feng (1996), "Measurement and correction of systematic odometry errors in mobile
+robots", IEEE Trans. Robotics and Automation 12(6), section 5:
 
 * α = (x_cw + x_ccw) / (-4 L)  (rad; turn error, type A)
 * β = (x_cw - x_ccw) / (-4 L)  (rad; curvature of a straight leg, type B)

@@ -1,6 +1,7 @@
 """The drawing report: what one ``omnipen draw`` run did, as ``report.json``.
 
-Robot time (``duration_s``) is the device's own clock; ``wall_s`` is the host's.  ``max_error_mm`` is the Hausdorff distance between the ink and the plan (the larger of
+Robot time (``duration_s``) is the device's own clock; ``wall_s`` is the host's.
+``max_error_mm`` is the Hausdorff distance between the ink and the plan (the larger of
 ``ink_to_plan_mm`` and ``plan_to_ink_mm``); ``ek_max_error_mm`` and ``rms_error_mm`` are the
 paper's e(k).  On an emulator the ink is its true pen path and e(k) and ``ink_trace_sha256``
 come from its SIM_REPORT; on real hardware both come from odometry telemetry and the digest

@@ -104,7 +104,14 @@ def _ask(what: str, run: int, _result: object) -> tuple[float, float]:
 
 
 def run(args: argparse.Namespace) -> int:
-    from host.client.calibrating import CalibrationPlan, calibrate, ink_measure
+    from host.client.calibrating import (
+        CalibrationPlan,
+        calibrate,
+        device_geometry,
+        ink_measure,
+        port_device,
+        port_drawer,
+    )
     from host.client.drawing import DrawRequest, emulator_port, link_config
     from host.client.robot import RobotSettings, load_robot_settings
 
@@ -123,8 +130,18 @@ def run(args: argparse.Namespace) -> int:
     )
     measure = ink_measure if args.auto else _ask
     say = (lambda text: print(text, file=sys.stderr)) if args.json else print
+    link = link_config(request)
     with emulator_port(request, args.out.with_suffix(".trace.npz")) as (port, _stop):
-        result = calibrate(port, plan, measure, base=base, link=link_config(request), say=say)
+        device = port_device(port, link)
+        result = calibrate(
+            port_drawer(port, device, link),
+            device_geometry(device, base),
+            device.tc_s,
+            plan,
+            measure,
+            base=base,
+            say=say,
+        )
     args.out.with_suffix(".trace.npz").unlink(missing_ok=True)
     args.out.write_text(result.settings.to_toml(), encoding="utf-8")
     out = result.to_json()

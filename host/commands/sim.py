@@ -173,7 +173,6 @@ def simulate_path(
     else:
         from firmware_model.plant_profile import IDEAL_PLANT, load_plant
         from firmware_model.sim import simulate
-
         from host.client.robot import load_robot_settings
 
         physical = IDEAL_PLANT if plant is None else load_plant(plant)

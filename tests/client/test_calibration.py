@@ -29,8 +29,8 @@ from host.client.calibration import (
 )
 
 
-def _move(pose: list[float], r1: float, r2: float, l: float, p1: float, p2: float) -> None:
-    ds, dth = (r1 * p1 + r2 * p2) / 2, (r1 * p1 - r2 * p2) / (2 * l)
+def _move(pose: list[float], r1: float, r2: float, half: float, p1: float, p2: float) -> None:
+    ds, dth = (r1 * p1 + r2 * p2) / 2, (r1 * p1 - r2 * p2) / (2 * half)
     h = dth / 2
     chord = ds * (math.sin(h) / h if h else 1.0)
     pose[0] += chord * math.cos(pose[2] + h)

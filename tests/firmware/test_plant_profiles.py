@@ -56,7 +56,7 @@ def test_a_value_outside_its_range_is_a_one_line_error(tmp_path) -> None:  # typ
         load_plant(str(bad))
     text = str(err.value)
     assert "\n" not in text and "backlash_deg = 9" in text and "[0, 5]" in text
-    with pytest.raises(ConfigError, match="must be ideal or realistic or a FILE.toml"):
+    with pytest.raises(ConfigError, match=r"must be ideal or realistic or a FILE\.toml"):
         load_plant("rubber")
 
 
