@@ -154,8 +154,10 @@ def simulate_path(
         for name, value in (("--k", k), ("--dt-ms", dt_ms)):
             if value is not None:
                 raise ConfigError(f"{name} applies to --law continuous only")
-    elif use_float or robot_path:
-        raise ConfigError("--float and --robot apply to --law discrete only")
+    elif use_float:
+        raise ConfigError("--float applies to --law discrete only (the continuous law is float)")
+    elif robot_path:
+        raise ConfigError("--robot applies to --law discrete only")
     profile = robot_profile(D_mm, profile_path)
     target = load_path(path, speed_mm_s, profile.tc_ms / 1000.0)
     summary: dict[str, Any] = {

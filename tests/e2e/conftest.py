@@ -48,7 +48,9 @@ def plan(plan_file: Path) -> Any:
 
 def port_args(port: str) -> list[str]:
     """``omnipen draw`` options for the device under test."""
-    return ["--port", "emu", "--speed", "max"] if port == "emu" else ["--port", port]
+    if port == "emu":  # the ideal plant: these tests pin tight tracking figures
+        return ["--port", "emu", "--speed", "max", "--plant", "ideal"]
+    return ["--port", port]
 
 
 @dataclass(frozen=True)
@@ -87,5 +89,5 @@ def device_port(port_option: str) -> Iterator[str]:
         return
     from firmware_model.emulator.spawn import spawn
 
-    with spawn(speed="max") as emu:
+    with spawn(speed="max", plant="ideal") as emu:
         yield emu.port

@@ -125,15 +125,24 @@ def test_version_mismatch_is_a_one_line_error(
         (["--width-mm", "90"], 1, "--width-mm: planning options apply to a picture"),
         (["--speed", "fast"], 2, "argument --speed: must be a positive number or max: 'fast'"),
         (["--speed", "0"], 2, "argument --speed: must be a positive number or max: '0'"),
+        (["--plant", "rubber"], 2,
+         "argument --plant: --plant must be ideal or realistic or a FILE.toml, got 'rubber'"),
+        (["--plant", "{tmp}/bad-plant.toml"], 2,
+         "bad-plant.toml: plant backlash_deg = 9 deg is outside its range [0, 5]"),
+        (["--port", "/dev/omnipen-missing-port", "--plant", "ideal"], 1,
+         "--plant and --plant-seed apply to the emulator only"),
     ],
     ids=[
         "missing-port", "refused-socket", "faults-on-a-real-port", "plan-option-on-a-plan",
-        "bad-speed", "zero-speed",
+        "bad-speed", "zero-speed", "unknown-plant", "plant-value-out-of-range",
+        "plant-on-a-real-port",
     ],
 )  # fmt: skip
 def test_draw_user_errors(
     args: list[str], code: int, expected: str, plan_file: Path, tmp_path: Path
 ) -> None:
+    (tmp_path / "bad-plant.toml").write_text("[plant]\nbacklash_deg = 9.0\n")
+    args = [a.replace("{tmp}", str(tmp_path)) for a in args]
     proc = omnipen("draw", str(plan_file), "--out", str(tmp_path), *args)
     assert proc.returncode == code
     if code == 2:  # argparse: the usage, then one error line

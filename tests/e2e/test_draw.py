@@ -77,7 +77,7 @@ def test_drawn_ink_matches_the_plan_within_half_a_millimetre(
     # error.png plots the same e(k) that the device summarised in SIM_REPORT (µm rounding)
     _, err, _, _ = trace_error(trace)
     assert len(err) == len(plan.points_mm)
-    assert abs(err.max() - clean_run.report["max_error_mm"]) <= 0.0005
+    assert abs(err.max() - clean_run.report["ek_max_error_mm"]) <= 0.0005
     assert abs(np.sqrt(np.mean(err**2)) - clean_run.report["rms_error_mm"]) <= 0.0005
 
 

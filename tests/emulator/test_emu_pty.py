@@ -27,6 +27,7 @@ from firmware_model.emulator.cosim import cosimulate
 from firmware_model.emulator.device import DeviceConfig, EmulatedDevice
 from firmware_model.emulator.ptyport import PtyPort
 from firmware_model.emulator.scripted_host import ScriptedHost
+from firmware_model.plant_profile import DEFAULT_PLANT, load_plant
 from host.cli import main as omnipen
 from protocol import framing
 from protocol import messages as m
@@ -42,9 +43,10 @@ CORNERS = [(0, 0), (SIDE, 0), (SIDE, SIDE), (0, SIDE), (0, 0)]
 
 @cache
 def reference_digest(kind: str) -> str:
-    """Ink digest of the drawing co-simulated in-process."""
+    """Ink digest of the drawing co-simulated in-process, on the emulator's default plant."""
     pts = square(SIDE) if kind == "square" else zigzag(6)
-    res = cosimulate(EmulatedDevice(DeviceConfig()), ScriptedHost(pts), speed=None)
+    config = DeviceConfig(plant=load_plant(DEFAULT_PLANT))
+    res = cosimulate(EmulatedDevice(config), ScriptedHost(pts), speed=None)
     assert res.finished
     return str(res.device.summary()["ink_sha256"])
 

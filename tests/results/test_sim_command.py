@@ -99,12 +99,12 @@ def test_user_errors_are_one_line(
 def test_discrete_law_tracks_within_half_a_millimetre(
     capsys: pytest.CaptureFixture[str], path: str
 ) -> None:
-    out = _json(capsys, ["sim", path, "--D", "50", "--speed-mm-s", "50", "--json"])
+    out = _json(capsys, ["sim", path, "--D", "50", "--speed-mm-s", "50", "--plant", "ideal", "--json"])
     for key in REQUIRED:
         assert isinstance(out[key], float)
     assert out["fixed_point"] is True and out["overflow_flags"] == 0
     assert 0.0 < float(out["max_error_mm"]) <= 0.5
-    ref = _json(capsys, ["sim", path, "--D", "50", "--float", "--json"])
+    ref = _json(capsys, ["sim", path, "--D", "50", "--float", "--plant", "ideal", "--json"])
     assert ref["fixed_point"] is False
     assert ref["ink_digest"] != out["ink_digest"]
     assert float(ref["max_error_mm"]) == pytest.approx(float(out["max_error_mm"]), abs=0.02)
@@ -114,7 +114,7 @@ def test_discrete_and_continuous_joint_displacement_agree(
     capsys: pytest.CaptureFixture[str],
 ) -> None:
     base = ["sim", "circle", "--D", "30", "--theta0", "60", "--json"]
-    disc = _json(capsys, base)
+    disc = _json(capsys, [*base, "--plant", "ideal"])
     cont = _json(capsys, [*base, "--law", "continuous", "--dt-ms", "4"])
     theta_d = float(disc["joint_displacement_rad"])
     theta_c = float(cont["joint_displacement_rad"])
@@ -127,7 +127,7 @@ def test_plan_file(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     plan = plan_image(img, PlanConfig(width_mm=60.0, height_mm=40.0))
     path = tmp_path / "rect.json"
     save_plan(plan, path)
-    out = _json(capsys, ["sim", str(path), "--json"])
+    out = _json(capsys, ["sim", str(path), "--plant", "ideal", "--json"])
     assert out["duration_s"] == pytest.approx((len(plan.points_mm) - 1) * plan.tc_s, abs=1.0)
     assert float(out["max_error_mm"]) < 0.5
     cont = _json(capsys, ["sim", str(path), "--law", "continuous", "--dt-ms", "5", "--json"])
