@@ -52,5 +52,5 @@ def test_readme_first_command_draws_the_example(tmp_path: Path) -> None:
     report = json.loads((out / "report.json").read_text())
     assert report["completed"] and report["underruns"] == 0
     # The README command runs on the default, realistic plant (firmware_model/plants): the
-    # Hausdorff distance ink <-> plan measured 5.047 mm (0.009 mm e(k) on the ideal plant).
+    # Hausdorff distance ink <-> plan measured 5.047 mm.
     assert 0.2 <= report["max_error_mm"] <= 10.0
