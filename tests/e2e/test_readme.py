@@ -54,7 +54,7 @@ def test_readme_first_command_draws_the_example(tmp_path: Path) -> None:
     assert estimate is not None, proc.stdout
     shape, plan_px, covered = drawn_png_figures(out / "drawn.png")
     print(
-        f"\nhouse: max error {report['max_error_mm']:.4f} mm (e(k) {report['ek_max_error_mm']:.4f}), "
+        f"\nhouse: max e(k) {report['ek_max_error_mm']:.4f} mm, "
         f"estimate {estimate.group(1)} s, "
         f"duration {report['duration_s']:.2f} s; drawn.png {plan_px} plan px, {covered:.3f} inked"
     )

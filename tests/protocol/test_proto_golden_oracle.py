@@ -19,9 +19,13 @@ VECTORS = [
     dict(line.split(": ", 1) for line in block.strip().splitlines())
     for block in re.findall(r"```golden\n(.*?)```", DOC, flags=re.DOTALL)
 ]
-#: The catalogue: name -> (type code, payload bytes or None when variable).
+#: The catalogue: name -> (type code, allowed payload sizes or None when variable); a size
+#: column may list the layouts of several minors ("30 or 46 bytes").
 CATALOGUE = {
-    name: (int(code, 16), None if size == "variable" else int(size.split()[0]))
+    name: (
+        int(code, 16),
+        None if size == "variable" else {int(n) for n in re.findall(r"\d+", size)},
+    )
     for code, name, size in re.findall(
         r"^\| (0x[0-9a-f]{2}) \| (\w+) \(`\w+`\) \|[^|]+\|[^|]+\| ([^|]+?) \|$", DOC, re.M
     )
@@ -50,13 +54,13 @@ def receive(chunk: bytes) -> tuple[str, bytes]:
     if body[1] not in sizes or (body[3] & 3) == 2:  # unknown type, or PRIO without SEQ
         return "PayloadError", b""
     size = sizes[body[1]]
-    if size is not None and len(body) - HEADER - 4 != size:
+    if size is not None and len(body) - HEADER - 4 not in size:
         return "PayloadError", b""
     return "Frame", body
 
 
 def test_the_catalogue_and_the_vectors_were_read() -> None:
-    assert len(CATALOGUE) >= 16 and CATALOGUE["HELLO"] == (0x01, 4) and OWN_MAJOR == 1
+    assert len(CATALOGUE) >= 16 and CATALOGUE["HELLO"] == (0x01, {4}) and OWN_MAJOR == 1
     assert sorted(v["name"] for v in VECTORS) == sorted(CATALOGUE)
 
 
