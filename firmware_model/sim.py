@@ -12,7 +12,7 @@ Usage::
 
     res = simulate(circle(50.0, 50.0))            # fixed-point device, paper profile
     ref = simulate(circle(50.0, 50.0), fixed=False)   # float64 reference controller
-    print(res.max_error_mm, res.path_deviation_mm(), res.ink_digest)
+    print(res.ek_max_mm, res.max_error_mm, res.ink_digest)   # e(k), Hausdorff
 
 Initial conditions: the pen starts on the first reference point (or ``start_mm``) with true yaw
 ``theta0``; the odometry is told yaw ``theta0 + delta`` (an injected orientation-estimate
@@ -31,13 +31,16 @@ from __future__ import annotations
 
 import hashlib
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 from firmware_model.device import TICK_FIELDS, DeviceCore
-from firmware_model.metrics import path_deviation
+from firmware_model.metrics import contact_strokes, path_deviation, two_sided
+from firmware_model.plant_profile import IDEAL_PLANT, PlantProfile
 from firmware_model.profile import DEFAULT_PROFILE, RobotProfile
 from firmware_model.reference import Reference
 from protocol.errors import ConfigError
@@ -84,14 +87,30 @@ class SimResult:
     _cache: dict[str, float] = field(default_factory=dict, repr=False, compare=False)
 
     @property
-    def max_error_mm(self) -> float:
-        """Largest tracking error e(k) over the job (0 if there is none)."""
+    def ek_max_mm(self) -> float:
+        """Largest tracking error e(k) over the job (0 if there is none): the paper's measure."""
         e = self.error_mm[np.isfinite(self.error_mm)]
         return float(e.max()) if len(e) else 0.0
 
+    def two_sided_mm(self) -> tuple[float, float]:
+        """``(ink_to_plan, plan_to_ink)``, mm: :func:`firmware_model.metrics.two_sided` of
+        the pen-down 1 ms path against the reference's pen-down segments (µm-rounded)."""
+        if "ink_to_plan" not in self._cache:
+            ref = self.reference
+            xy = np.round(ref.xy * 1000.0) / 1000.0
+            ink = contact_strokes(self.path_xy, self.path_contact)
+            a, b = two_sided(ink, xy, ref.pen_down)
+            self._cache["ink_to_plan"], self._cache["plan_to_ink"] = a, b
+        return self._cache["ink_to_plan"], self._cache["plan_to_ink"]
+
+    @property
+    def max_error_mm(self) -> float:
+        """The Hausdorff distance between ink and plan: the larger of :meth:`two_sided_mm`."""
+        return max(self.two_sided_mm())
+
     @property
     def rms_error_mm(self) -> float:
-        """RMS tracking error e(k)."""
+        """RMS tracking error e(k) (the paper's measure)."""
         e = self.error_mm[np.isfinite(self.error_mm)]
         return float(np.sqrt(np.mean(e * e))) if len(e) else 0.0
 
@@ -114,15 +133,22 @@ def simulate(
     delta: float = 0.0,
     start_mm: tuple[float, float] | None = None,
     max_ticks: int | None = None,
+    plant: PlantProfile = IDEAL_PLANT,
+    firmware: Mapping[str, Any] | None = None,
 ) -> SimResult:
     """Run ``reference`` (one point per Tc) on the device model; see the module docstring.
 
-    ``fixed=False`` uses the float64 reference controller.  ``max_ticks`` bounds the run
+    ``fixed=False`` uses the float64 reference controller.  ``plant`` is the physical robot
+    (default ideal; ``seed`` also draws its manufacturing spread).  ``firmware`` changes
+    what the firmware believes (RobotProfile fields, as a CONFIGURE would, e.g. calibrated
+    wheel radii), leaving the physical robot built from ``profile``.  ``max_ticks`` bounds the run
     (default: four ticks per point plus 1000); ``SimResult.done`` says whether it finished.
     """
     if not math.isfinite(theta0) or not math.isfinite(delta):
         raise ConfigError("theta0 and delta must be finite")
-    core = DeviceCore(profile, seed=seed, fixed=fixed, record=True)
+    core = DeviceCore(profile, seed=seed, fixed=fixed, record=True, plant=plant)
+    if firmware:
+        core.configure(**firmware)
     sx, sy = start_mm if start_mm is not None else (reference.x_mm[0], reference.y_mm[0])
     sx_um, sy_um = round(sx * 1000.0), round(sy * 1000.0)
     core.place_robot(sx_um / 1000.0, sy_um / 1000.0, theta0)
