@@ -125,6 +125,10 @@ def model_traj_tick(inp: TrajInputs) -> TrajOutputs:
         (P.IP_MIDPOINT, inp.midpoint),
     ):
         ip[index] = value
+    # The RTL has one radius: wheel 2's constants (protocol 1.1 geometry) equal wheel 1's.
+    for one, two in (("K_DS", "K_DS2"), ("K_DT", "K_DT2"), ("K_SC", "K_SC2"), ("K_WC", "K_WC2")):
+        if hasattr(P, f"IP_{two}"):
+            ip[getattr(P, f"IP_{two}")] = ip[getattr(P, f"IP_{one}")]
     reached = traj_tick(cs, ip, ps, fp, inp.tx, inp.ty, inp.control)
     c = [int(v) for v in cs]
     return TrajOutputs(
