@@ -30,6 +30,7 @@ import dataclasses
 import json
 import os
 import shutil
+import subprocess
 import sys
 import tempfile
 import time
@@ -321,66 +322,34 @@ def _copy_repo(dest: Path) -> Path:
     return root
 
 
-#: Third-party packages the tests import, loaded once in this process so that each forked
-#: run only imports the (mutated) project code.  No project module may be imported here.
-_PRELOAD = ("numpy", "scipy.linalg", "numba", "construct", "cobs", "cv2", "hypothesis", "pytest")
-
-
-def _preload() -> None:
-    import contextlib
-    import importlib
-
-    for name in _PRELOAD:
-        with contextlib.suppress(ImportError):
-            importlib.import_module(name)
-
-
-def _child(root: Path, tests: tuple[str, ...], cache: Path) -> None:
-    """In a forked child: run pytest on ``tests`` in the copy at ``root``; never returns."""
-    code = 3
-    try:
-        devnull = os.open(os.devnull, os.O_WRONLY)
-        os.dup2(devnull, 1)
-        os.dup2(devnull, 2)
-        os.chdir(root)
-        sys.path[:] = [str(root), *(p for p in sys.path if Path(p or ".").resolve() != REPO)]
-        os.environ.update(
-            PYTHONPATH=str(root),
-            NUMBA_CACHE_DIR=str(cache),
-            HYPOTHESIS_PROFILE="ci",
-            HYPOTHESIS_SEED="0",
-        )
-        import numba
-
-        numba.config.CACHE_DIR = str(cache)  # numba read the variable when it was imported
-        import pytest
-
-        args = ["-x", "-q", "-p", "no:cacheprovider", "-o", "addopts=", "--no-header", *tests]
-        code = int(pytest.main(args))
-    finally:
-        os._exit(code)
-
-
 def _pytest(root: Path, tests: tuple[str, ...], timeout: float, cache: Path) -> tuple[str, float]:
-    """Run the tests in a forked child; (verdict, seconds)."""
+    """Run the tests in a fresh interpreter in the copy at ``root``; (verdict, seconds).
+
+    (A fork of a preloaded parent was tried and gave wrong verdicts: some state leaked
+    between consecutive mutants, so every run is a new process.)"""
+    env = dict(os.environ)
+    env.update(
+        PYTHONPATH=str(root),
+        PYTHONDONTWRITEBYTECODE="1",
+        NUMBA_CACHE_DIR=str(cache),
+        HYPOTHESIS_PROFILE="ci",
+        HYPOTHESIS_SEED="0",
+    )
+    cmd = [sys.executable, "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider", "-o",
+           "addopts=", "--no-header", *tests]  # fmt: skip
     t0 = time.monotonic()
-    pid = os.fork()
-    if pid == 0:
-        _child(root, tests, cache)
-    status = None
-    while time.monotonic() - t0 < timeout:
-        done, status = os.waitpid(pid, os.WNOHANG)
-        if done:
-            break
-        time.sleep(0.05)
-    else:
-        os.kill(pid, 9)
-        os.waitpid(pid, 0)
-    shutil.rmtree(cache, ignore_errors=True)
+    log = os.environ.get("MUTATION_LOG")
+    try:
+        with open(log or os.devnull, "a") as out:
+            proc = subprocess.run(
+                cmd, cwd=root, env=env, timeout=timeout, stdout=out, stderr=out, check=False
+            )
+    except subprocess.TimeoutExpired:
+        return "timeout", time.monotonic() - t0
+    finally:
+        shutil.rmtree(cache, ignore_errors=True)
     elapsed = time.monotonic() - t0
-    if status is None:
-        return "timeout", elapsed
-    code = os.waitstatus_to_exitcode(status)
+    code = proc.returncode
     if code == 0:
         return "survived", elapsed
     if code in (1, 2, 3) or code < 0:  # failed / collection error / exception / signal (a
@@ -421,7 +390,6 @@ def run_module(module: str, selected: list[Mutant], jobs: int, progress: bool) -
     """Run ``selected`` mutants of ``module`` and classify them."""
     tests = tuple(t for t in MODULES[module] if (REPO / t).exists())
     table = load_equivalents()
-    _preload()
     with tempfile.TemporaryDirectory(prefix="omnipen-mut-") as tmp:
         base = Path(tmp)
         roots = [_copy_repo(base / f"w{k}") for k in range(jobs)]

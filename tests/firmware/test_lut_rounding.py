@@ -80,3 +80,11 @@ def test_sine_interpolation_rounds_half_up_for_every_phase() -> None:
     # Exact ties exist on rising and falling slopes, so "half up" (toward +inf) was tested
     # against "half away from zero" and "half down" too, not only against floor.
     assert ties_up > 1000 and ties_down > 1000
+
+
+def test_arcsine_saturation_never_reads_past_the_rom() -> None:
+    # Pure Python (the kernels' own source, unjitted) raises IndexError where the jitted code
+    # would silently read past the ROM: |u| = 1.0 exactly must take the saturation branch.
+    edges = [0, 1, (1 << 22) - 1, 1 << 22, (1 << 22) + 1, (1 << 23) - 1]
+    for u in edges + [-e for e in edges] + [-(1 << 23)]:
+        assert luts.asin_unit.py_func(u) == luts.asin_unit_many(np.array([u]))[0]
