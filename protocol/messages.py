@@ -18,7 +18,7 @@ from typing import ClassVar
 
 #: Protocol version spoken by this code.  Same major + any minor interoperate.
 PROTO_MAJOR = 1
-PROTO_MINOR = 0
+PROTO_MINOR = 1  # 1.1: CONFIGURE may append Geometry (separate wheel radii, L, D)
 
 #: Most trajectory points one TRAJECTORY_BATCH may carry.
 MAX_BATCH_POINTS = 16
@@ -191,14 +191,28 @@ class Gains:
 
 
 @dataclass(frozen=True)
+class Geometry:
+    """Protocol 1.1: the robot's geometry as the odometry and eq. (13) should use it
+    (e.g. after ``omnipen calibrate``).  Wheel 1 is the right wheel (eq. 2)."""
+
+    r1_nm: int  # uint32, wheel 1 (right) radius
+    r2_nm: int  # uint32, wheel 2 (left) radius
+    l_nm: int  # uint32, half the wheel distance L
+    d_nm: int  # uint32, pen offset D
+
+
+@dataclass(frozen=True)
 class Configure:
-    """Host → device (bulk): limits, gains and watchdog timeout."""
+    """Host → device (bulk): limits, gains and watchdog timeout; since 1.1 optionally the
+    geometry (appended; a host sends it only to a device of minor ≥ 1, a 1.0 CONFIGURE
+    without it leaves the device's geometry as it is)."""
 
     TYPE: ClassVar[MsgType] = MsgType.CONFIGURE
     LANES: ClassVar[frozenset[Lane]] = _RELIABLE
     limits: Limits
     gains: Gains
     watchdog_ms: int  # uint16, 0 = watchdog off
+    geometry: Geometry | None = None  # 1.1, appended
 
 
 @dataclass(frozen=True)
@@ -341,8 +355,20 @@ class Event:
 
 
 @dataclass(frozen=True)
+class InkEnds:
+    """Protocol 1.1: where the job's true ink begins and ends (what a ruler on the paper
+    would measure, e.g. for ``omnipen calibrate --auto``)."""
+
+    first_x_um: int  # int32
+    first_y_um: int  # int32
+    last_x_um: int  # int32
+    last_y_um: int  # int32
+
+
+@dataclass(frozen=True)
 class SimReport:
-    """Device → host (bulk), emulators only: the ink trace digest and true tracking error."""
+    """Device → host (bulk), emulators only: the ink trace digest and true tracking error;
+    since 1.1 optionally the ends of the ink (sent only to a host of minor ≥ 1)."""
 
     TYPE: ClassVar[MsgType] = MsgType.SIM_REPORT
     LANES: ClassVar[frozenset[Lane]] = _RELIABLE
@@ -351,6 +377,7 @@ class SimReport:
     max_error_um: int  # uint32
     rms_error_um: int  # uint32
     samples: int  # uint32
+    ink_ends: InkEnds | None = None  # 1.1, appended
 
 
 Message = (
