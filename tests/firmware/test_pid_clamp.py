@@ -86,3 +86,20 @@ def test_integrator_saturates_at_exactly_its_limit(
     # The clamp was exercised on both wheels, and both ends were hit exactly.
     assert all(o.clamped > 0 for o in oracle)
     assert limit in seen and -limit in seen
+
+
+@pytest.mark.parametrize("sign", [1, -1])
+def test_integrator_still_runs_at_exactly_full_output(sign: int) -> None:
+    # u = ±pwm_max exactly is not saturation: conditional integration keeps integrating there.
+    profile = DEFAULT_PROFILE.replace(pid_kp=1.0, pid_ki=0.5, pid_kd=0.0)
+    ip, fp = fixed_params(profile), plant_params(profile)
+    ps = new_plant_state(3)
+    cs = np.zeros(CS_SIZE, dtype=np.int64)
+    ctrl_fixed.freeze(cs, ps, fp)
+    e = 100 * sign
+    cs[CS_SP] = encoder(ps, fp, 0) + e
+    integ = sign * (profile.pwm_max - 100) * Q16  # kp e + I = ±pwm_max · 2^16 exactly
+    cs[CS_INTEG] = integ
+    ctrl_fixed.servo_run(1, cs, ip, ps, fp, np.zeros((1, 3)), 0, 0.0)
+    assert cs[CS_PWM] == sign * profile.pwm_max
+    assert cs[CS_INTEG] == integ + q16(0.5) * e
