@@ -20,11 +20,12 @@ from protocol.tomlconfig import from_mapping, load_toml
 TC_S_DEFAULT = 0.020
 #: Largest pen move per Tc on each axis (mm); the robot profile's default must equal this.
 D_MAX_MM_DEFAULT = 2.0
-#: Pen servo settle time after a pen up/down command (s).
+#: Pen servo settle time after a pen up/down command (s): the robot profile's pen_settle_ms.
 PEN_SETTLE_S_DEFAULT = 0.150
 
 ORDERS = ("greedy", "improved")
-SAMPLINGS = ("paper", "arclength")
+SAMPLINGS = ("fast", "paper", "arclength")
+MERGES = ("auto", "on", "off")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -43,6 +44,11 @@ class PlanConfig:
     # edges -> curves -> order
     min_curve_px: int = 2  # drop traced curves shorter than this (2 = keep all, as the paper)
     order: str = "improved"  # "greedy" (paper) or "improved" (greedy + 2-opt/Or-opt)
+    # fewer pen lifts (host/planner/merge.py); "auto" merges in fast sampling only
+    merge: str = "auto"
+    merge_gap_px: float = 3.0  # a curve end may jump this far to an edge pixel
+    bridge_mm: float = 10.0  # longest pen-down bridge along the edges between two curves
+    min_stroke_mm: float = 0.0  # skip strokes shorter than this (0 = draw all)
     # simplification and smoothing
     epsilon_px: float = 1.0  # Douglas–Peucker tolerance
     degree: int = 3  # B-spline degree, 1 or 3
@@ -55,12 +61,20 @@ class PlanConfig:
     start_y_mm: float = 0.0
     # sampling every Tc
     tc_s: float = TC_S_DEFAULT
-    sampling: str = "paper"  # "paper": one pixel index per Tc; "arclength": speed/accel limits
+    # "fast": time-optimal motion (host/planner/motion.py); "paper": one pixel index per Tc;
+    # "arclength": trapezoidal speed profile per curve
+    sampling: str = "fast"
     max_speed_mm_s: float = 20.0  # pen-down speed limit in arc-length mode
     accel_mm_s2: float = 100.0  # acceleration limit (arc-length mode and all pen-up moves)
     travel_speed_mm_s: float = 50.0  # pen-up transit speed limit
     d_max_mm: float = D_MAX_MM_DEFAULT
     pen_settle_s: float = PEN_SETTLE_S_DEFAULT
+    # fast sampling: robot profile TOML ("" = the paper's robot) and limits, 0 = derived from it
+    robot_profile: str = ""
+    start_theta_deg: float = 0.0  # robot heading at the start (SET_POSE of the drawing job)
+    fast_speed_mm_s: float = 0.0
+    fast_travel_speed_mm_s: float = 0.0
+    fast_accel_mm_s2: float = 0.0
 
     def __post_init__(self) -> None:
         if self.blur_ksize < 0 or (self.blur_ksize and self.blur_ksize % 2 == 0):
@@ -77,6 +91,8 @@ class PlanConfig:
             raise ConfigError(
                 f"sampling must be one of {', '.join(SAMPLINGS)}, got {self.sampling!r}"
             )
+        if self.merge not in MERGES:
+            raise ConfigError(f"merge must be one of {', '.join(MERGES)}, got {self.merge!r}")
         if self.degree not in (1, 3):
             raise ConfigError(f"degree must be 1 or 3, got {self.degree}")
         positive = (
@@ -93,13 +109,36 @@ class PlanConfig:
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0.0):
                 raise ConfigError(f"{name} must be a positive number, got {value}")
-        for name in ("margin_mm", "pen_settle_s", "start_x_mm", "start_y_mm", "fit_tolerance_px"):
+        for name in (
+            "margin_mm",
+            "pen_settle_s",
+            "start_x_mm",
+            "start_y_mm",
+            "fit_tolerance_px",
+            "start_theta_deg",
+        ):
             if not math.isfinite(getattr(self, name)):
                 raise ConfigError(f"{name} must be finite")
+        for name in (
+            "merge_gap_px",
+            "bridge_mm",
+            "min_stroke_mm",
+            "fast_speed_mm_s",
+            "fast_travel_speed_mm_s",
+            "fast_accel_mm_s2",
+        ):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value >= 0.0):
+                raise ConfigError(f"{name} must be a number >= 0, got {value}")
         if self.margin_mm < 0 or self.pen_settle_s < 0 or self.fit_tolerance_px < 0:
             raise ConfigError("margin_mm, pen_settle_s and fit_tolerance_px must be >= 0")
         if 2 * self.margin_mm >= min(self.width_mm, self.height_mm):
             raise ConfigError("margins leave no drawing area")
+
+    @property
+    def merges(self) -> bool:
+        """Whether curves are joined into longer strokes (``merge``; auto = fast sampling)."""
+        return self.merge == "on" or (self.merge == "auto" and self.sampling == "fast")
 
     @property
     def start_mm(self) -> tuple[float, float]:

@@ -57,3 +57,49 @@ def _segment_distance(
     t = np.clip(np.where(den > 0, t, 0.0), 0.0, 1.0)
     closest = a + t[:, None] * ab
     return np.asarray(np.hypot(*(p - closest).T))
+
+
+#: Distance (in pixels, at the plan's mm scale) within which ink counts as on an edge.
+EDGE_RADIUS_PX = 1.5
+
+
+@dataclasses.dataclass(frozen=True)
+class InkFidelity:
+    """How well ink matches the picture's Canny edges (see :func:`ink_fidelity`)."""
+
+    coverage: float  # fraction of edge pixels with ink within the radius of their centre
+    excess: float  # fraction of ink samples farther than the radius from every edge pixel
+
+
+def ink_fidelity(
+    strokes_mm: list[NDArray[np.float64]],
+    edge_centres_mm: NDArray[np.float64],
+    scale_mm_per_px: float,
+    radius_px: float = EDGE_RADIUS_PX,
+) -> InkFidelity:
+    """``coverage`` and ``excess`` of the ink polylines ``strokes_mm`` against the edge pixel
+    centres (mm).  The ink is resampled every 0.1 px of arc length, so "ink within r of a
+    centre" is judged on those samples (a pessimism of at most 0.05 px); ``excess`` is the
+    fraction of those uniform samples (not of the plan's points, which are time-spaced)."""
+    radius = radius_px * scale_mm_per_px
+    ink = resample_ink(strokes_mm, 0.1 * scale_mm_per_px)
+    if len(ink) == 0 or len(edge_centres_mm) == 0:
+        return InkFidelity(0.0 if len(edge_centres_mm) else 1.0, 0.0 if len(ink) == 0 else 1.0)
+    d_edge, _ = cKDTree(ink).query(edge_centres_mm, distance_upper_bound=2 * radius)
+    d_ink, _ = cKDTree(edge_centres_mm).query(ink, distance_upper_bound=2 * radius)
+    return InkFidelity(float(np.mean(d_edge <= radius)), float(np.mean(d_ink > radius)))
+
+
+def resample_ink(strokes_mm: list[NDArray[np.float64]], spacing: float) -> NDArray[np.float64]:
+    """Points every ``spacing`` of arc length along each polyline (ends included)."""
+    out = []
+    for stroke in strokes_mm:
+        pts = np.asarray(stroke, np.float64).reshape(-1, 2)
+        if len(pts) == 0:
+            continue
+        seg = np.hypot(*np.diff(pts, axis=0).T) if len(pts) > 1 else np.zeros(0)
+        s = np.concatenate(([0.0], np.cumsum(seg)))
+        n = max(1, int(np.ceil(s[-1] / spacing)))
+        t = np.linspace(0.0, s[-1], n + 1)
+        out.append(np.column_stack([np.interp(t, s, pts[:, 0]), np.interp(t, s, pts[:, 1])]))
+    return np.vstack(out) if out else np.zeros((0, 2))

@@ -1,6 +1,7 @@
 """``plan_image``: picture -> :class:`~host.planner.plan.Plan`, all planner stages in a row.
 
-load/Canny -> three-phase curve search -> placement on paper -> curve order (greedy and
+load/Canny -> three-phase curve search -> placement on paper -> merging curves into strokes
+(fast sampling) -> curve order (greedy and
 improved; ``config.order`` picks the one used) -> Douglas–Peucker knots -> least-squares
 B-spline -> fidelity -> sampling every Tc.  ``plan_stages`` returns the intermediate results
 too (for previews, benchmarks and the paper reproduction); both are pure and deterministic.
@@ -19,11 +20,13 @@ from numpy.typing import NDArray
 from host.planner.bspline import SplineBatch, fit_bspline_refined
 from host.planner.config import PlanConfig
 from host.planner.curves import CurveSearch, search_curves
-from host.planner.fidelity import Fidelity, fit_fidelity
+from host.planner.fidelity import Fidelity, fit_fidelity, ink_fidelity
 from host.planner.image import Edges, detect_edges, load_gray
 from host.planner.ordering import Order, greedy_order, improve_order, travel_length
+from host.planner.merge import Merged, merge_curves, skip_short
+from host.planner.motion import MotionLimits, check_motion
 from host.planner.placement import Placement
-from host.planner.plan import Plan, PlanStats, estimate_duration_s
+from host.planner.plan import Plan, PlanStats, estimate_duration_s, ink_runs
 from host.planner.simplify import douglas_peucker_batch
 from host.planner.trajectory import Trajectory, build_trajectory
 from protocol.errors import ImageError
@@ -48,6 +51,7 @@ class Stages:
     trajectory: Trajectory
     plan: Plan
     seconds: dict[str, float]  # wall time per stage (not part of the plan)
+    merged: Merged | None  # the joined curves (None when not merging)
 
 
 def curve_polylines(
@@ -131,10 +135,31 @@ def plan_stages(
         raise ImageError(f"{name}: no curves left after removing salt and branch points")
     lap("curves")
     placement = Placement.fit(gray.shape, cfg.width_mm, cfg.height_mm, cfg.margin_mm)
+    closed_flags = search.closed[np.diff(search.offsets) >= cfg.min_curve_px]
+    traced = len(offsets) - 1
+    merged = None
+    if cfg.merges:
+        merged = merge_curves(
+            points,
+            offsets,
+            closed_flags,
+            edges.mask,
+            gap_px=cfg.merge_gap_px,
+            bridge_px=cfg.bridge_mm / placement.scale,
+        )
+        points, offsets, closed_flags = merged.points, merged.offsets, merged.closed
+    skipped = 0
+    if cfg.min_stroke_mm > 0:
+        points, offsets, closed_flags, skipped = skip_short(
+            points, offsets, closed_flags, cfg.min_stroke_mm / placement.scale
+        )
+        if len(offsets) < 2:
+            raise ImageError(f"{name}: no strokes left longer than min_stroke_mm")
+    lap("merge")
     starts = placement.to_mm(points[offsets[:-1]])
     ends = placement.to_mm(points[offsets[1:] - 1])
     origin = np.array(cfg.start_mm, np.float64)
-    closed = np.flatnonzero(search.closed[np.diff(search.offsets) >= cfg.min_curve_px])
+    closed = np.flatnonzero(closed_flags)
     loops = {int(c): placement.to_mm(points[offsets[c] : offsets[c + 1] - 1]) for c in closed}
     greedy = greedy_order(starts, ends, origin)
     improved, istarts, iends = improve_order(greedy, starts, ends, origin, loops)
@@ -149,6 +174,15 @@ def plan_stages(
     lap("fidelity")
     traj = build_trajectory(spline, order, placement, cfg)
     lap("trajectory")
+    edges_px = np.column_stack(np.nonzero(edges.mask)[::-1]).astype(np.int32)
+    ink = ink_fidelity(
+        ink_runs(traj.points, traj.pen_down), placement.to_mm(edges_px.astype(np.float64)),
+        placement.scale,
+    )
+    peak, _ = check_motion(
+        traj.points, float(np.radians(cfg.start_theta_deg)), MotionLimits.from_config(cfg)
+    )
+    lap("fidelity")
     stats = _stats(
         gray=gray,
         edges=edges,
@@ -166,7 +200,21 @@ def plan_stages(
         traj=traj,
         cfg=cfg,
     )
-    plan = Plan(traj.points, traj.pen_down, cfg.tc_s, cfg.start_mm, stats, cfg)
+    stats = dataclasses.replace(
+        stats,
+        coverage=ink.coverage,
+        excess=ink.excess,
+        merge_joins=merged.joins if merged is not None else 0,
+        bridge_length_mm=merged.bridge_px * placement.scale if merged is not None else 0.0,
+        skipped_strokes=skipped,
+        peak_pen_speed_mm_s=peak.pen_speed_mm_s,
+        peak_pen_accel_mm_s2=peak.pen_accel_mm_s2,
+        peak_wheel_speed_rad_s=peak.wheel_speed_rad_s,
+        peak_wheel_accel_rad_s2=peak.wheel_accel_rad_s2,
+    )
+    plan = Plan(
+        traj.points, traj.pen_down, cfg.tc_s, cfg.start_mm, stats, cfg, placement, edges_px
+    )
     return Stages(
         gray,
         edges,
@@ -183,6 +231,7 @@ def plan_stages(
         traj,
         plan,
         seconds,
+        merged,
     )
 
 
@@ -201,12 +250,12 @@ def _stats(
     traj: Trajectory,
     cfg: PlanConfig,
 ) -> PlanStats:
-    curves = len(offsets) - 1
     kept = np.diff(search.offsets) >= cfg.min_curve_px
+    curves = int(kept.sum())  # traced curves (strokes may join several: pen_lifts)
     closed = int(search.closed[kept].sum())
     step = np.diff(traj.points, axis=0)
     length = np.hypot(step[:, 0], step[:, 1])
-    inked = traj.pen_down[:-1] & traj.pen_down[1:]
+    inked = traj.pen_down[1:]  # a step into a pen-down point inks (fast: from the drop point)
     return PlanStats(
         image_width=int(gray.shape[1]),
         image_height=int(gray.shape[0]),
@@ -232,7 +281,7 @@ def _stats(
         order=cfg.order,
         scale_mm_per_px=placement.scale,
         samples=len(traj.points),
-        pen_lifts=curves,
+        pen_lifts=len(ink_runs(traj.points, traj.pen_down)),
         ink_length_mm=float(length[inked].sum()),
         travel_length_mm=float(length[~inked].sum()),
         max_step_mm=float(np.abs(step).max()) if len(step) else 0.0,

@@ -17,6 +17,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from host.planner.config import PlanConfig
+from host.planner.placement import Placement
 from protocol.errors import PlanError
 
 
@@ -53,6 +54,18 @@ class PlanStats:
     travel_length_mm: float
     max_step_mm: float  # largest per-axis move between consecutive points
     estimated_duration_s: float
+    # fidelity to the picture's Canny edges (host/planner/fidelity.py), pen-down path
+    coverage: float = 0.0
+    excess: float = 0.0
+    # fewer pen lifts (host/planner/merge.py)
+    merge_joins: int = 0
+    bridge_length_mm: float = 0.0
+    skipped_strokes: int = 0
+    # peaks of the planned motion through eqs. 10-13 (host/planner/motion.py)
+    peak_pen_speed_mm_s: float = 0.0
+    peak_pen_accel_mm_s2: float = 0.0
+    peak_wheel_speed_rad_s: float = 0.0
+    peak_wheel_accel_rad_s2: float = 0.0
 
     def to_dict(self) -> dict[str, Any]:
         """The figures as a JSON-compatible mapping."""
@@ -69,6 +82,8 @@ class Plan:
     start_mm: tuple[float, float]
     stats: PlanStats
     config: PlanConfig
+    placement: Placement | None = None  # pixel -> mm map of the picture (None: no picture)
+    edges_px: NDArray[np.int32] | None = None  # (K, 2) Canny edge pixels (col, row)
 
     def __post_init__(self) -> None:
         pts = np.array(self.points_mm, dtype=np.float64)
@@ -91,6 +106,18 @@ class Plan:
     def strokes(self) -> list[NDArray[np.float64]]:
         """The pen-down runs of ``points_mm``, one (M, 2) array per stroke, in drawing order."""
         return [self.points_mm[a:b] for a, b in _runs(self.pen_down, True)]
+
+    @property
+    def ink(self) -> list[NDArray[np.float64]]:
+        """The pen-down path as the device inks it: each pen-down run with the point before
+        it, where the robot stands while the pen drops (for the first point: itself)."""
+        return ink_runs(self.points_mm, self.pen_down)
+
+    def edge_centres_mm(self) -> NDArray[np.float64]:
+        """Centres of the picture's edge pixels on the paper (mm); empty without a picture."""
+        if self.placement is None or self.edges_px is None:
+            return np.zeros((0, 2))
+        return self.placement.to_mm(np.asarray(self.edges_px, np.float64))
 
     @property
     def moves(self) -> list[NDArray[np.float64]]:
@@ -160,6 +187,11 @@ def plan_from_points(
         stats,
         dataclasses.replace(cfg, start_x_mm=start[0], start_y_mm=start[1]),
     )
+
+
+def ink_runs(points: NDArray[np.float64], pen_down: NDArray[np.bool_]) -> list[NDArray[np.float64]]:
+    """Each pen-down run of ``points`` with the point before it (see :attr:`Plan.ink`)."""
+    return [points[max(a - 1, 0) : b] for a, b in _runs(pen_down, True)]
 
 
 def _runs(mask: NDArray[np.bool_], value: bool) -> list[tuple[int, int]]:

@@ -10,8 +10,21 @@ Schema, version 1 (all lengths mm, x right, y up, origin bottom-left of the draw
       "points_mm": [[x, y], ...],      # N points, points_mm[0] == start_mm
       "pen_down": [0, 1, ...],         # N pen states, 1 = down
       "stats": {...},                  # PlanStats fields
-      "config": {...}                  # PlanConfig fields used to make the plan
+      "config": {...},                 # PlanConfig fields used to make the plan
+      "placement": {                   # the picture on the paper (absent: no picture)
+        "scale_mm_per_px": s, "x0_mm": x0, "y0_mm": y0, "rows": H
+      },
+      "edges_px": [[col, row], ...]    # the picture's Canny edge pixels (with placement)
     }
+
+Pixel (col, row) covers [col, col + 1] x [row, row + 1]; its centre is on the paper at
+``x = x0 + (col + 0.5) s``, ``y = y0 + (H - row - 0.5) s`` (H = picture rows), so a third party
+can recompute ``stats.coverage`` and ``stats.excess`` (host/planner/fidelity.py): the fraction
+of edge pixels whose centre lies within 1.5 px (1.5 s mm) of the pen-down path, and the fraction
+of the pen-down path (sampled every 0.1 px of arc length) farther than that from every edge
+pixel centre.  The pen-down path of a run of pen-down points starts at the point before the
+run, where the robot stands while the pen drops.  Files without ``placement`` (older
+version-1 files, plans from given points) still load; stats fields added since read as 0.
 
 Floats are written with Python's shortest round-trip repr, so ``load_plan(save_plan(p))``
 reproduces every coordinate bit for bit.  Any other ``format``/``version``, a missing or
@@ -28,6 +41,7 @@ from typing import Any
 import numpy as np
 
 from host.planner.config import PlanConfig
+from host.planner.placement import Placement
 from host.planner.plan import Plan, PlanStats
 from protocol.errors import ConfigError, PlanError
 from protocol.tomlconfig import from_mapping
@@ -38,7 +52,7 @@ VERSION = 1
 
 def plan_to_dict(plan: Plan) -> dict[str, Any]:
     """The JSON document of ``plan`` as Python objects."""
-    return {
+    out: dict[str, Any] = {
         "format": FORMAT,
         "version": VERSION,
         "tc_s": plan.tc_s,
@@ -48,6 +62,11 @@ def plan_to_dict(plan: Plan) -> dict[str, Any]:
         "stats": plan.stats.to_dict(),
         "config": plan.config.to_dict(),
     }
+    if plan.placement is not None:
+        out["placement"] = plan.placement.to_dict()
+        edges = plan.edges_px if plan.edges_px is not None else np.zeros((0, 2), np.int32)
+        out["edges_px"] = np.asarray(edges).tolist()
+    return out
 
 
 def save_plan(plan: Plan, path: str | Path) -> None:
@@ -110,6 +129,7 @@ def plan_from_dict(doc: Any, *, where: str = "plan") -> Plan:
         config = from_mapping(PlanConfig, doc["config"], where=f"{where}: config")
     except ConfigError as err:
         raise PlanError(str(err)) from err
+    placement, edges = _placement_from(doc, where)
     return Plan(
         points_mm=points,
         pen_down=pen_raw.astype(bool),
@@ -117,13 +137,36 @@ def plan_from_dict(doc: Any, *, where: str = "plan") -> Plan:
         start_mm=(float(start[0]), float(start[1])),
         stats=stats,
         config=config,
+        placement=placement,
+        edges_px=edges,
     )
+
+
+def _placement_from(doc: dict[str, Any], where: str) -> tuple[Placement | None, Any]:
+    if "placement" not in doc:
+        return None, None
+    data = doc["placement"]
+    keys = ("scale_mm_per_px", "x0_mm", "y0_mm", "rows")
+    if not isinstance(data, dict) or sorted(data) != sorted(keys):
+        raise PlanError(f"{where}: placement must be {{{', '.join(keys)}}}")
+    nums = [data[k] for k in keys]
+    if any(isinstance(v, bool) or not isinstance(v, int | float) for v in nums):
+        raise PlanError(f"{where}: placement values must be numbers")
+    if type(data["rows"]) is not int or not data["scale_mm_per_px"] > 0:
+        raise PlanError(f"{where}: placement rows must be an integer, scale positive")
+    try:
+        edges = np.asarray(doc.get("edges_px", []), dtype=np.int32).reshape(-1, 2)
+    except (TypeError, ValueError) as err:
+        raise PlanError(f"{where}: edges_px must be a list of [col, row]") from err
+    return Placement(float(nums[0]), float(nums[1]), float(nums[2]), data["rows"]), edges
 
 
 def _stats_from(data: Any) -> PlanStats:
     if not isinstance(data, dict):
         raise PlanError("stats must be an object")
-    names = [f.name for f in dataclasses.fields(PlanStats)]
-    if sorted(data) != sorted(names):
+    fields = dataclasses.fields(PlanStats)
+    names = {f.name for f in fields}
+    required = {f.name for f in fields if f.default is dataclasses.MISSING}
+    if not required <= set(data) <= names:
         raise PlanError("stats fields do not match this plan version")
     return from_mapping(PlanStats, data, where="stats")

@@ -15,6 +15,12 @@ For each curve in drawing order the trajectory holds:
 
 The first point is the pen start (pen up).  Finally every step whose x or y change exceeds
 ``d_max_mm`` is split into equal sub-steps (the paper's inserted intermediate points, sec. 3.2).
+
+``fast`` mode (:func:`fast_trajectory`) times each transit and each whole stroke with the
+time-optimal motion of :mod:`host.planner.motion` and drops the two standing points: the
+transit ends on the entry point with the pen up, so the device drops the pen there before the
+first pen-down point; the first transit point is pen up, so the device lifts the pen where the
+stroke ended.  The heading along the plan is the discrete law's (eqs. 10-13).
 """
 
 from __future__ import annotations
@@ -26,6 +32,8 @@ from numpy.typing import NDArray
 
 from host.planner.bspline import SplineBatch
 from host.planner.config import PlanConfig
+from host.planner.kinematics import wheel_steps
+from host.planner.motion import MotionLimits, plan_path
 from host.planner.ordering import Order
 from host.planner.placement import Placement
 
@@ -38,6 +46,7 @@ class Trajectory:
 
     points: NDArray[np.float64]  # (N, 2) mm
     pen_down: NDArray[np.bool_]  # (N,)
+    heading: NDArray[np.float64] | None = None  # (N,) rad, eqs. 10-13 along the plan (fast)
 
 
 def trapezoid_fractions(
@@ -92,6 +101,8 @@ def build_trajectory(
     spline: SplineBatch, order: Order, placement: Placement, config: PlanConfig
 ) -> Trajectory:
     """The full pen trajectory for ``spline``'s curves drawn in ``order``."""
+    if config.sampling == "fast":
+        return fast_trajectory(spline, order, placement, config, MotionLimits.from_config(config))
     tc = config.tc_s
     samples, sample_offsets = _curve_samples(spline, placement, config)
     start = np.array(config.start_mm, np.float64)
@@ -165,3 +176,37 @@ def _curve_samples(
     body[heads] = False
     out[body] = np.column_stack([x, y])
     return out, np.concatenate(([0], np.cumsum(counts1)))
+
+
+_TRANSIT_STEP_MM = 0.5  # dense points of a straight pen-up transit
+
+
+def fast_trajectory(
+    spline: SplineBatch, order: Order, placement: Placement, config: PlanConfig, limits: MotionLimits
+) -> Trajectory:
+    """Time-optimal transits and strokes (module docstring), one point per Tc."""
+    dcurve, dense_px = spline.evaluate_dense(_DENSE_PER_UNIT)
+    dense = placement.to_mm(dense_px)
+    bounds = np.concatenate(([0], np.cumsum(np.bincount(dcurve, minlength=spline.count))))
+    pos = np.array(config.start_mm, np.float64)
+    theta = float(np.radians(config.start_theta_deg))
+    pieces: list[NDArray[np.float64]] = [pos[None, :]]
+    states: list[NDArray[np.bool_]] = [np.zeros(1, np.bool_)]
+    for c, rev in zip(order.curves.tolist(), order.reversed.tolist(), strict=True):
+        stroke = dense[bounds[c] : bounds[c + 1]]
+        stroke = stroke[::-1] if rev else stroke
+        hop = np.hypot(*(stroke[0] - pos))
+        n = max(8, int(np.ceil(hop / _TRANSIT_STEP_MM)) + 1)
+        line = pos + np.linspace(0.0, 1.0, n)[:, None] * (stroke[0] - pos)
+        transit, theta = plan_path(line, theta, limits, limits.travel_speed_mm_s)
+        if len(transit) == 0:  # the pen must still be lifted and dropped
+            transit = stroke[:1]
+        ink, theta = plan_path(stroke, theta, limits, limits.pen_speed_mm_s)
+        if len(ink) == 0:  # a dot
+            ink = stroke[-1:]
+        pieces += [transit, ink]
+        states += [np.zeros(len(transit), np.bool_), np.ones(len(ink), np.bool_)]
+        pos = stroke[-1]
+    points, pen = np.vstack(pieces), np.concatenate(states)
+    _, heading = wheel_steps(points, np.radians(config.start_theta_deg), limits.d_mm, limits.l_mm, limits.r_mm)
+    return Trajectory(points, pen, heading)
