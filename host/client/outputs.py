@@ -117,6 +117,18 @@ def build_report(
     return rep
 
 
+def add_fidelity(report: Report, plan: Any, ink: list[NDArray[np.float64]]) -> None:
+    """``coverage`` and ``excess`` of the drawn ``ink`` against the plan's picture edges
+    (host/planner/fidelity.py); left None for a plan without a picture."""
+    centres = plan.edge_centres_mm() if hasattr(plan, "edge_centres_mm") else np.zeros((0, 2))
+    if not len(centres):
+        return
+    from host.planner.fidelity import ink_fidelity
+
+    fid = ink_fidelity(ink, centres, plan.placement.scale)
+    report.coverage, report.excess = fid.coverage, fid.excess
+
+
 def write_outputs(
     out_dir: str | Path,
     plan: Any,
@@ -150,8 +162,6 @@ def write_outputs(
         odometry_error=odo_err,
         odometry_ink_mm=odo_len,
     )
-    write_report(report, paths["report"])
-
     true_err = trace_error(trace) if trace is not None else None
     if true_err is not None and not len(true_err[0]):
         true_err = None
@@ -159,6 +169,8 @@ def write_outputs(
         ink, label = trace_ink(trace), "drawn (emulator: true pen path)"
     else:
         ink, label = odo_ink, "drawn (odometry)"
+    add_fidelity(report, plan, ink)
+    write_report(report, paths["report"])
     err_text = f"max error {report.max_error_mm:.3f} mm" if report.max_error_mm is not None else ""
     status = "complete" if result.completed else f"stopped ({result.stopped_by})"
     render_drawn(

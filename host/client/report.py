@@ -35,6 +35,8 @@ class Report:
     max_error_mm: float | None = None
     rms_error_mm: float | None = None
     error_source: str = "odometry"  # "sim" (true pen path) or "odometry"
+    coverage: float | None = None  # of the picture's edge pixels by the ink (plan with picture)
+    excess: float | None = None  # ink farther than 1.5 px from every edge pixel
     frames_sent: int = 0
     frames_retransmitted: int = 0
     frames_received: int = 0

@@ -109,6 +109,35 @@ def add_plan_options(
             help="greedy nearest neighbour (paper) or improved (default)",
         ),
     ]
+    g = parser.add_argument_group(titles.format("fewer pen lifts"))
+    added += [
+        g.add_argument(
+            "--merge",
+            choices=("auto", "on", "off"),
+            help="join curves into longer pen-down strokes (auto, default: with fast sampling)",
+        ),
+        g.add_argument(
+            "--bridge-mm",
+            dest="bridge_mm",
+            type=non_negative,
+            metavar="MM",
+            help="longest pen-down bridge along the picture's edges (default 10)",
+        ),
+        g.add_argument(
+            "--jump-mm",
+            dest="jump_mm",
+            type=non_negative,
+            metavar="MM",
+            help="longest straight pen-down jump off the edges (default 0: none)",
+        ),
+        g.add_argument(
+            "--min-stroke-mm",
+            dest="min_stroke_mm",
+            type=non_negative,
+            metavar="MM",
+            help="skip strokes shorter than this (default 0: draw all)",
+        ),
+    ]
     g = parser.add_argument_group(titles.format("smoothing"))
     added += [
         g.add_argument(
@@ -131,8 +160,16 @@ def add_plan_options(
     added += [
         g.add_argument(
             "--sampling",
-            choices=("paper", "arclength"),
-            help="one pixel per Tc (paper, default) or speed/accel limited",
+            choices=("fast", "paper", "arclength"),
+            help="fast (default): time-optimal within the pen, wheel and device limits; paper: "
+            "one pixel per Tc; arclength: trapezoid per curve (--speed, --accel)",
+        ),
+        g.add_argument(
+            "--robot-profile",
+            dest="robot_profile",
+            metavar="TOML",
+            help="robot profile whose motor, gear, wheels and limits bound the fast motion "
+            "(default: the paper's robot)",
         ),
         g.add_argument(
             "--tc-ms", type=positive, metavar="MS", help="control period Tc (default 20)"
@@ -197,6 +234,10 @@ def plan_config(args: argparse.Namespace) -> Any:
         changes["canny_low"], changes["canny_high"] = args.canny
     if args.settle_ms is not None:
         changes["pen_settle_s"] = args.settle_ms / 1000.0
+    elif getattr(args, "robot_profile", None):  # the servo's settle time is the robot's
+        from firmware_model.profile import load_profile
+
+        changes["pen_settle_s"] = load_profile(args.robot_profile).pen_settle_ms / 1000.0
     if args.tc_ms is not None:
         changes["tc_s"] = args.tc_ms / 1000.0
     return dataclasses.replace(config, **changes)
@@ -238,7 +279,19 @@ def _text(stats: dict[str, Any], args: argparse.Namespace) -> str:
             "samples",
             f"{s['samples']} ({s['pen_lifts']} pen lifts), max step {s['max_step_mm']:.3f} mm",
         ),
+        (
+            "merged",
+            f"{s['merge_joins']} joins, {s['bridge_length_mm']:.1f} mm of bridges, "
+            f"{s['skipped_strokes']} short strokes skipped",
+        ),
         ("ink / travel", f"{s['ink_length_mm']:.1f} mm / {s['travel_length_mm']:.1f} mm"),
+        ("fidelity", f"coverage {s['coverage']:.4f}, excess {s['excess']:.4f}"),
+        (
+            "peaks",
+            f"pen {s['peak_pen_speed_mm_s']:.0f} mm/s, {s['peak_pen_accel_mm_s2']:.0f} mm/s2; "
+            f"wheels {s['peak_wheel_speed_rad_s']:.2f} rad/s, "
+            f"{s['peak_wheel_accel_rad_s2']:.0f} rad/s2",
+        ),
         ("duration", f"{s['estimated_duration_s']:.1f} s"),
     ]
     if args.output:

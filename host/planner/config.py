@@ -48,6 +48,8 @@ class PlanConfig:
     merge: str = "auto"
     merge_gap_px: float = 3.0  # a curve end may jump this far to an edge pixel
     bridge_mm: float = 10.0  # longest pen-down bridge along the edges between two curves
+    jump_mm: float = 0.0  # longest straight pen-down jump off the edges between curve ends
+    jump_budget: float = 0.005  # off-edge jump ink as a fraction of the curves' length
     min_stroke_mm: float = 0.0  # skip strokes shorter than this (0 = draw all)
     # simplification and smoothing
     epsilon_px: float = 1.0  # Douglas–Peucker tolerance
@@ -75,6 +77,7 @@ class PlanConfig:
     fast_speed_mm_s: float = 0.0
     fast_travel_speed_mm_s: float = 0.0
     fast_accel_mm_s2: float = 0.0
+    chord_tolerance_px: float = 0.5  # sagitta of a Tc chord on a curve (fast sampling)
 
     def __post_init__(self) -> None:
         if self.blur_ksize < 0 or (self.blur_ksize and self.blur_ksize % 2 == 0):
@@ -122,10 +125,13 @@ class PlanConfig:
         for name in (
             "merge_gap_px",
             "bridge_mm",
+            "jump_mm",
+            "jump_budget",
             "min_stroke_mm",
             "fast_speed_mm_s",
             "fast_travel_speed_mm_s",
             "fast_accel_mm_s2",
+            "chord_tolerance_px",
         ):
             value = getattr(self, name)
             if not (math.isfinite(value) and value >= 0.0):

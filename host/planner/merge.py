@@ -45,8 +45,15 @@ def merge_curves(
     *,
     gap_px: float,
     bridge_px: float,
+    jump_px: float = 0.0,
+    jump_budget: float = 0.0,
 ) -> Merged:
-    """Join the curves ``points[offsets[i]:offsets[i+1]]`` (closed ones repeat their start)."""
+    """Join the curves ``points[offsets[i]:offsets[i+1]]`` (closed ones repeat their start).
+
+    Besides the bridges along the edges, two curve ends up to ``jump_px`` apart may be joined
+    by a straight pen-down jump off the edges; its part beyond ``gap_px`` is ink away from the
+    edges, and those parts together stay within ``jump_budget`` times the curves' length.
+    """
     count = len(offsets) - 1
     rows, cols = np.nonzero(mask)
     node = np.full(mask.shape, -1, np.int64)
@@ -61,10 +68,19 @@ def merge_curves(
         graph, directed=False, indices=ends_node, limit=bridge_px, return_predecessors=True
     )
     d_ends = dist[:, ends_node]
-    i, j = np.nonzero(np.isfinite(d_ends) & (d_ends <= bridge_px))
+    jump = np.full_like(d_ends, np.inf)
+    if jump_px > gap_px and jump_budget > 0:
+        for a, near in enumerate(cKDTree(ends_xy).query_ball_point(ends_xy, jump_px)):
+            for b in near:
+                jump[a, b] = np.hypot(*(ends_xy[a] - ends_xy[b]))
+    use_jump = ~(d_ends <= bridge_px) & np.isfinite(jump)
+    cost = np.where(use_jump, jump, d_ends)
+    i, j = np.nonzero(np.isfinite(cost) & ((d_ends <= bridge_px) | use_jump))
     cand = (i < j) & (i % count != j % count)
     i, j = i[cand], j[cand]
-    sort = np.lexsort((j, i, d_ends[i, j]))
+    sort = np.lexsort((j, i, cost[i, j]))
+    step = np.hypot(*np.diff(points, axis=0).T)
+    budget = jump_budget * float(step.sum() - step[offsets[1:-1] - 1].sum())
     parent = list(range(count))
 
     def find(a: int) -> int:
@@ -81,11 +97,18 @@ def merge_curves(
         ra, rb = find(a % count), find(b % count)
         if ra == rb:
             continue
+        if use_jump[a, b]:
+            off = cost[a, b] - gap_px
+            if off > budget:
+                continue
+            budget -= off
+            path = [int(ends_node[a]), int(ends_node[b])]
+        else:
+            path = _path(pred[a], int(ends_node[a]), int(ends_node[b]))
         parent[ra] = rb
-        path = _path(pred[a], int(ends_node[a]), int(ends_node[b]))
         link[a] = (b, path)
         link[b] = (a, path[::-1])
-        total += float(d_ends[a, b])
+        total += float(cost[a, b])
     return _chains(points, offsets, closed, xy, link, count, total)
 
 

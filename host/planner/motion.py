@@ -37,10 +37,14 @@ from host.planner.kinematics import wheel_rate_factor, wheel_steps
 WHEEL_SPEED_MARGIN = 0.5
 #: Fraction of the wheel's no-load acceleration ω_nl / τm (full supply, from rest).
 WHEEL_ACCEL_MARGIN = 0.25
+#: Fraction of the no-load wheel acceleration the pen may use at the rim (r ω_nl / τm): at
+#: 1/4 the true ink's coverage of the bench pictures fell by up to 0.9 %, at 1/8 it did not.
+PEN_ACCEL_MARGIN = 0.125
 #: Fraction of d_max and ΔΘmax a planned step may use (the odometry lags the plan a little).
-DEVICE_MARGIN = 0.9
-#: Default pen acceleration: the speed may change by this fraction of d_max/Tc per Tc.
-PEN_ACCEL_DMAX_FRACTION = 0.5
+DEVICE_MARGIN = 0.95
+
+#: Share of the pen acceleration a curve's lateral acceleration v² κ may take.
+CORNER_FRACTION = 0.8
 
 _MAX_PASSES = 40
 
@@ -60,6 +64,7 @@ class MotionLimits:
     wheel_accel_rad_s2: float
     step_max_mm: float  # per axis per Tc (d_max with margin)
     wheel_step_max_rad: float  # per Tc (ΔΘmax with margin)
+    chord_mm: float = 0.05  # largest sagitta of one Tc's chord on a curve
 
     @classmethod
     def from_profile(
@@ -71,6 +76,7 @@ class MotionLimits:
         pen_speed_mm_s: float = 0.0,
         travel_speed_mm_s: float = 0.0,
         pen_accel_mm_s2: float = 0.0,
+        chord_mm: float = 0.05,
     ) -> MotionLimits:
         """Limits derived from ``profile``; a speed or acceleration of 0 means "derive it".
 
@@ -79,8 +85,8 @@ class MotionLimits:
           :data:`DEVICE_MARGIN` of ΔΘmax per Tc;
         * wheel acceleration: :data:`WHEEL_ACCEL_MARGIN` of ω_nl / τm;
         * per-axis step: :data:`DEVICE_MARGIN` of d_max;
-        * pen acceleration: :data:`PEN_ACCEL_DMAX_FRACTION` of d_max / Tc per Tc, and at most
-          what the wheels allow at the rim (r α);
+        * pen acceleration: :data:`PEN_ACCEL_MARGIN` of the rim's no-load acceleration
+          r ω_nl / τm;
         * pen speeds: what the wheels allow at the rim (r ω), the per-axis step then caps
           them per direction.
         """
@@ -89,9 +95,10 @@ class MotionLimits:
         w_nl = profile.motor_no_load_rpm * 2.0 * math.pi / 60.0 / profile.gear_ratio
         step_rad = DEVICE_MARGIN * profile.wheel_step_max_rad
         w_max = min(WHEEL_SPEED_MARGIN * w_nl, step_rad / tc)
-        a_wheel = WHEEL_ACCEL_MARGIN * w_nl / (profile.mech_time_constant_ms / 1000.0)
-        rim_v, rim_a = profile.r_mm * w_max, profile.r_mm * a_wheel
-        a_pen = pen_accel_mm_s2 or min(PEN_ACCEL_DMAX_FRACTION * dmax / (tc * tc), rim_a)
+        tau_m = profile.mech_time_constant_ms / 1000.0
+        a_wheel = WHEEL_ACCEL_MARGIN * w_nl / tau_m
+        rim_v = profile.r_mm * w_max
+        a_pen = pen_accel_mm_s2 or PEN_ACCEL_MARGIN * profile.r_mm * w_nl / tau_m
         return cls(
             tc_s=tc,
             d_mm=profile.d_mm,
@@ -104,12 +111,14 @@ class MotionLimits:
             wheel_accel_rad_s2=a_wheel,
             step_max_mm=DEVICE_MARGIN * dmax,
             wheel_step_max_rad=step_rad,
+            chord_mm=chord_mm,
         )
 
 
     @classmethod
-    def from_config(cls, config: PlanConfig) -> MotionLimits:
-        """The limits of ``config``: its robot profile, Tc, d_max and fast-mode overrides."""
+    def from_config(cls, config: PlanConfig, scale_mm_per_px: float = 1.0) -> MotionLimits:
+        """The limits of ``config``: its robot profile, Tc, d_max and fast-mode overrides; the
+        chord tolerance is ``config.chord_tolerance_px`` at ``scale_mm_per_px``."""
         profile = load_profile(config.robot_profile) if config.robot_profile else DEFAULT_PROFILE
         return cls.from_profile(
             profile,
@@ -118,6 +127,7 @@ class MotionLimits:
             pen_speed_mm_s=config.fast_speed_mm_s,
             travel_speed_mm_s=config.fast_travel_speed_mm_s,
             pen_accel_mm_s2=config.fast_accel_mm_s2,
+            chord_mm=config.chord_tolerance_px * scale_mm_per_px,
         )
 
 
@@ -134,39 +144,58 @@ class StepCheck:
 
 
 def check_motion(
-    points: NDArray[np.float64], theta0: float, limits: MotionLimits
+    points: NDArray[np.float64],
+    theta0: float,
+    limits: MotionLimits,
+    pen_down: NDArray[np.bool_] | None = None,
 ) -> tuple[StepCheck, NDArray[np.float64]]:
-    """Peak pen and wheel figures of ``points`` (one per Tc, at rest before and after) and,
-    per step, the worst ratio of a quantity to its limit (> 1 = a limit is broken)."""
+    """Peak pen and wheel figures of ``points`` (one per Tc) and, per step, the worst ratio of
+    a quantity to its limit (> 1 = a limit is broken).
+
+    The robot is at rest before the first and after the last step and, when ``pen_down`` is
+    given, wherever the pen state changes (the device holds still while the servo moves).
+    """
     tc = limits.tc_s
     pts = np.asarray(points, np.float64)
     dth, theta = wheel_steps(pts, theta0, limits.d_mm, limits.l_mm, limits.r_mm)
     step = np.diff(pts, axis=0)
-    pad = np.zeros((1, 2))
-    dstep = np.diff(np.vstack([pad, step, pad]), axis=0)  # rest before and after
-    ddth = np.diff(np.vstack([pad, dth, pad]), axis=0)
+    n = len(step)
+    rest = np.zeros(n + 1, np.bool_)  # rest[k]: the robot stands still before step k
+    rest[0] = rest[n] = True
+    if pen_down is not None and n:
+        pen = np.asarray(pen_down, np.bool_)
+        rest[:n] |= np.concatenate(([False], pen[2:] != pen[1:-1]))
+
+    def jumps(x: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Per step: the change into it and the change out of it (to rest or the next)."""
+        prev = np.vstack([np.zeros((1, 2)), x[:-1]]) if n else np.zeros((0, 2))
+        prev[rest[:n]] = 0.0
+        nxt = np.vstack([x[1:], np.zeros((1, 2))]) if n else np.zeros((0, 2))
+        nxt[rest[1:]] = 0.0
+        return x - prev, nxt - x
+
+    p_in, p_out = jumps(step)
+    w_in, w_out = jumps(dth)
     speed = np.hypot(step[:, 0], step[:, 1]) / tc
-    accel = np.hypot(dstep[:, 0], dstep[:, 1]) / (tc * tc)
-    wspeed = np.abs(dth).max(axis=1) / tc if len(dth) else np.zeros(0)
-    waccel = np.abs(ddth).max(axis=1) / (tc * tc)
-    axis = np.abs(step).max(axis=1) if len(step) else np.zeros(0)
-    # accelerations belong to the step they end (index k of dstep ends step k - 1 / begins k)
-    acc_ratio = np.maximum(accel / limits.pen_accel_mm_s2, waccel / limits.wheel_accel_rad_s2)
+    accel = np.maximum(np.hypot(*p_in.T), np.hypot(*p_out.T)) / (tc * tc)
+    wstep = np.abs(dth).max(axis=1) if n else np.zeros(0)
+    waccel = np.maximum(np.abs(w_in).max(axis=1), np.abs(w_out).max(axis=1)) / (tc * tc) if n else np.zeros(0)
+    axis = np.abs(step).max(axis=1) if n else np.zeros(0)
     ratio = np.maximum.reduce(
         [
-            wspeed / limits.wheel_speed_rad_s,
-            np.abs(dth).max(axis=1) / limits.wheel_step_max_rad if len(dth) else np.zeros(0),
+            wstep / tc / limits.wheel_speed_rad_s,
+            wstep / limits.wheel_step_max_rad,
             axis / limits.step_max_mm,
-            acc_ratio[:-1],
-            acc_ratio[1:],
+            accel / limits.pen_accel_mm_s2,
+            waccel / limits.wheel_accel_rad_s2,
         ]
-    )
+    ) if n else np.zeros(0)
     peak = StepCheck(
-        pen_speed_mm_s=float(speed.max()) if len(speed) else 0.0,
-        pen_accel_mm_s2=float(accel.max()),
-        wheel_speed_rad_s=float(wspeed.max()) if len(wspeed) else 0.0,
-        wheel_accel_rad_s2=float(waccel.max()),
-        axis_step_mm=float(axis.max()) if len(axis) else 0.0,
+        pen_speed_mm_s=float(speed.max()) if n else 0.0,
+        pen_accel_mm_s2=float(accel.max()) if n else 0.0,
+        wheel_speed_rad_s=float(wstep.max()) / tc if n else 0.0,
+        wheel_accel_rad_s2=float(waccel.max()) if n else 0.0,
+        axis_step_mm=float(axis.max()) if n else 0.0,
         heading_end_rad=float(theta[-1]),
     )
     return peak, ratio
@@ -191,13 +220,15 @@ def plan_path(
         return np.zeros((0, 2)), theta0
     seg = np.hypot(*np.diff(path, axis=0).T)
     s = np.concatenate(([0.0], np.cumsum(seg)))
-    vlim = _static_limit(path, seg, limits, speed_mm_s)
-    a_t = limits.pen_accel_mm_s2 / math.sqrt(2.0)
+    vlim, kappa = _static_limit(path, limits, speed_mm_s)
+    a = limits.pen_accel_mm_s2
     heading = np.full(len(path), theta0)
     direction = _directions(path)
-    for _ in range(_MAX_PASSES):
+    for attempt in range(_MAX_PASSES):
         factor = wheel_rate_factor(direction, heading, limits.d_mm, limits.l_mm, limits.r_mm)
         v = np.minimum(vlim, limits.wheel_speed_rad_s / np.maximum(factor, 1e-12))
+        # tangential acceleration: what the lateral v² κ leaves of the pen's limit
+        a_t = np.sqrt(np.maximum(a * a - (v * v * kappa) ** 2, 0.25 * a * a))
         v = _passes(s, v, a_t)
         samples = _sample(s, v, path, limits.tc_s)
         full = np.vstack([path[:1], samples])
@@ -205,29 +236,35 @@ def plan_path(
         _, theta = wheel_steps(full, theta0, limits.d_mm, limits.l_mm, limits.r_mm)
         s_at = _arc_positions(full, path, s)
         heading = np.interp(s, s_at, theta)
-        bad = np.flatnonzero(ratio > 1.0)
+        bad = np.flatnonzero(ratio > 1.0 + 1e-9)
         if len(bad) == 0:
             return samples, peak.heading_end_rad
         for k in bad:  # step k runs from sample k to k + 1
             lo, hi = s_at[max(k - 1, 0)], s_at[min(k + 2, len(s_at) - 1)]
             sel = (s >= lo) & (s <= hi)
             vlim[sel] = np.minimum(vlim[sel], v[sel] * min(0.9, 0.97 / ratio[k]))
-        a_t *= 0.97
+        a *= 0.97
+        if attempt >= _MAX_PASSES // 2:  # local fixes are not enough: slow down everywhere
+            vlim *= 0.9
     raise RuntimeError("motion planning did not converge")  # pragma: no cover
 
 
 def _static_limit(
-    path: NDArray[np.float64], seg: NDArray[np.float64], limits: MotionLimits, speed: float
-) -> NDArray[np.float64]:
-    """Speed limits that do not depend on the heading: pen, d_max per axis, cornering."""
+    path: NDArray[np.float64], limits: MotionLimits, speed: float
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Speed limits that do not depend on the heading, and the curvature.
+
+    Pen speed, d_max per axis, and cornering: the lateral acceleration v² κ stays within
+    :data:`CORNER_FRACTION` of the pen's, and the sagitta v² Tc² κ / 8 of one Tc's chord (the
+    device drives from point to point) within ``chord_mm``."""
     tc = limits.tc_s
     direction = _directions(path)
     axis = np.maximum(np.abs(np.cos(direction)), np.abs(np.sin(direction)))
     v = np.minimum(speed, limits.step_max_mm / (tc * axis))
     kappa = _curvature(path)
-    a_n = limits.pen_accel_mm_s2 / math.sqrt(2.0)
+    a_n = min(CORNER_FRACTION * limits.pen_accel_mm_s2, 8.0 * limits.chord_mm / (tc * tc))
     v = np.minimum(v, np.sqrt(a_n / np.maximum(kappa, 1e-12)))
-    return np.asarray(v, np.float64)
+    return np.asarray(v, np.float64), kappa
 
 
 def _directions(path: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -253,17 +290,20 @@ def _curvature(path: NDArray[np.float64]) -> NDArray[np.float64]:
 
 @njit(cache=True)
 def _passes(
-    s: NDArray[np.float64], vlim: NDArray[np.float64], a: float
+    s: NDArray[np.float64], vlim: NDArray[np.float64], a: NDArray[np.float64]
 ) -> NDArray[np.float64]:  # pragma: no cover - numba
-    """Forward (accelerate from rest) then backward (brake to rest) over the whole path."""
+    """Forward (accelerate from rest) then backward (brake to rest) over the whole path,
+    with the tangential acceleration ``a`` of each segment's slower end."""
     n = len(s)
     v = vlim.copy()
     v[0] = 0.0
     v[n - 1] = 0.0
     for i in range(1, n):
-        v[i] = min(v[i], math.sqrt(v[i - 1] * v[i - 1] + 2.0 * a * (s[i] - s[i - 1])))
+        ai = min(a[i - 1], a[i])
+        v[i] = min(v[i], math.sqrt(v[i - 1] * v[i - 1] + 2.0 * ai * (s[i] - s[i - 1])))
     for i in range(n - 2, -1, -1):
-        v[i] = min(v[i], math.sqrt(v[i + 1] * v[i + 1] + 2.0 * a * (s[i + 1] - s[i])))
+        ai = min(a[i], a[i + 1])
+        v[i] = min(v[i], math.sqrt(v[i + 1] * v[i + 1] + 2.0 * ai * (s[i + 1] - s[i])))
     return v
 
 

@@ -146,6 +146,8 @@ def plan_stages(
             edges.mask,
             gap_px=cfg.merge_gap_px,
             bridge_px=cfg.bridge_mm / placement.scale,
+            jump_px=cfg.jump_mm / placement.scale,
+            jump_budget=cfg.jump_budget,
         )
         points, offsets, closed_flags = merged.points, merged.offsets, merged.closed
     skipped = 0
@@ -180,7 +182,10 @@ def plan_stages(
         placement.scale,
     )
     peak, _ = check_motion(
-        traj.points, float(np.radians(cfg.start_theta_deg)), MotionLimits.from_config(cfg)
+        traj.points,
+        float(np.radians(cfg.start_theta_deg)),
+        MotionLimits.from_config(cfg, placement.scale),
+        traj.pen_down,
     )
     lap("fidelity")
     stats = _stats(

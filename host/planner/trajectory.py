@@ -102,7 +102,9 @@ def build_trajectory(
 ) -> Trajectory:
     """The full pen trajectory for ``spline``'s curves drawn in ``order``."""
     if config.sampling == "fast":
-        return fast_trajectory(spline, order, placement, config, MotionLimits.from_config(config))
+        return fast_trajectory(
+            spline, order, placement, config, MotionLimits.from_config(config, placement.scale)
+        )
     tc = config.tc_s
     samples, sample_offsets = _curve_samples(spline, placement, config)
     start = np.array(config.start_mm, np.float64)

@@ -25,7 +25,7 @@ def test_fit_error_within_1_5_px_on_a_natural_picture_for_epsilon_1() -> None:
 
 
 def test_without_refinement_the_paper_knots_are_used_as_they_are() -> None:
-    st = plan_stages(portrait(280, 210), PlanConfig(fit_tolerance_px=0.0))
+    st = plan_stages(portrait(280, 210), PlanConfig(fit_tolerance_px=0.0, merge="off"))
     assert st.plan.stats.knots_added == 0
     assert np.array_equal(st.knots, st.dp_knots)
     assert st.plan.stats.control_points == st.plan.stats.knots + 2 * st.plan.stats.curves

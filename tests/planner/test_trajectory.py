@@ -113,7 +113,7 @@ def test_plan_structure(sampling: str, order: str) -> None:
 
 
 def test_paper_mode_is_one_pixel_per_tick() -> None:
-    st_ = plan_stages(portrait(280, 210), PlanConfig())
+    st_ = plan_stages(portrait(280, 210), PlanConfig(sampling="paper"))
     # pen-down samples: each curve contributes its N - 1 steps plus the pen-down entry point
     pen_down = int(st_.plan.pen_down.sum())
     n = np.diff(st_.offsets)
@@ -138,7 +138,7 @@ def test_small_d_max_splits_steps() -> None:
 
 
 def test_zero_settle_still_marks_each_pen_change_once() -> None:
-    plan = _plan(PlanConfig(pen_settle_s=0.0))
+    plan = _plan(PlanConfig(pen_settle_s=0.0, sampling="paper"))
     changes = np.flatnonzero(plan.pen_down[1:] != plan.pen_down[:-1]) + 1
     assert len(changes) == 2 * plan.stats.curves
 
@@ -157,7 +157,9 @@ def test_config_from_toml(tmp_path: Path) -> None:
     [
         ({"degree": 2}, "degree"),
         ({"order": "random"}, "order"),
-        ({"sampling": "fast"}, "sampling"),
+        ({"sampling": "turbo"}, "sampling"),
+        ({"merge": "maybe"}, "merge"),
+        ({"bridge_mm": -1.0}, "bridge_mm"),
         ({"d_max_mm": 0.0}, "d_max_mm"),
         ({"blur_ksize": 4}, "blur_ksize"),
         ({"canny_low": 50.0, "canny_high": 10.0}, "canny"),
