@@ -38,8 +38,9 @@ HOUSE = Path(__file__).resolve().parent.parent / "examples" / "house.png"
 
 
 def _house(width: int, height: int) -> NDArray[np.uint8]:
-    img = cv2.imread(str(HOUSE), cv2.IMREAD_GRAYSCALE)
-    return np.asarray(cv2.resize(img, (width, height), interpolation=cv2.INTER_NEAREST))
+    img = np.asarray(cv2.imread(str(HOUSE), cv2.IMREAD_GRAYSCALE), np.uint8)
+    small = cv2.resize(img, (width, height), interpolation=cv2.INTER_NEAREST)
+    return np.asarray(small, np.uint8)
 
 
 PICTURES = {

@@ -51,7 +51,11 @@ def _wheel_steps(
 
 
 def wheel_rate_factor(
-    direction: NDArray[np.float64], theta: NDArray[np.float64], d_mm: float, l_mm: float, r_mm: float
+    direction: NDArray[np.float64],
+    theta: NDArray[np.float64],
+    d_mm: float,
+    l_mm: float,
+    r_mm: float,
 ) -> NDArray[np.float64]:
     """Largest |wheel rate| per unit pen speed (rad per mm) for pen moves along ``direction``
     (rad) at heading ``theta``: the small-step limit of eqs. 11-13."""

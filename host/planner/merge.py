@@ -133,7 +133,9 @@ def _edge_graph(
         dst.append(b[both])
         wts.append(np.full(int(both.sum()), np.hypot(dr, dc)))
     tree = cKDTree(xy)
-    for e, near in zip(ends_node.tolist(), tree.query_ball_point(xy[ends_node], gap_px), strict=True):
+    for e, near in zip(
+        ends_node.tolist(), tree.query_ball_point(xy[ends_node], gap_px), strict=True
+    ):
         far = np.array([n for n in near if n != e], np.int64)
         if len(far):
             src.append(np.full(len(far), e, np.int64))

@@ -114,7 +114,6 @@ class MotionLimits:
             chord_mm=chord_mm,
         )
 
-
     @classmethod
     def from_config(cls, config: PlanConfig, scale_mm_per_px: float = 1.0) -> MotionLimits:
         """The limits of ``config``: its robot profile, Tc, d_max and fast-mode overrides; the
@@ -179,17 +178,25 @@ def check_motion(
     speed = np.hypot(step[:, 0], step[:, 1]) / tc
     accel = np.maximum(np.hypot(*p_in.T), np.hypot(*p_out.T)) / (tc * tc)
     wstep = np.abs(dth).max(axis=1) if n else np.zeros(0)
-    waccel = np.maximum(np.abs(w_in).max(axis=1), np.abs(w_out).max(axis=1)) / (tc * tc) if n else np.zeros(0)
+    waccel = (
+        np.maximum(np.abs(w_in).max(axis=1), np.abs(w_out).max(axis=1)) / (tc * tc)
+        if n
+        else np.zeros(0)
+    )
     axis = np.abs(step).max(axis=1) if n else np.zeros(0)
-    ratio = np.maximum.reduce(
-        [
-            wstep / tc / limits.wheel_speed_rad_s,
-            wstep / limits.wheel_step_max_rad,
-            axis / limits.step_max_mm,
-            accel / limits.pen_accel_mm_s2,
-            waccel / limits.wheel_accel_rad_s2,
-        ]
-    ) if n else np.zeros(0)
+    ratio = (
+        np.maximum.reduce(
+            [
+                wstep / tc / limits.wheel_speed_rad_s,
+                wstep / limits.wheel_step_max_rad,
+                axis / limits.step_max_mm,
+                accel / limits.pen_accel_mm_s2,
+                waccel / limits.wheel_accel_rad_s2,
+            ]
+        )
+        if n
+        else np.zeros(0)
+    )
     peak = StepCheck(
         pen_speed_mm_s=float(speed.max()) if n else 0.0,
         pen_accel_mm_s2=float(accel.max()) if n else 0.0,
@@ -239,10 +246,11 @@ def plan_path(
         bad = np.flatnonzero(ratio > 1.0 + 1e-9)
         if len(bad) == 0:
             return samples, peak.heading_end_rad
-        for k in bad:  # step k runs from sample k to k + 1
+        for k in bad.tolist():  # step k runs from sample k to k + 1
             lo, hi = s_at[max(k - 1, 0)], s_at[min(k + 2, len(s_at) - 1)]
             sel = (s >= lo) & (s <= hi)
-            vlim[sel] = np.minimum(vlim[sel], v[sel] * min(0.9, 0.97 / ratio[k]))
+            cut = min(0.9, 0.97 / float(ratio[k]))
+            vlim[sel] = np.minimum(vlim[sel], v[sel] * cut)
         a *= 0.97
         if attempt >= _MAX_PASSES // 2:  # local fixes are not enough: slow down everywhere
             vlim *= 0.9

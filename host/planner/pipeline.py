@@ -22,9 +22,9 @@ from host.planner.config import PlanConfig
 from host.planner.curves import CurveSearch, search_curves
 from host.planner.fidelity import Fidelity, fit_fidelity, ink_fidelity
 from host.planner.image import Edges, detect_edges, load_gray
-from host.planner.ordering import Order, greedy_order, improve_order, travel_length
 from host.planner.merge import Merged, merge_curves, skip_short
 from host.planner.motion import MotionLimits, check_motion
+from host.planner.ordering import Order, greedy_order, improve_order, travel_length
 from host.planner.placement import Placement
 from host.planner.plan import Plan, PlanStats, estimate_duration_s, ink_runs
 from host.planner.simplify import douglas_peucker_batch
@@ -136,7 +136,6 @@ def plan_stages(
     lap("curves")
     placement = Placement.fit(gray.shape, cfg.width_mm, cfg.height_mm, cfg.margin_mm)
     closed_flags = search.closed[np.diff(search.offsets) >= cfg.min_curve_px]
-    traced = len(offsets) - 1
     merged = None
     if cfg.merges:
         merged = merge_curves(
@@ -178,7 +177,8 @@ def plan_stages(
     lap("trajectory")
     edges_px = np.column_stack(np.nonzero(edges.mask)[::-1]).astype(np.int32)
     ink = ink_fidelity(
-        ink_runs(traj.points, traj.pen_down), placement.to_mm(edges_px.astype(np.float64)),
+        ink_runs(traj.points, traj.pen_down),
+        placement.to_mm(edges_px.astype(np.float64)),
         placement.scale,
     )
     peak, _ = check_motion(
@@ -217,9 +217,7 @@ def plan_stages(
         peak_wheel_speed_rad_s=peak.wheel_speed_rad_s,
         peak_wheel_accel_rad_s2=peak.wheel_accel_rad_s2,
     )
-    plan = Plan(
-        traj.points, traj.pen_down, cfg.tc_s, cfg.start_mm, stats, cfg, placement, edges_px
-    )
+    plan = Plan(traj.points, traj.pen_down, cfg.tc_s, cfg.start_mm, stats, cfg, placement, edges_px)
     return Stages(
         gray,
         edges,

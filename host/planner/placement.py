@@ -41,7 +41,12 @@ class Placement:
 
     def to_dict(self) -> dict[str, float | int]:
         """The plan file's ``placement`` object."""
-        return {"scale_mm_per_px": self.scale, "x0_mm": self.x0, "y0_mm": self.y0, "rows": self.rows}
+        return {
+            "scale_mm_per_px": self.scale,
+            "x0_mm": self.x0,
+            "y0_mm": self.y0,
+            "rows": self.rows,
+        }
 
     def to_mm(self, xy_px: NDArray[np.float64]) -> NDArray[np.float64]:
         """(M, 2) image points (x = col, y = row) -> (M, 2) paper points in mm."""

@@ -184,7 +184,11 @@ _TRANSIT_STEP_MM = 0.5  # dense points of a straight pen-up transit
 
 
 def fast_trajectory(
-    spline: SplineBatch, order: Order, placement: Placement, config: PlanConfig, limits: MotionLimits
+    spline: SplineBatch,
+    order: Order,
+    placement: Placement,
+    config: PlanConfig,
+    limits: MotionLimits,
 ) -> Trajectory:
     """Time-optimal transits and strokes (module docstring), one point per Tc."""
     dcurve, dense_px = spline.evaluate_dense(_DENSE_PER_UNIT)
@@ -210,5 +214,7 @@ def fast_trajectory(
         states += [np.zeros(len(transit), np.bool_), np.ones(len(ink), np.bool_)]
         pos = stroke[-1]
     points, pen = np.vstack(pieces), np.concatenate(states)
-    _, heading = wheel_steps(points, np.radians(config.start_theta_deg), limits.d_mm, limits.l_mm, limits.r_mm)
+    _, heading = wheel_steps(
+        points, np.radians(config.start_theta_deg), limits.d_mm, limits.l_mm, limits.r_mm
+    )
     return Trajectory(points, pen, heading)
