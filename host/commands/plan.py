@@ -121,7 +121,7 @@ def add_plan_options(
             dest="bridge_mm",
             type=non_negative,
             metavar="MM",
-            help="longest pen-down bridge along the picture's edges (default 10)",
+            help="longest pen-down bridge along the picture's edges (default 20)",
         ),
         g.add_argument(
             "--jump-mm",

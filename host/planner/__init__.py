@@ -9,7 +9,11 @@ Pipeline (one module per step)::
     bspline.py     least-squares B-spline, degree 1 or 3 (eqs. 17-25), banded normal equations
     fidelity.py    distance of the traced pixels to the fitted curves
     placement.py   pixels -> mm on the paper
-    trajectory.py  sampling every Tc, d_max, pen-up moves, pen up/down dwell
+    merge.py       curves joined into longer pen-down strokes along the edges (fewer lifts)
+    fidelity.py    also coverage / excess of ink against the picture's edges
+    kinematics.py  the discrete inverse kinematics (eqs. 10-13) over planned points
+    motion.py      time-optimal motion within pen, wheel and device limits (fast sampling)
+    trajectory.py  sampling every Tc (fast, paper, arclength), d_max, pen-up moves
     pipeline.py    plan_image(): all of the above
     planfile.py    versioned JSON plan file;  svg.py: SVG preview
 

@@ -47,7 +47,7 @@ class PlanConfig:
     # fewer pen lifts (host/planner/merge.py); "auto" merges in fast sampling only
     merge: str = "auto"
     merge_gap_px: float = 3.0  # a curve end may jump this far to an edge pixel
-    bridge_mm: float = 10.0  # longest pen-down bridge along the edges between two curves
+    bridge_mm: float = 20.0  # longest pen-down bridge along the edges between two curves
     jump_mm: float = 0.0  # longest straight pen-down jump off the edges between curve ends
     jump_budget: float = 0.005  # off-edge jump ink as a fraction of the curves' length
     min_stroke_mm: float = 0.0  # skip strokes shorter than this (0 = draw all)

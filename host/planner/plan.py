@@ -3,8 +3,9 @@
 Coordinates are mm on the paper, x right, y up, origin at the bottom-left corner of the drawing
 area.  ``points_mm[0]`` is ``start_mm``, where the pen is before the job (pen up); the device
 executes ``points_mm[k]`` with pen state ``pen_down[k]`` at tick k, so a plan of N points lasts
-``N * tc_s`` seconds.  A pen state change is followed by dwell points at the same position for
-the servo settle time.  Consecutive points never differ by more than ``d_max_mm`` on either axis.
+``N * tc_s`` seconds plus the servo holds: where a point's pen state differs from the servo, the
+device holds at the previous point for the settle time (:func:`estimate_duration_s`).
+Consecutive points never differ by more than ``d_max_mm`` on either axis.
 """
 
 from __future__ import annotations
