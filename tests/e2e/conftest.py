@@ -32,12 +32,15 @@ def small_picture() -> np.ndarray:
 
 @pytest.fixture(scope="session")
 def plan_file(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    """The small picture planned on a 40 x 30 mm sheet (about 325 points, 7 s robot time)."""
+    """The small picture planned on a 40 x 30 mm sheet (about 325 points, 7 s robot time).
+
+    Paper sampling: the tests that interrupt a drawing need it to last that long (fast
+    sampling draws it in under 2 s)."""
     d = tmp_path_factory.mktemp("plan")
     png = d / "small.png"
     cv2.imwrite(str(png), small_picture())
     path = d / "small.plan.json"
-    save_plan(plan_image(png, PlanConfig(width_mm=40, height_mm=30, margin_mm=2)), path)
+    save_plan(plan_image(png, PlanConfig(width_mm=40, height_mm=30, margin_mm=2, sampling="paper")), path)
     return path
 
 
