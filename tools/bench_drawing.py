@@ -9,8 +9,8 @@ synthetic ones of host/planner/samples.py and the bundled house, at 280 x 210 px
 (the paper's portrait) and 315 x 213 px on 150 x 120 mm (the paper's building).
 
 Usage: ``python tools/bench_drawing.py [--modes fast,paper,arclength] [--pictures a,b]
-[--plant ideal|realistic] [--json]``.  Robot times are virtual (the emulator's clock), so
-they do not depend on the machine's load; only the wall time column does.
+[--plant ideal|realistic] [--set KEY=VALUE] [--json]``.  Robot times are virtual (the
+emulator's clock), so they do not depend on the machine's load; only the wall time column does.
 """
 
 from __future__ import annotations
@@ -51,14 +51,13 @@ PICTURES = {
 
 
 def bench_one(
-    name: str, size: str, mode: str, plant: str | None, out: Path, changes: dict[str, Any]
+    name: str, size: str, mode: str, plant: str, out: Path, changes: dict[str, Any]
 ) -> dict[str, Any]:
     """Plan and draw one picture in one mode; the row's figures."""
     (w, h), (wmm, hmm) = SIZES[size]
     img = PICTURES[name](w, h)
     config = PlanConfig(width_mm=wmm, height_mm=hmm, sampling=mode, **changes)
     plan = plan_image(img, config)
-    extra = ("--plant", plant) if plant else ()
     t0 = time.perf_counter()
     outcome = draw(
         DrawRequest(
@@ -67,7 +66,7 @@ def bench_one(
             input_name=name,
             speed="max",
             progress=False,
-            emulator_args=extra,
+            plant=plant,
         ),
         say=lambda _text: None,
     )
@@ -98,7 +97,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--modes", default="fast,paper,arclength", help="sampling modes")
     ap.add_argument("--pictures", default=",".join(PICTURES), help="picture names")
     ap.add_argument("--sizes", default="small,large", help="small (80x50 mm), large (150x120)")
-    ap.add_argument("--plant", help="emulator plant (--plant of omnipen emulator), if it has one")
+    ap.add_argument(
+        "--plant", default="ideal", help="emulator plant: ideal (default), realistic or FILE.toml"
+    )
     ap.add_argument(
         "--set", action="append", default=[], metavar="KEY=VALUE", help="a PlanConfig field"
     )

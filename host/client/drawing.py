@@ -58,7 +58,9 @@ class DrawRequest:
     input_name: str = "plan"
     speed: str = "1"  # emulator only
     faults: str = ""  # emulator only
-    seed: int = 0  # emulator only
+    seed: int = 0  # emulator only: fault seed
+    plant: str = "realistic"  # emulator only: ideal, realistic or a plant FILE.toml
+    plant_seed: int = 0  # emulator only
     emulator_args: tuple[str, ...] = ()  # emulator only: extra command-line options
     theta0_deg: float = 0.0
     restart_on_reboot: bool = False
@@ -80,7 +82,7 @@ class DrawOutcome:
 
 
 @contextlib.contextmanager
-def _device(
+def emulator_port(
     request: DrawRequest, trace: Path
 ) -> Iterator[tuple[str, Callable[[], dict[str, Any]]]]:
     """The port to open, and a function that stops the emulator (if we started one)."""
@@ -94,6 +96,8 @@ def _device(
         faults=request.faults,
         seed=request.seed,
         trace=trace,
+        plant=request.plant,
+        plant_seed=request.plant_seed,
         extra_args=request.emulator_args,
     )
     try:
@@ -118,7 +122,7 @@ def draw(request: DrawRequest, *, say: Callable[[str], None] = print) -> DrawOut
         on_progress=request.on_progress,
     )
     summary: dict[str, Any] = {}
-    with _device(request, trace_path) as (port, stop):
+    with emulator_port(request, trace_path) as (port, stop):
         session = Session(port, link_config=link_config(request))
         job = DrawJob(session, plan.points_mm, plan.pen_down, plan.tc_s, options, say=say)
         result = job.run()
