@@ -166,7 +166,8 @@ def test_fast_plan_runs_on_the_device_in_the_estimated_time(fast_stages) -> None
     assert sim.dmax_steps == 0 and sim.clamp_steps == 0  # no step needed the device's limits
     # one tick per point plus the servo holds: the estimate is the device's time to the tick
     assert sim.t_s[-1] == pytest.approx(s.estimated_duration_s, abs=2 * plan.tc_s)
-    assert sim.max_error_mm < 0.14  # measured 0.068 mm
+    assert sim.ek_max_mm < 0.14  # the paper's e(k): measured 0.068 mm
+    assert sim.max_error_mm < 0.42  # ink vs plan, two-sided: measured 0.208 mm
     true = ink_fidelity(list(sim.ink), plan.edge_centres_mm(), plan.placement.scale)
     assert true.coverage >= 0.98 and true.excess <= 0.02
     assert s.coverage >= 0.98 and s.excess <= 0.02
