@@ -57,6 +57,11 @@ CASES = [
     (["portrait.png", "--degree", "2"], 2, r"--degree: invalid choice"),
     (["portrait.png", "--min-curve", "1"], 2, r"--min-curve: must be >= 2"),
     (["portrait.png", "--canny", "5"], 2, r"--canny: expected 2 arguments"),
+    (["portrait.png", "--merge", "off", "--json"], 0, r'"merge_joins": 0,'),
+    (["portrait.png", "--min-stroke-mm", "1000"], 1, r"no strokes left longer than"),
+    (["portrait.png", "--robot-profile", "nope.toml"], 1, r"nope\.toml: no such file"),
+    (["portrait.png", "--merge", "maybe"], 2, r"--merge: invalid choice"),
+    (["portrait.png", "--bridge-mm", "-1"], 2, r"--bridge-mm: must be"),
 ]
 
 
