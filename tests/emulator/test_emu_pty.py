@@ -42,10 +42,10 @@ CORNERS = [(0, 0), (SIDE, 0), (SIDE, SIDE), (0, SIDE), (0, 0)]
 
 
 @cache
-def reference_digest(kind: str) -> str:
-    """Ink digest of the drawing co-simulated in-process, on the emulator's default plant."""
+def reference_digest(kind: str, plant: str = "ideal") -> str:
+    """Ink digest of the drawing co-simulated in-process (clean link), on ``plant``."""
     pts = square(SIDE) if kind == "square" else zigzag(6)
-    config = DeviceConfig(plant=load_plant(DEFAULT_PLANT))
+    config = DeviceConfig(plant=load_plant(plant))
     res = cosimulate(EmulatedDevice(config), ScriptedHost(pts), speed=None)
     assert res.finished
     return str(res.device.summary()["ink_sha256"])
@@ -57,7 +57,7 @@ def _open(path: str | Path) -> serial.Serial:
 
 def test_pyserial_hello_square_done_ink_within_half_a_millimetre(tmp_path: Path) -> None:
     png, svg, trace = tmp_path / "ink.png", tmp_path / "ink.svg", tmp_path / "trace.npz"
-    with spawn(speed="max", paper=[png, svg], trace=trace) as emu:
+    with spawn(plant="ideal", speed="max", paper=[png, svg], trace=trace) as emu:
         port = serial.Serial(emu.port, timeout=0.005)  # plain pyserial on the pty
         host = ScriptedHost(square(SIDE))
         assert host.run_over(port, timeout_s=60)
@@ -122,7 +122,10 @@ def stand_in_pty(target: str, link: Path) -> Iterator[Path]:
 
 
 def test_openpty_stand_in_for_rfcomm_works_the_same(tmp_path: Path) -> None:
-    with spawn(speed="max") as emu, stand_in_pty(emu.port, tmp_path / "rfcomm0") as port_path:
+    with (
+        spawn(plant="ideal", speed="max") as emu,
+        stand_in_pty(emu.port, tmp_path / "rfcomm0") as port_path,
+    ):
         port = _open(port_path)
         host = ScriptedHost(square(SIDE))
         assert host.run_over(port, timeout_s=60)
@@ -164,7 +167,7 @@ def test_pty_is_raw_and_passes_every_byte_value() -> None:
 
 def test_host_close_reopen_and_dropped_link_resume_to_identical_ink() -> None:
     pts = zigzag(6)
-    with spawn(speed="max") as emu:
+    with spawn(plant="ideal", speed="max") as emu:
         host = ScriptedHost(pts)
         port = _open(emu.port)
         assert host.run_over(port, timeout_s=60, until=lambda h: h.acked_index >= 100)
@@ -188,7 +191,7 @@ def test_host_close_reopen_and_dropped_link_resume_to_identical_ink() -> None:
 
 
 def test_watchdog_fires_over_the_pty_when_the_host_goes_silent() -> None:
-    with spawn(speed="max", hold_grace=0.5) as emu:
+    with spawn(plant="ideal", speed="max", hold_grace=0.5) as emu:
         port = _open(emu.port)
         host = ScriptedHost(zigzag(30))
         assert host.run_over(port, timeout_s=60, until=lambda h: h.acked_index >= 200)
@@ -211,6 +214,8 @@ def test_watchdog_fires_over_the_pty_when_the_host_goes_silent() -> None:
 def test_record_then_omnipen_replay_is_bit_identical(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
+    # On the realistic plant (the emulator's default): a faulty link still draws the clean
+    # link's ink, bit for bit, and the replay reproduces the run.
     rec = tmp_path / "run.npz"
     with spawn(speed="max", faults="flip=0.01,drop=0.005,dup=0.001", seed=3, record=rec) as emu:
         port = _open(emu.port)
@@ -218,7 +223,8 @@ def test_record_then_omnipen_replay_is_bit_identical(
         assert host.run_over(port, timeout_s=120)
         port.close()
         summary = emu.stop()
-    assert summary["ink_sha256"] == reference_digest("square")
+    assert summary["ink_sha256"] == reference_digest("square", DEFAULT_PLANT)
+    assert summary["ink_sha256"] != reference_digest("square")  # the plants do differ
     assert summary["link"]["crc_errors"] > 0 and host.link.stats.retransmits > 0
     capsys.readouterr()
     assert omnipen(["replay", str(rec)]) == 0
@@ -243,7 +249,7 @@ def _status(link: Link, port: serial.Serial) -> tuple[m.Status, float]:
 
 
 def test_speed_1_ticks_follow_the_wall_clock_within_one_percent() -> None:
-    with spawn(speed=1, status_hz=0) as emu:
+    with spawn(plant="ideal", speed=1, status_hz=0) as emu:
         port = _open(emu.port)
         link = Link(Role.HOST)
         link.connect(round(time.monotonic() * 1e6), 77)
@@ -283,7 +289,9 @@ def test_emu_url_handler_spawns_opens_and_stops(tmp_path: Path) -> None:
     serial.protocol_handler_packages.append("firmware_model.emulator")
     try:
         png = tmp_path / "ink.png"
-        port = serial.serial_for_url(f"emu://?speed=max&seed=0&paper={png}", timeout=0.005)
+        port = serial.serial_for_url(
+            f"emu://?plant=ideal&speed=max&seed=0&paper={png}", timeout=0.005
+        )
         host = ScriptedHost(square(SIDE))
         assert host.run_over(port, timeout_s=60)
         port.close()
