@@ -4,7 +4,8 @@ Usage (from the repository root)::
 
     python tools/reproduce_paper.py [--fast] [--out DIR]      figures + RESULTS.md (default docs/)
     python tools/reproduce_paper.py sweep --path circle|square [--D LIST] [--step-deg N] [--json]
-    python tools/reproduce_paper.py map [--json]
+    python tools/reproduce_paper.py map [--plant ideal|realistic|FILE.toml] [--json]
+    python tools/reproduce_paper.py causes [--path circle|square] [--json]
 
 The default run regenerates ``DIR/figures/*.png`` and ``DIR/RESULTS.md``.  Every number in the
 results table is obtained by running the command printed beside it, in-process, exactly as a
@@ -15,13 +16,16 @@ unless ``--out`` is given, so that it never overwrites the published page.
 ``sweep`` prints the joint displacement Θ(D, θ0) of the continuous law (eq. 8, k1 = k2 = 20)
 over a grid, with the checks of Figs. 5 and 6.  ``map`` runs the map-outline experiment
 (Fig. 9, 10) on a seeded synthetic island: Douglas–Peucker knots, cubic B-spline, and the
-discrete law on the firmware model.
+discrete law on the firmware model.  ``causes`` runs the realistic plant's imperfections one
+at a time on the ideal plant (firmware_model.plant_profile.CAUSES) and prints each one's
+share of the error.
 """
 
 from __future__ import annotations
 
 import argparse
 import contextlib
+import dataclasses
 import io
 import json
 import math
@@ -225,6 +229,74 @@ def plot_tracking(res: Any, path: Path, title: str) -> Path:
     return _save(fig, path)
 
 
+def step_response(plant_name: str, step_counts: int = 1500, hold_ms: int = 150) -> dict[str, Any]:
+    """Wheel 1's PID answering a set-point step of ``step_counts`` and back, per Ts: the
+    set-point, the gear output (encoder / gear) and the wheel after the backlash, in counts."""
+    from firmware_model import ctrl_fixed
+    from firmware_model.ctrl_layout import CS_SIZE, CS_SP
+    from firmware_model.params import fixed_params
+    from firmware_model.plant import (
+        FP_COUNTS_PER_RAD,
+        PS_TH,
+        new_plant_state,
+        plant_params,
+        wheel_angle,
+    )
+    from firmware_model.plant_profile import load_plant
+    from firmware_model.profile import DEFAULT_PROFILE as P
+
+    fp = plant_params(P, load_plant(plant_name), 0)
+    ps = new_plant_state(0)
+    ip = fixed_params(P)
+    cs = np.zeros(CS_SIZE, dtype=np.int64)
+    ctrl_fixed.freeze(cs, ps, fp)
+    scratch = np.zeros((1, 3))
+    per_rad = fp[FP_COUNTS_PER_RAD] * P.gear_ratio  # counts per wheel radian
+    base = int(cs[CS_SP])
+    t, sp, gear, wheel = [], [], [], []
+    for k in range(3 * hold_ms):
+        cs[CS_SP] = base + (step_counts if hold_ms <= k < 2 * hold_ms else 0)
+        ctrl_fixed.servo_run(1, cs, ip, ps, fp, scratch, 0, 0.0)
+        t.append(k + 1.0)
+        sp.append(float(cs[CS_SP] - base))
+        gear.append(ps[PS_TH] / P.gear_ratio * per_rad - base)
+        wheel.append(wheel_angle(ps, fp, 0) * per_rad - base)
+    return {"t_ms": np.array(t), "setpoint": np.array(sp), "gear": np.array(gear),
+            "wheel": np.array(wheel), "counts_per_mm": per_rad / P.r_mm}  # fmt: skip
+
+
+def plot_step(path: Path) -> Path:
+    """A set-point step and back on the realistic plant (and the ideal one, faint): the
+    dead zone leaves the motor short of the set-point until the integrator breaks it free,
+    and on the way back the wheel waits for the gearbox's dead band."""
+    fig = Figure(figsize=(9.0, 4.2))
+    ax = fig.add_subplot(1, 1, 1)
+    real, ideal = step_response("realistic"), step_response("ideal")
+    k = 1.0 / real["counts_per_mm"]  # counts -> mm of wheel travel
+    ax.plot(real["t_ms"], real["setpoint"] * k, color="0.5", lw=1.0, ls="--", label="set-point")
+    ax.plot(ideal["t_ms"], ideal["gear"] * k, color="C0", lw=0.8, alpha=0.4, label="ideal plant")
+    ax.plot(
+        real["t_ms"], real["gear"] * k, color="C1", lw=1.2, label="realistic: gear output (encoder)"
+    )
+    ax.plot(
+        real["t_ms"],
+        real["wheel"] * k,
+        color="C3",
+        lw=1.2,
+        label="realistic: wheel (after backlash)",
+    )
+    ax.set_xlabel("time (ms)")
+    ax.set_ylabel("wheel travel (mm at the tyre)")
+    ax.set_title(
+        "Wheel 1 PID: set-point step and back, realistic plant (1° backlash, 3 % dead zone)",
+        fontsize=10,
+    )
+    ax.legend(fontsize=8)
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    return _save(fig, path)
+
+
 # ---- the map outline (Figs. 9 and 10) -----------------------------------------------------------
 
 
@@ -281,6 +353,7 @@ def map_experiment(
     drawing_time_s: float = 10.0,
     D_mm: float = 50.0,
     theta0_deg: float = 0.0,
+    plant: str = "ideal",
 ) -> MapRun:
     """Simplify and smooth the island outline, then draw both curves on the fixed-point model.
 
@@ -289,6 +362,7 @@ def map_experiment(
     """
     from scipy.spatial import cKDTree
 
+    from firmware_model.plant_profile import load_plant
     from firmware_model.reference import Reference
     from firmware_model.sim import simulate
     from host.commands.sim import robot_profile
@@ -310,7 +384,12 @@ def map_experiment(
     fit_err = cKDTree(dense).query(outline)[0]
     runs = {}
     for name, ref in (("linear", linear_ref), ("cubic", cubic_ref)):
-        runs[name] = simulate(Reference.from_xy(ref), profile, theta0=math.radians(theta0_deg))
+        runs[name] = simulate(
+            Reference.from_xy(ref),
+            profile,
+            theta0=math.radians(theta0_deg),
+            plant=load_plant(plant),
+        )
     lo, hi = outline.min(axis=0), outline.max(axis=0)
     summary: dict[str, Any] = {
         "outline_points": len(outline),
@@ -326,11 +405,13 @@ def map_experiment(
         "reference_ticks": ticks + 1,
         "D_mm": D_mm,
         "theta0_deg": theta0_deg,
+        "plant": plant,
     }
     for name, res in runs.items():
         if not res.done:
             raise RuntimeError(f"the {name} map run did not finish")
-        summary[f"{name}_max_error_mm"] = res.max_error_mm
+        summary[f"{name}_max_error_mm"] = res.ek_max_mm  # the paper's e(k)
+        summary[f"{name}_hausdorff_mm"] = res.max_error_mm
         summary[f"{name}_rms_error_mm"] = res.rms_error_mm
         summary[f"{name}_path_deviation_mm"] = res.path_deviation_mm()
         summary[f"{name}_drawing_time_s"] = float(res.t_s[-1] - res.t_s[0])
@@ -496,11 +577,52 @@ def _cmd_map(args: argparse.Namespace) -> int:
         seed=args.seed,
         epsilon_mm=args.epsilon_mm,
         drawing_time_s=args.drawing_time_s,
+        plant=args.plant,
     )
     if args.json:
         print(json.dumps(run.summary, sort_keys=True))
     else:
         for key, value in run.summary.items():
+            print(f"{key}: {value}")
+    return 0
+
+
+#: The traction coefficient the cause breakdown runs the traction limit at (rubber on paper).
+TRACTION_MU = 0.7
+
+
+def cause_key(cause: str) -> str:
+    """The JSON key of one cause of error: ``wheel radii`` -> ``wheel_radii_mm``."""
+    return re.sub(r"[^a-z]+", "_", cause.lower()).strip("_") + "_mm"
+
+
+def causes(path_name: str) -> dict[str, Any]:
+    """Hausdorff error of ``omnipen sim PATH --D 50 --speed-mm-s 50`` on the ideal plant with
+    each imperfection group of the realistic plant alone, and with all of them."""
+    from firmware_model.plant_profile import CAUSES, load_plant
+    from firmware_model.sim import simulate
+    from host.commands.sim import load_path, reference_of, robot_profile
+
+    profile = robot_profile(50.0)
+    ref = reference_of(load_path(path_name, 50.0, profile.tc_ms / 1000.0))
+    realistic = load_plant("realistic")
+    out: dict[str, Any] = {"path": path_name}
+    for cause, names in CAUSES.items():
+        plant = realistic.only(*names)
+        if "traction_mu" in names:  # off in realistic: run it at rubber on paper's mu
+            plant = dataclasses.replace(plant, traction_mu=TRACTION_MU)
+        res = simulate(ref, profile, plant=plant)
+        out[cause_key(cause)] = res.max_error_mm if res.done else None
+    out["all_mm"] = simulate(ref, profile, plant=realistic).max_error_mm
+    return out
+
+
+def _cmd_causes(args: argparse.Namespace) -> int:
+    summary = causes(args.path)
+    if args.json:
+        print(json.dumps(summary, sort_keys=True))
+    else:
+        for key, value in summary.items():
             print(f"{key}: {value}")
     return 0
 
@@ -524,8 +646,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--seed", type=int, default=2017, help="outline seed (default 2017)")
     p.add_argument("--epsilon-mm", type=float, default=1.5, help="DP tolerance (default 1.5)")
     p.add_argument("--drawing-time-s", type=float, default=10.0, help="default 10 s")
+    p.add_argument("--plant", default="ideal", help="ideal (default), realistic or FILE.toml")
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=_cmd_map)
+    p = sub.add_parser("causes", help="the realistic plant's error, one imperfection at a time")
+    p.add_argument("--path", choices=("circle", "square"), default="circle")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=_cmd_causes)
     return parser
 
 
@@ -580,24 +707,84 @@ def table_rows() -> list[Row]:
             )
         )
     for fig, name in (("7", "circle"), ("8", "square")):
-        cmd = f"omnipen sim {name} --D 50 --speed-mm-s 50 --json"
+        cmd = f"omnipen sim {name} --plant ideal --D 50 --speed-mm-s 50 --json"
         rows.append(
             Row(
-                f"Fig. {fig}, {name}: discrete law, D = 50 mm, 50 mm/s, max error (mm)",
+                f"Fig. {fig}, {name}: discrete law, ideal plant, D = 50 mm, 50 mm/s, max e(k) (mm)",
+                "ek_max_error_mm",
+                "≤ 3.0 (hardware)",
+                cmd,
+                3,
+            )
+        )
+        rows.append(Row(f"Fig. {fig}, {name}: same, RMS e(k) (mm)", "rms_error_mm", "—", cmd, 3))
+        rows.append(
+            Row(f"Fig. {fig}, {name}: same, Hausdorff ink ↔ path (mm)", "max_error_mm", "—", cmd, 3)
+        )
+        rows.append(
+            Row(
+                f"Fig. {fig}, {name}: same, float reference controller, max e(k) (mm)",
+                "ek_max_error_mm",
+                "—",
+                cmd.replace(" --json", " --float --json"),
+                3,
+            )
+        )
+    for fig, name in (("7", "circle"), ("8", "square")):
+        cmd = f"omnipen sim {name} --plant realistic --D 50 --speed-mm-s 50 --json"
+        rows.append(
+            Row(
+                f"Fig. {fig}, {name}: realistic plant (unit 0), Hausdorff ink ↔ path (mm)",
                 "max_error_mm",
                 "≤ 3.0 (hardware)",
                 cmd,
                 3,
             )
         )
-        rows.append(Row(f"Fig. {fig}, {name}: same, RMS error (mm)", "rms_error_mm", "—", cmd, 3))
         rows.append(
             Row(
-                f"Fig. {fig}, {name}: same, float reference controller, max error (mm)",
+                f"Fig. {fig}, {name}: same, max e(k) (mm)",
+                "ek_max_error_mm",
+                "≤ 3.0 (hardware)",
+                cmd,
+                3,
+            )
+        )
+        rows.append(
+            Row(
+                f"Fig. {fig}, {name}: same, odometry calibrated by `omnipen calibrate`, "
+                "Hausdorff (mm)",
                 "max_error_mm",
                 "—",
-                cmd.replace(" --json", " --float --json"),
+                cmd.replace(" --json", f" --robot {CALIBRATED} --json"),
                 3,
+            )
+        )
+    cmd = f"omnipen calibrate --port emu --plant realistic --auto --json --out {CALIBRATED}"
+    for key, what in (("before_mm", "before"), ("after_mm", "after")):
+        rows.append(
+            Row(
+                f"calibration: UMBmark E_max,syst {what} the correction, 100 mm squares (mm)",
+                key,
+                "— (Borenstein & Feng: ≥ 10× smaller after)",
+                cmd,
+                3,
+                slow=True,
+            )
+        )
+    cmd = f"{TOOL} causes --path circle --json"
+    from firmware_model.plant_profile import CAUSES
+
+    for cause in CAUSES:
+        extra = f" (μ = {TRACTION_MU}; off in realistic)" if "traction" in cause else ""
+        rows.append(
+            Row(
+                f"realistic plant, circle: {cause} alone{extra}, Hausdorff (mm)",
+                cause_key(cause),
+                "—",
+                cmd,
+                3,
+                slow=True,
             )
         )
     cmd = f"{TOOL} map --json"
@@ -613,6 +800,13 @@ def table_rows() -> list[Row]:
         ("cubic_path_deviation_mm", "—", "ink (1 ms path) to cubic reference, max (mm)", 3),
     ):
         rows.append(Row(f"Figs. 9–10, map outline: {what}", key, paper, cmd, dec))
+    cmd = f"{TOOL} map --plant realistic --json"
+    for key, paper, what in (
+        ("linear_max_error_mm", "≤ 1.0 (hardware)", "max e(k), DP polyline (mm)"),
+        ("cubic_max_error_mm", "≤ 1.0 (hardware)", "max e(k), cubic (mm)"),
+        ("cubic_hausdorff_mm", "—", "Hausdorff ink ↔ cubic reference (mm)"),
+    ):
+        rows.append(Row(f"Figs. 9–10, map outline, realistic plant: {what}", key, paper, cmd, 3))
     for name in ("circle", "square"):
         for delta in (2, 5):
             bound = continuous.iss_error_bound_mm(math.radians(delta), 50.0, continuous.PAPER_K)
@@ -631,14 +825,14 @@ def table_rows() -> list[Row]:
             Row(
                 f"beyond §3.1, circle: discrete law with odometry yaw off by δ = {delta}°, "
                 "max error (mm)",
-                "max_error_mm",
+                "ek_max_error_mm",
                 f"— (rotation about the start: 2 sin(δ/2)·2R = {chord:.3f})",
-                f"omnipen sim circle --D 50 --delta-deg {delta} --json",
+                f"omnipen sim circle --plant ideal --D 50 --delta-deg {delta} --json",
                 3,
             )
         )
     for name in ("circle", "square"):
-        cmd = f"omnipen sim {name} --D 30 --theta0 60 --json"
+        cmd = f"omnipen sim {name} --plant ideal --D 30 --theta0 60 --json"
         rows.append(
             Row(
                 f"beyond: {name}, D = 30 mm, θ0 = 60°: Θ of the discrete law (rad)",
@@ -723,6 +917,9 @@ def table_rows() -> list[Row]:
     return rows
 
 
+#: The robot TOML `omnipen calibrate` wrote for the realistic plant's unit 0 (its table row).
+CALIBRATED = "examples/robot-calibrated-realistic.toml"
+
 #: The wide D grid of the "beyond the paper" sweep (mm).
 WIDE_D = "2:100:2"
 
@@ -745,6 +942,15 @@ def render_results(
     c, q = sweeps["circle"].summary(), sweeps["square"].summary()
     m = notes["map"]
     circ, sq = notes["circle"], notes["square"]
+    from firmware_model.plant_profile import load_plant
+
+    unit = load_plant("realistic").unit(0)
+    cr_res, sr_res = notes["circle_realistic"], notes["square_realistic"]
+    rr1, rr2 = (unit.r1_scale - 1) * 100, (unit.r2_scale - 1) * 100
+    rl, rd = (unit.l_scale - 1) * 100, unit.d_offset_mm
+    cr, cre = cr_res.max_error_mm, cr_res.ek_max_mm
+    sr, sre = sr_res.max_error_mm, sr_res.ek_max_mm
+    ci, si = circ.ek_max_mm, sq.ek_max_mm
     mode = (
         "\n> **Fast mode**: coarse θ0 grids in the figures, slow rows left out. "
         "Run without `--fast` for the published page.\n"
@@ -788,8 +994,10 @@ omnipen's numbers are simulations: the float continuous law of eq. 8
 (`firmware_model/continuous.py`, an analysis model outside the firmware datapath) and the
 fixed-point device model with its float64 plant (`firmware_model.sim.simulate`, eqs. 10–16,
 PID wheel servos, quantised encoders).  The paper's tracking errors were measured on the real
-robot; the model has no wheel slip, backlash or paper texture, so its errors are smaller and
-are not a claim about hardware.
+robot.  The theory rows run the ideal plant (`--plant ideal`: the robot exactly as the firmware
+believes it), whose errors are far smaller and are not a claim about hardware; the
+"realistic plant" rows run a plant with manufacturing spread, backlash, friction and drag
+(below), which errs by the paper's order of magnitude.
 
 ## Set-up
 
@@ -804,8 +1012,10 @@ are not a claim about hardware.
   own so no step straddles a corner; Θ = ∫‖(θ̇1, θ̇2)‖dt is integrated as a state.  The pen
   starts on the path and δ = 0 unless stated.
 * Discrete law (Figs. 7–10): eqs. 10–13 on the fixed-point device model, one reference point
-  per Tc, the pen starting on the first point with θ0 = 0.  The error is the paper's e(k):
-  the true pen at tick k against the point commanded at tick k − 1.  Θ of the discrete law is
+  per Tc, the pen starting on the first point with θ0 = 0.  The error is the paper's e(k)
+  (key `ek_max_error_mm`): the true pen at tick k against the point commanded at tick k − 1,
+  unless a row says Hausdorff (key `max_error_mm`: the larger of the two directed distances
+  between ink and path).  Θ of the discrete law is
   the sum over ticks of ‖(Δθ1, Δθ2)‖ of the true wheel angles.
 
 ## Results
@@ -842,10 +1052,53 @@ the gains.  Over ρ = ¼, ½, 1, 2 Θ falls with D for every θ0 (smallest fall
 ![Fig. 7](figures/fig7_circle_tracking.png)
 ![Fig. 8](figures/fig8_square_tracking.png)
 
-Largest error e(k): {circ.max_error_mm:.3f} mm on the circle and {sq.max_error_mm:.3f} mm on the
-square (the paper: within 3.0 mm on hardware).  The inked 1 ms path strays at most
-{circ.path_deviation_mm():.3f} mm and {sq.path_deviation_mm():.3f} mm from the reference
-polyline, between the Tc ticks.
+On the ideal plant the largest error e(k) is {circ.ek_max_mm:.3f} mm on the circle and
+{sq.ek_max_mm:.3f} mm on the square (the paper: within 3.0 mm on hardware).  The inked 1 ms
+path strays at most {circ.path_deviation_mm():.3f} mm and {sq.path_deviation_mm():.3f} mm from
+the reference polyline, between the Tc ticks.
+
+## The realistic plant: a robot that errs like a real one
+
+![Fig. 7, realistic plant](figures/fig7_circle_tracking_realistic.png)
+![Fig. 8, realistic plant](figures/fig8_square_tracking_realistic.png)
+
+The rows above marked "realistic plant" run the same firmware on a plant with the
+imperfections of `firmware_model/plants/realistic.toml` (meanings, units, ranges and sources
+in `firmware_model/plant_profile.py`): unit 0's wheel radii are {rr1:+.2f} % and {rr2:+.2f} % off
+the believed r, its L {rl:+.2f} %, its pen offset {rd:+.2f} mm; 1° of gearbox backlash at the
+wheel, Coulomb and static friction of 2 % and 3 % of the stall torque, an 11.1 V battery,
+0.5 kg with 4.2e-4 kg m² of yaw inertia reflected to the motors, pen drag (0.3 N × 0.3 at D)
+and caster drag.  Two measures are given: the paper's e(k), the true pen at tick k against the
+point commanded at tick k − 1, and the Hausdorff distance between the ink and the path (the
+larger of the ink's distance from the path and the path's distance from the ink, so a skipped
+or shortened stroke counts); `max_error_mm` in `omnipen sim --json` and report.json is the
+latter.  On the circle the realistic plant gives {cr:.3f} mm (Hausdorff) and {cre:.3f} mm
+(e(k)), on the square {sr:.3f} and {sre:.3f} mm, the order of the paper's hardware figure
+(within 3.0 mm); the ideal plant's e(k) is {ci:.3f} and {si:.3f} mm.
+
+The cause rows run each group of imperfections alone on the ideal plant (circle,
+Hausdorff): the wheel radii, the wheel base and the pen offset dominate, all three fixed
+points of the odometry that `omnipen calibrate` corrects; backlash comes next.  The traction
+limit is the exception: rubber on paper (μ ≈ 0.7) carries about 1.7 m/s² for this body, but
+the firmware steps each wheel's set-point once per Tc and its PID (ωn ≈ 230 rad/s) drives the
+wheels at up to ~50 m/s² (measured on the plant's contact speeds), so with the limit on, the
+wheels slip on every step and the drawing fails.  `realistic` therefore ships with
+`traction_mu = 0`: the limit is modelled and measured here, and would need the set-points
+ramped over Tc (a firmware change) before a real robot of this size could draw with it.
+
+![Set-point step](figures/realistic_step.png)
+
+A set-point step of wheel 1 and back on the realistic plant: the dead zone leaves the gear
+output a few counts short of the set-point (the integrator frees it only slowly), and the
+wheel follows the gear output through the gearbox's dead band, so it starts late and stops
+short by the band (0.98 mm at the tyre) after the reversal while the encoder, on the motor
+shaft, sees nothing of it.
+
+`omnipen calibrate` (UMBmark, Borenstein & Feng 1996, adapted to the pen: host/client/
+calibration.py) draws 100 mm squares clockwise and counter-clockwise on the emulator and
+reads the return errors from the true ink; its E_max,syst before and after the correction are
+the "calibration" rows, and the circle and square drawn with the robot TOML it wrote
+({CALIBRATED}) are the "calibrated" rows.
 
 ## Figures 9 and 10: a map outline
 
@@ -895,6 +1148,7 @@ def _cmd_all(args: argparse.Namespace) -> int:
         wide = [sweep(name, parse_d_list(WIDE_D), 5.0) for name in ("circle", "square")]
         plot_wide_d(wide, figs / "beyond_theta_vs_D.png")
         notes["wide"] = [w.summary() for w in wide]
+    from firmware_model.plant_profile import load_plant
     from firmware_model.sim import simulate
     from host.commands.sim import load_path, reference_of, robot_profile
 
@@ -905,6 +1159,10 @@ def _cmd_all(args: argparse.Namespace) -> int:
         title = f"{name}, discrete law, D = 50 mm, 50 mm/s"
         plot_tracking(res, figs / f"fig{fig}_{name}_tracking.png", title)
         notes[name] = res
+        real = simulate(reference_of(target), profile, theta0=0.0, plant=load_plant("realistic"))
+        plot_tracking(real, figs / f"fig{fig}_{name}_tracking_realistic.png", f"{title}, realistic")
+        notes[f"{name}_realistic"] = real
+    plot_step(figs / "realistic_step.png")
     run = map_experiment()
     plot_map(run, figs / "fig9_10_map.png")
     notes["map"] = run.summary
