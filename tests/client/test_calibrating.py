@@ -9,7 +9,10 @@ squares keep it short; the command itself runs on the emulator (its figures: rep
 
 from __future__ import annotations
 
+import io
+
 import numpy as np
+import pytest
 
 from firmware_model.plant_profile import load_plant
 from firmware_model.profile import DEFAULT_PROFILE as P
@@ -19,6 +22,7 @@ from host.client.calibrating import CalibrationPlan, Run, calibrate, ink_measure
 from host.client.calibration import Geometry, Pattern
 from host.client.robot import RobotSettings
 from host.commands.sim import load_path
+from protocol.errors import ConfigError
 
 PLANT = load_plant("realistic")
 
@@ -51,3 +55,13 @@ def test_calibration_cuts_umbmark_and_the_circle_error() -> None:
     assert fixed * 4 <= raw
     assert abs(cal.corrected.d_mm - true_d) < 0.01
     assert np.isfinite(cal.to_json()["ed"])
+
+
+def test_manual_measurements_are_read_from_stdin(monkeypatch: pytest.MonkeyPatch) -> None:
+    from host.commands.calibrate import _ask
+
+    monkeypatch.setattr("sys.stdin", io.StringIO("1.5\nabc def\n5.25, -0.5\n98.6\n"))
+    assert _ask("cw", 0, None) == (5.25, -0.5)  # a lone number and words are asked again
+    assert _ask("half-turn", 0, None) == (98.6, 0.0)
+    with pytest.raises(ConfigError, match="end of input"):
+        _ask("ccw", 1, None)
