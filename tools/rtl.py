@@ -30,7 +30,6 @@ import argparse
 import importlib
 import json
 import os
-import re
 import shutil
 import subprocess
 import sys
@@ -59,6 +58,7 @@ class Figures:
     ecp5: dict[str, int] = field(default_factory=dict)
     memory_bits: int = 0
     fmax_mhz: float | None = None
+    placed: dict[str, int] = field(default_factory=dict)
     device: str = ""
     fits_ep4ce22: bool = False
     meets_50mhz: bool = False
@@ -102,8 +102,10 @@ def elaborate_top() -> tuple[Any, str, list[str]]:
             raise
         from firmware_model.rtl import iotop
 
-        return iotop.IoTop(), "IoTop (firmware_model/rtl/top.py does not exist yet)", list(
-            iotop.BLOCKS
+        return (
+            iotop.IoTop(),
+            "IoTop (firmware_model/rtl/top.py does not exist yet)",
+            list(iotop.BLOCKS),
         )
     top = mod.Top()
     return top, "Top", list(getattr(mod, "BLOCKS", ["Top"]))
@@ -114,7 +116,9 @@ def write_verilog(top: Any, path: Path) -> None:
     from amaranth.back import verilog
 
     ports = top.ports() if hasattr(top, "ports") else None
-    text = verilog.convert(top, ports=ports, name="top") if ports else verilog.convert(top, name="top")
+    text = (
+        verilog.convert(top, ports=ports, name="top") if ports else verilog.convert(top, name="top")
+    )
     path.write_text(text)
 
 
@@ -189,7 +193,10 @@ def synth_ecp5(verilog: Path, out: Path) -> tuple[dict[str, int], Path]:
     }, netlist
 
 
-def place_route(netlist: Path, out: Path, device: str, package: str) -> float | None:
+def place_route(
+    netlist: Path, out: Path, device: str, package: str
+) -> tuple[float | None, dict[str, int]]:
+    """Fmax of the clock (MHz) and the placed cells in use, from nextpnr's JSON report."""
     report = out / "nextpnr_report.json"
     run(
         [
@@ -211,15 +218,16 @@ def place_route(netlist: Path, out: Path, device: str, package: str) -> float | 
         ],
         out / "nextpnr_ecp5.log",
     )
-    fmax = json.loads(report.read_text()).get("fmax", {})
-    achieved = [float(v["achieved"]) for k, v in fmax.items() if "clk" in k.lower()]
-    return min(achieved) if achieved else None
+    data = json.loads(report.read_text())
+    achieved = [float(v["achieved"]) for k, v in data.get("fmax", {}).items() if "clk" in k]
+    used = {k: int(v["used"]) for k, v in data.get("utilization", {}).items() if v["used"]}
+    return (min(achieved) if achieved else None), used
 
 
 def build(out: Path, device: str, package: str) -> Figures:
     out.mkdir(parents=True, exist_ok=True)
     top, name, blocks = elaborate_top()
-    fig = Figures(top=name, blocks=blocks, device=f"LFE5U-{device.upper()}F {package}")
+    fig = Figures(top=name, blocks=blocks, device=f"LFE5U-{device[:-1]}F {package}")
     steps: list[tuple[str, Any]] = []
     verilog = out / "top.v"
     t0 = time.monotonic()
@@ -233,7 +241,7 @@ def build(out: Path, device: str, package: str) -> Figures:
     fig.ecp5, netlist = synth_ecp5(verilog, out)
     steps.append(("yosys_ecp5", time.monotonic() - t0))
     t0 = time.monotonic()
-    fig.fmax_mhz = place_route(netlist, out, device, package)
+    fig.fmax_mhz, fig.placed = place_route(netlist, out, device, package)
     steps.append(("nextpnr_ecp5", time.monotonic() - t0))
     fig.seconds = {k: round(v, 1) for k, v in steps}
     fig.fits_ep4ce22 = (
@@ -263,6 +271,7 @@ def print_text(fig: Figures) -> None:
     )
     fmax = "n/a" if fig.fmax_mhz is None else f"{fig.fmax_mhz:.1f} MHz"
     print(f"ECP5 {fig.device} place and route: Fmax {fmax} (target {TARGET_MHZ:.0f} MHz)")
+    print("placed: " + ", ".join(f"{k} {v}" for k, v in sorted(fig.placed.items())))
 
 
 def cosim(argv: list[str]) -> int:
@@ -271,8 +280,10 @@ def cosim(argv: list[str]) -> int:
     except ModuleNotFoundError as err:
         if err.name != "firmware_model.rtl.cosim":
             raise
-        print("rtl.py: cosim needs firmware_model/rtl/cosim.py, which does not exist yet",
-              file=sys.stderr)
+        print(
+            "rtl.py: cosim needs firmware_model/rtl/cosim.py, which does not exist yet",
+            file=sys.stderr,
+        )
         return 2
     return int(mod.main(argv) or 0)
 
@@ -282,14 +293,19 @@ def main(argv: list[str] | None = None) -> int:
     if args_in[:1] == ["cosim"]:
         return cosim(args_in[1:])
     parser = argparse.ArgumentParser(
-        prog="rtl.py", description="Build the RTL (Verilog, yosys and nextpnr reports) or co-simulate it."
+        prog="rtl.py",
+        description="Build the RTL (Verilog, yosys and nextpnr reports) or co-simulate it.",
     )
     sub = parser.add_subparsers(dest="command", required=True)
     b = sub.add_parser("build", help="Verilog, Cyclone IV E and ECP5 synthesis, ECP5 Fmax")
     b.add_argument("--out", required=True, type=Path, help="directory for the outputs")
     b.add_argument("--json", action="store_true", help="print the figures as JSON")
-    b.add_argument("--device", default="45k", choices=("25k", "45k", "85k"),
-                   help="ECP5 size for place and route (default 45k)")
+    b.add_argument(
+        "--device",
+        default="45k",
+        choices=("25k", "45k", "85k"),
+        help="ECP5 size for place and route (default 45k)",
+    )
     b.add_argument("--package", default="CABGA381", help="ECP5 package (default CABGA381)")
     sub.add_parser("cosim", help="lock-step co-simulation (firmware_model.rtl.cosim)")
     args = parser.parse_args(args_in)

@@ -88,7 +88,9 @@ class FrameChecker(Elaboratable):
                 error = Mux(
                     enc > MAX_ENCODED,
                     SIZE,
-                    Mux(left != 0, COBS, Mux(dec < MIN_BODY, SIZE, Mux(crc != CRC_RESIDUE, CRC, OK))),
+                    Mux(
+                        left != 0, COBS, Mux(dec < MIN_BODY, SIZE, Mux(crc != CRC_RESIDUE, CRC, OK))
+                    ),
                 )
                 m.d.sync += [
                     self.done.eq(1),

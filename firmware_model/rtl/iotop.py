@@ -1,27 +1,33 @@
 """The I/O subsystem on a soft CPU's register bus: what tools/rtl.py builds until Top exists.
 
 It wires the blocks of this package that face the outside world: the time base, two
-quadrature counters, two motor PWMs, the pen servo, UART RX → frame checker, UART TX and the
-trajectory buffer, and exposes their registers on a simple synchronous bus (``addr``,
-``wdata``, ``we`` in; ``rdata`` out one cycle after ``addr``), the way a soft CPU that builds
-replies would see them.  Every block output reaches a pin or the bus, so synthesis keeps it.
+quadrature counters, two motor PWMs, the pen servo (driven by the job's pen command), UART
+RX → frame checker, UART TX, and job control (state machine, trajectory buffer, watchdog),
+and exposes their registers on a simple synchronous bus (``addr``, ``wdata``, ``we`` in;
+``rdata`` out one cycle after ``addr``), the way a soft CPU that builds replies would see
+them.  Every block output reaches a pin or the bus, so synthesis keeps it.  The trajectory
+unit and PIDs (``Top``) would take ``law_*``/``freeze`` and give ``reached`` and the duties;
+here the bus stands in for them.
 
-Read map (word addresses): 0 STATUS (sticky ts/tc/frame/rx-error/pop bits, verdict, body
-length, TX ready), 1 receive-buffer byte, 2/3 encoder snapshots, 4/5 live counters, 6 buffer
-level | free slots << 16, 7 next index, 8 popped index, 9/10 popped x/y, 11 popped pen |
-job complete << 1 | end mark << 2 | empty << 3.  Write map: 0 clear sticky bits (write 1),
-1 receive-buffer address, 2 TX byte, 3/4 PWM duties, 5 pen command, 6/7 staged x/y, 8 push
-at index wdata (pen = bit 0 of register 9), 9 staged pen, 10 end mark at index wdata,
-11 control (bit 0 pop, bit 1 clear, bit 2 flush).
+Read map (word addresses): 0 STATUS (sticky ts, tc, frame done, rx framing error, tick
+event, fault event, law valid, freeze, batch ok, command error; then verdict, body length,
+TX ready), 1 receive-buffer byte, 2/3 encoder snapshots, 4/5 live counters, 6 buffer level |
+free slots << 16, 7 next index, 8 executing index, 9/10 law x/y, 11 flags (pen, law
+control, executing valid, underrun, job complete, state << 8, fault << 16), 12 underruns,
+13 event (tick kind, fault kind << 2, reason << 8), 14 event index.  Write map: 0 clear
+sticky bits (write 1), 1 receive-buffer address, 2 TX byte, 3/4 PWM duties, 5 control
+(bit 0 pause, 1 resume, 2 estop, 3 clear fault, 4 kick, 5 reached), 6/7 staged x/y, 8 push
+at index wdata (pen = register 9), 9 staged pen, 10 end mark at index wdata, 11 batch at
+first index wdata, 12 pen-settle cycles, 13 watchdog cycles.
 """
 
 from __future__ import annotations
 
-from amaranth import Array, Cat, Elaboratable, Module, Signal, Value
+from amaranth import Array, Cat, Const, Elaboratable, Module, Mux, Signal, Value
 
 from firmware_model.profile import DEFAULT_PROFILE, RobotProfile
-from firmware_model.rtl.buffer import TrajectoryBuffer
 from firmware_model.rtl.framecheck import FrameChecker
+from firmware_model.rtl.jobfsm import JobControl
 from firmware_model.rtl.pwm import PwmGenerator
 from firmware_model.rtl.quadrature import QuadratureCounter
 from firmware_model.rtl.servo import PenServo
@@ -37,7 +43,7 @@ BLOCKS = (
     "UartRx",
     "FrameChecker",
     "UartTx",
-    "TrajectoryBuffer",
+    "JobControl (state machine, TrajectoryBuffer, Watchdog)",
 )
 
 
@@ -84,51 +90,65 @@ class IoTop(Elaboratable):
         m.submodules.rx = rx = UartRx(p.baud_divisor)
         m.submodules.tx = tx = UartTx(p.baud_divisor)
         m.submodules.check = chk = FrameChecker()
-        m.submodules.buffer = buf = TrajectoryBuffer(p.buffer_capacity)
+        m.submodules.job = job = JobControl(p.buffer_capacity)
+        buf = job.buffer
         m.d.comb += [
             rx.rx.eq(self.uart_rx),
             self.uart_tx.eq(tx.tx),
             self.servo.eq(servo.pulse),
+            servo.pen_down.eq(job.pen_cmd),
             chk.in_valid.eq(rx.valid),
             chk.in_data.eq(rx.data),
+            job.tc.eq(tb.tc),
+            job.ts.eq(tb.ts),
         ]
-        sticky = Signal(5)  # ts, tc, frame done, rx framing error, pop ok
-        events = Cat(tb.ts, tb.tc, chk.done, rx.frame_error, buf.pop_ok)
-        write = Signal(12)
+        write = Signal(14)
         m.d.comb += write.eq(self.we << self.addr)
-        clear = Signal(5)
-        m.d.comb += clear.eq(Array([self.wdata[:5], 0])[~write[0]])
+        events = Cat(
+            tb.ts, tb.tc, chk.done, rx.frame_error, job.tick_event, job.fault_event,
+            job.law_valid, job.freeze, job.batch_ok, job.cmd_error,
+        )  # fmt: skip
+        sticky = Signal(len(events))
+        clear = Signal(len(events))
+        m.d.comb += clear.eq(Mux(write[0], self.wdata, 0))
         m.d.sync += sticky.eq((sticky & ~clear) | events)
         staged_pen = Signal()
-        pen_down = Signal()
         rd_addr = Signal(8)
+        ctrl = self.wdata
         m.d.comb += [
             chk.rd_addr.eq(rd_addr),
             tx.data.eq(self.wdata[:8]),
             tx.valid.eq(write[2]),
-            servo.pen_down.eq(pen_down),
+            job.pause.eq(write[5] & ctrl[0]),
+            job.resume.eq(write[5] & ctrl[1]),
+            job.estop.eq(write[5] & ctrl[2]),
+            job.clear_fault.eq(write[5] & ctrl[3]),
+            job.kick.eq(write[5] & ctrl[4]),
+            job.reached.eq(write[5] & ctrl[5]),
             buf.push.eq(write[8]),
             buf.push_index.eq(self.wdata),
             buf.push_pen.eq(staged_pen),
             buf.mark.eq(write[10]),
             buf.mark_index.eq(self.wdata),
-            buf.pop.eq(write[11] & self.wdata[0]),
-            buf.clear.eq(write[11] & self.wdata[1]),
-            buf.flush.eq(write[11] & self.wdata[2]),
+            job.batch.eq(write[11]),
+            job.batch_first.eq(self.wdata),
         ]
         for w in range(2):
             m.d.comb += [pwms[w].duty.eq(self.wdata[:12]), pwms[w].load.eq(write[3 + w])]
-        with m.If(write[1]):
-            m.d.sync += rd_addr.eq(self.wdata[:8])
-        with m.If(write[5]):
-            m.d.sync += pen_down.eq(self.wdata[0])
-        with m.If(write[6]):
-            m.d.sync += buf.push_x.eq(self.wdata)
-        with m.If(write[7]):
-            m.d.sync += buf.push_y.eq(self.wdata)
-        with m.If(write[9]):
-            m.d.sync += staged_pen.eq(self.wdata[0])
-        status = Cat(sticky, chk.accept, chk.error, Signal(1), chk.body_len, tx.ready)
+        for reg, target in (
+            (1, rd_addr), (6, buf.push_x), (7, buf.push_y), (9, staged_pen),
+            (12, job.settle), (13, job.wd_timeout),
+        ):  # fmt: skip
+            with m.If(write[reg]):
+                m.d.sync += target.eq(self.wdata)
+        status = Cat(
+            sticky, Const(0, 16 - len(sticky)), chk.accept, chk.error, chk.body_len, tx.ready
+        )
+        flags = Cat(
+            job.pen_cmd, job.law_control, job.exec_valid, job.underrun, buf.job_complete,
+            Const(0, 3), job.state, Const(0, 5), job.fault,
+        )  # fmt: skip
+        event = Cat(job.tick_kind, job.fault_kind, Const(0, 4), job.fault_reason)
         regs: list[Value] = [
             status,
             chk.rd_data,
@@ -136,12 +156,15 @@ class IoTop(Elaboratable):
             quads[1].snapshot,
             quads[0].count,
             quads[1].count,
-            Cat(buf.level, Signal(16 - len(buf.level)), buf.free_slots),
+            Cat(buf.level, Const(0, 16 - len(buf.level)), buf.free_slots),
             buf.next_index,
-            buf.pop_index,
-            buf.pop_x,
-            buf.pop_y,
-            Cat(buf.pop_pen, buf.job_complete, buf.end_valid, buf.empty),
+            job.executing,
+            job.law_x,
+            job.law_y,
+            flags,
+            job.underruns,
+            event,
+            job.event_index,
         ]
         m.d.sync += self.rdata.eq(Array(regs)[self.addr])
         return m

@@ -52,18 +52,18 @@ class UartRx(Elaboratable):
         shift = Signal(8)
         m.d.sync += [self.valid.eq(0), self.frame_error.eq(0)]
         with m.FSM():
-            with m.State("IDLE"):
-                with m.If(prev & ~line):
-                    m.d.sync += [timer.eq(div // 2 - 1), bit.eq(0)]
-                    m.next = "BIT"
+            with m.State("IDLE"), m.If(prev & ~line):
+                m.d.sync += [timer.eq(div // 2 - 1), bit.eq(0)]
+                m.next = "BIT"
             with m.State("BIT"):
                 with m.If(timer != 0):
                     m.d.sync += timer.eq(timer - 1)
                 with m.Else():
                     m.d.sync += [timer.eq(div - 1), bit.eq(bit + 1)]
-                    with m.If(bit == 0):
-                        with m.If(line):  # start bit gone by its middle: a glitch
-                            m.next = "IDLE"
+                    with m.If((bit == 0) & line):  # start bit gone by its middle: a glitch
+                        m.next = "IDLE"
+                    with m.Elif(bit == 0):
+                        pass
                     with m.Elif(bit == 9):
                         m.d.sync += [self.valid.eq(line), self.frame_error.eq(~line)]
                         m.d.sync += self.data.eq(shift)

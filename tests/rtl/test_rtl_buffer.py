@@ -31,7 +31,11 @@ def test_buffer_random_ops_every_cycle() -> None:
             clear = 0.6 <= op < 0.62
             flush = 0.62 <= op < 0.64
             index = model.next_index + rng.choice((-2, -1, 0, 0, 0, 0, 1))
-            point = (rng.randrange(-(2**31), 2**31), rng.randrange(-(2**31), 2**31), rng.random() < 0.5)
+            point = (
+                rng.randrange(-(2**31), 2**31),
+                rng.randrange(-(2**31), 2**31),
+                rng.random() < 0.5,
+            )
             mark_index = model.next_index + rng.choice((-2, -1, -1, 0))
             for sig, v in (
                 (dut.pop, pop),

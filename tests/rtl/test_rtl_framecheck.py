@@ -53,8 +53,11 @@ def random_stream(rng: random.Random, n: int) -> bytes:
             f = bytearray(rng.choice(frames))
         else:
             size = rng.choice((0, 1, 5, 20, 60, rng.randrange(247)))
-            f = bytearray(sealed(bytes(rng.randrange(256) if rng.random() < 0.8 else 0
-                                       for _ in range(4 + size))))
+            f = bytearray(
+                sealed(
+                    bytes(rng.randrange(256) if rng.random() < 0.8 else 0 for _ in range(4 + size))
+                )
+            )
         kind = rng.random()
         if kind < 0.15:
             i = rng.randrange(len(f) - 1)

@@ -53,10 +53,19 @@ def run_lockstep(p: RobotProfile, seed: int, ticks: int, rate: float) -> dict[st
     dut = Harness(p)
     job = dut.job
     tc, ts = p.tc_cycles, p.ts_cycles
-    stats = {"events": 0, "compared": 0, "law_steps": 0, "cmd_errors": 0, "trips": 0}
+    stats = {"compared": 0, "law_steps": 0, "cmd_errors": 0}
+    stats.update({k.name: 0 for k in EventKind})
     mismatches: list[Any] = []
-    commands = (job.batch, job.pause, job.resume, job.estop, job.clear_fault, job.kick,
-                job.buffer.push, job.buffer.mark)
+    commands = (
+        job.batch,
+        job.pause,
+        job.resume,
+        job.estop,
+        job.clear_fault,
+        job.kick,
+        job.buffer.push,
+        job.buffer.mark,
+    )
 
     def rtl_events(ctx: Any, t: int) -> list[tuple[int, int, int, int]]:
         out = []
@@ -102,9 +111,13 @@ def run_lockstep(p: RobotProfile, seed: int, ticks: int, rate: float) -> dict[st
                 kind, arg = script.pop(0)
                 if kind == "push":
                     idx, x, y, pen = arg
-                    for sig, v in ((job.buffer.push, 1), (job.buffer.push_index, idx & U32),
-                                   (job.buffer.push_x, x << 8), (job.buffer.push_y, y << 8),
-                                   (job.buffer.push_pen, pen)):
+                    for sig, v in (
+                        (job.buffer.push, 1),
+                        (job.buffer.push_index, idx & U32),
+                        (job.buffer.push_x, x << 8),
+                        (job.buffer.push_y, y << 8),
+                        (job.buffer.push_pen, pen),
+                    ):
                         ctx.set(sig, v)
                 else:
                     ctx.set(job.buffer.mark, 1)
@@ -120,7 +133,15 @@ def run_lockstep(p: RobotProfile, seed: int, ticks: int, rate: float) -> dict[st
                 elif state is DeviceState.PAUSED:
                     name = "resume" if r < 0.5 else "kick"
                 elif state is DeviceState.RUNNING:
-                    name = "batch" if r < 0.6 else "kick" if r < 0.9 else "pause" if r < 0.97 else "estop"
+                    name = (
+                        "batch"
+                        if r < 0.6
+                        else "kick"
+                        if r < 0.9
+                        else "pause"
+                        if r < 0.97
+                        else "estop"
+                    )
                 else:
                     name = "batch"
                 if name == "batch":  # TRAJECTORY_BATCH: mostly the next points
@@ -129,9 +150,11 @@ def run_lockstep(p: RobotProfile, seed: int, ticks: int, rate: float) -> dict[st
                         first = 0
                     else:
                         first = max(0, nxt + rng.choice((-1, 0, 0, 0, 1)))
-                    pts = [(rng.randrange(-3000, 3000), rng.randrange(-3000, 3000),
-                            rng.random() < 0.7) for _ in range(rng.randint(0, 3))]
-                    eoj = rng.random() < 0.15
+                    pts = [
+                        (rng.randrange(-3000, 3000), rng.randrange(-3000, 3000), rng.random() < 0.9)
+                        for _ in range(rng.randint(0, 2))
+                    ]
+                    eoj = rng.random() < 0.25
                     ctx.set(job.batch, 1)
                     ctx.set(job.batch_first, first & U32)
                     try:
@@ -161,9 +184,11 @@ def run_lockstep(p: RobotProfile, seed: int, ticks: int, rate: float) -> dict[st
             for sig in commands:
                 ctx.set(sig, 0)
             ctx.set(job.reached, 0)
-            model_events = [(int(e.kind), int(e.reason), e.index, e.cycle) for e in core.pop_events()]
-            stats["events"] += len(model_events)
-            stats["trips"] += sum(e[0] in (EventKind.WATCHDOG, EventKind.FAULT) for e in model_events)
+            model_events = [
+                (int(e.kind), int(e.reason), e.index, e.cycle) for e in core.pop_events()
+            ]
+            for e in model_events:
+                stats[EventKind(e[0]).name] += 1
             got = rtl_events(ctx, t)
             if got != model_events:
                 mismatches.append((t, "events", got, model_events))
@@ -180,12 +205,24 @@ def run_lockstep(p: RobotProfile, seed: int, ticks: int, rate: float) -> dict[st
                 state = ctx.get(job.state)
                 if state == DeviceState.RUNNING and ctx.get(job.underrun):
                     state = DeviceState.UNDERRUN
-                regs = (state, ctx.get(job.fault), bool(ctx.get(job.pen_cmd)),
-                        ctx.get(job.buffer.level), ctx.get(job.buffer.next_index),
-                        ctx.get(job.executing) if ctx.get(job.exec_valid) else -1,
-                        ctx.get(job.underruns))
-                want = (int(st.state), int(st.fault_reason), st.pen_down, st.buffer_level,
-                        st.next_index & U32, st.executing_index, st.underruns)
+                regs = (
+                    state,
+                    ctx.get(job.fault),
+                    bool(ctx.get(job.pen_cmd)),
+                    ctx.get(job.buffer.level),
+                    ctx.get(job.buffer.next_index),
+                    ctx.get(job.executing) if ctx.get(job.exec_valid) else -1,
+                    ctx.get(job.underruns),
+                )
+                want = (
+                    int(st.state),
+                    int(st.fault_reason),
+                    st.pen_down,
+                    st.buffer_level,
+                    st.next_index & U32,
+                    st.executing_index,
+                    st.underruns,
+                )
                 stats["compared"] += 1
                 if regs != want:
                     mismatches.append((t, "regs", regs, want))
@@ -206,14 +243,19 @@ def run_lockstep(p: RobotProfile, seed: int, ticks: int, rate: float) -> dict[st
 
 
 # Ts = 10, Tc = 200 cycles; a 4-point buffer fills; settle 1.5 Tc; watchdog 5 Tc.
-SMALL = RobotProfile(clock_hz=10_000, baud=600, buffer_capacity=4, watchdog_ms=100, pen_settle_ms=30)
+SMALL = RobotProfile(
+    clock_hz=10_000, baud=600, buffer_capacity=4, watchdog_ms=100, pen_settle_ms=30
+)
 
 
 def test_lockstep_with_device_core() -> None:
-    stats = run_lockstep(SMALL, seed=1, ticks=40, rate=1 / 120)
-    assert stats == {}
+    stats = run_lockstep(SMALL, seed=3, ticks=40, rate=1 / 300)
+    # seed 3: every event kind, a refused command, law steps through pen-settle holds
+    assert stats == {"compared": 869, "law_steps": 10, "cmd_errors": 1,
+                     "DONE": 1, "UNDERRUN": 4, "WATCHDOG": 2, "FAULT": 3}  # fmt: skip
 
 
 def test_lockstep_without_settle() -> None:
-    stats = run_lockstep(SMALL.replace(pen_settle_ms=0), seed=2, ticks=20, rate=1 / 120)
-    assert stats == {}
+    stats = run_lockstep(SMALL.replace(pen_settle_ms=0), seed=3, ticks=25, rate=1 / 100)
+    assert stats == {"compared": 577, "law_steps": 14, "cmd_errors": 0,
+                     "DONE": 1, "UNDERRUN": 2, "WATCHDOG": 0, "FAULT": 5}  # fmt: skip

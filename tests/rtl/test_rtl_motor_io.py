@@ -84,7 +84,7 @@ def test_pwm_exhaustive_small_and_model_voltage() -> None:
                 while ctx.get(dut.phase) != 0:
                     await ctx.tick()
                 n = n1 = n2 = 0
-                for _ in range(pwm_max):
+                for _ in range(dut.pwm_max):
                     n += ctx.get(dut.out)
                     n1 += ctx.get(dut.in1)
                     n2 += ctx.get(dut.in2)
@@ -94,7 +94,7 @@ def test_pwm_exhaustive_small_and_model_voltage() -> None:
         simulate(dut, bench)
         assert highs == {d: (abs(d), max(d, 0), max(-d, 0)) for d in duties}
     fp = plant_params(DEFAULT_PROFILE)
-    for d, (n, n1, n2) in highs.items():  # mean bridge voltage against the plant's
+    for d, (_, n1, n2) in highs.items():  # mean bridge voltage against the plant's
         mean_v = DEFAULT_PROFILE.supply_v * (n1 - n2) / DEFAULT_PROFILE.pwm_max
         assert abs(mean_v - d * fp[FP_V_PER_PWM]) < 1e-12
 

@@ -10,9 +10,9 @@ from typing import Any
 from amaranth import Elaboratable, Module
 
 from firmware_model.rtl.uart import RX_LATENCY, TX_LATENCY, UartRx, UartTx
-from firmware_model.uart import SamplingReceiver, UartTiming, UartTx as ModelTx, line_levels
+from firmware_model.uart import SamplingReceiver, UartTiming, frame_bits, line_levels
 from firmware_model.uart import UartRx as ModelRx
-from firmware_model.uart import frame_bits
+from firmware_model.uart import UartTx as ModelTx
 from tests.rtl.simutil import simulate
 
 
