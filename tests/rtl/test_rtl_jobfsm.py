@@ -242,17 +242,18 @@ def run_lockstep(p: RobotProfile, seed: int, ticks: int, rate: float) -> dict[st
     return stats
 
 
-# Ts = 10, Tc = 200 cycles; a 4-point buffer fills; settle 1.5 Tc; watchdog 5 Tc.
+# Ts = 10, Tc = 200 cycles; a 4-point buffer fills; settle exactly 1 Tc (the boundary of
+# "c < settle_until"); watchdog 5 Tc.
 SMALL = RobotProfile(
-    clock_hz=10_000, baud=600, buffer_capacity=4, watchdog_ms=100, pen_settle_ms=30
+    clock_hz=10_000, baud=600, buffer_capacity=4, watchdog_ms=100, pen_settle_ms=20
 )
 
 
 def test_lockstep_with_device_core() -> None:
     stats = run_lockstep(SMALL, seed=3, ticks=40, rate=1 / 300)
     # seed 3: every event kind, a refused command, law steps through pen-settle holds
-    assert stats == {"compared": 869, "law_steps": 10, "cmd_errors": 1,
-                     "DONE": 1, "UNDERRUN": 4, "WATCHDOG": 2, "FAULT": 3}  # fmt: skip
+    assert stats == {"compared": 870, "law_steps": 13, "cmd_errors": 1,
+                     "DONE": 2, "UNDERRUN": 4, "WATCHDOG": 2, "FAULT": 3}  # fmt: skip
 
 
 def test_lockstep_without_settle() -> None:
