@@ -26,6 +26,7 @@ from construct import (
     Int32sl,
     Int32ul,
     Nibble,
+    Optional,
     PascalString,
     PrefixedArray,
     Struct,
@@ -178,6 +179,26 @@ GAINS = _shape(
     ),
 )
 
+GEOMETRY = _shape(
+    m.Geometry,
+    Struct(
+        "r1_nm" / Int32ul * "wheel 1 (right) radius, nm",
+        "r2_nm" / Int32ul * "wheel 2 (left) radius, nm",
+        "l_nm" / Int32ul * "half wheel distance L, nm",
+        "d_nm" / Int32ul * "pen offset D, nm",
+    ),
+)
+
+INK_ENDS = _shape(
+    m.InkEnds,
+    Struct(
+        "first_x_um" / Int32sl * "first ink sample of the job, x, µm",
+        "first_y_um" / Int32sl * "first ink sample, y, µm",
+        "last_x_um" / Int32sl * "last ink sample of the job, x, µm",
+        "last_y_um" / Int32sl * "last ink sample, y, µm",
+    ),
+)
+
 _INDEX_DOC = "point index being executed, -1 = none"
 
 #: Payload layout of every message type.
@@ -220,6 +241,8 @@ PAYLOADS: dict[m.MsgType, Construct] = {
             "limits" / LIMITS * "Limits (8 bytes)",
             "gains" / GAINS * "Gains (20 bytes)",
             "watchdog_ms" / Int16ul * "watchdog timeout, ms, 0 = off",
+            # Protocol 1.1, appended: absent in a 1.0 frame (parsed as None).
+            "geometry" / Optional(GEOMETRY) * "1.1: Geometry (16 bytes), optional",
         ),
     ),
     m.MsgType.SET_POSE: _shape(
@@ -298,6 +321,7 @@ PAYLOADS: dict[m.MsgType, Construct] = {
             "max_error_um" / Int32ul * "largest true tracking error, µm",
             "rms_error_um" / Int32ul * "RMS true tracking error, µm",
             "samples" / Int32ul * "samples behind the error figures",
+            "ink_ends" / Optional(INK_ENDS) * "1.1: InkEnds (16 bytes), optional",
         ),
     ),
 }
