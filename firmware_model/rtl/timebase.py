@@ -13,14 +13,19 @@ from __future__ import annotations
 from amaranth import Elaboratable, Module, Signal
 
 
+def check_periods(ts_cycles: int, tc_cycles: int) -> None:
+    """ValueError unless Ts and Tc are at least 2 cycles and Tc is a multiple of Ts."""
+    if ts_cycles < 2 or tc_cycles < 2:
+        raise ValueError("Ts and Tc must be at least 2 cycles")
+    if tc_cycles % ts_cycles:
+        raise ValueError("Tc must be a whole multiple of Ts")
+
+
 class TimeBase(Elaboratable):
     """Two free-running modulo counters with registered strobes."""
 
     def __init__(self, ts_cycles: int, tc_cycles: int) -> None:
-        if ts_cycles < 2 or tc_cycles < 2:
-            raise ValueError("Ts and Tc must be at least 2 cycles")
-        if tc_cycles % ts_cycles:
-            raise ValueError("Tc must be a whole multiple of Ts")
+        check_periods(ts_cycles, tc_cycles)
         self.ts_cycles = ts_cycles
         self.tc_cycles = tc_cycles
         self.ts = Signal()

@@ -9,7 +9,7 @@ from amaranth.hdl import Fragment
 
 from firmware_model.device import DeviceCore
 from firmware_model.profile import RobotProfile
-from firmware_model.rtl.timebase import TimeBase
+from firmware_model.rtl.timebase import TimeBase, check_periods
 from tests.rtl.simutil import simulate
 
 # A slow-clock profile: Ts = 20 cycles, Tc = 400 cycles, so whole Tc periods simulate fast.
@@ -53,4 +53,4 @@ def test_paper_profile_elaborates() -> None:
     Fragment.get(tb, None)
     assert (tb.ts_cycles, tb.tc_cycles) == (50_000, 1_000_000)
     with pytest.raises(ValueError, match="multiple"):
-        TimeBase(3, 10)
+        check_periods(3, 10)
