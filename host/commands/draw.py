@@ -38,7 +38,7 @@ from pathlib import Path
 from typing import Any
 
 from host.commands.argtypes import number
-from host.commands.plan import add_plan_options, plan_config, plan_options_given
+from host.commands.plan import add_plan_options, input_options, plan_config, plan_options_given
 from protocol.errors import ConfigError
 
 EMU = "emu"
@@ -57,7 +57,12 @@ def _speed(text: str) -> str:
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("input", type=Path, metavar="INPUT", help="picture or plan file (.json)")
+    parser.add_argument(
+        "input",
+        type=Path,
+        metavar="INPUT",
+        help="picture, SVG, video, camera:N or plan file (.json)",
+    )
     parser.add_argument(
         "--port",
         default=EMU,
@@ -111,11 +116,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def load_input(args: argparse.Namespace) -> Any:
-    """The Plan: read from a plan file, or planned from a picture."""
+    """The Plan: read from a plan file, or planned from a picture, SVG, video or camera."""
     from host.planner import load_plan
-    from host.planner.pipeline import plan_image
+    from host.planner.inputs import check_wire_range, is_camera, plan_input
 
     path: Path = args.input
+    if is_camera(path):
+        return plan_input(str(path), plan_config(args), input_options(args))
     if not path.exists():
         raise ConfigError(f"{path}: no such file")
     if path.suffix.lower() in PLAN_SUFFIXES:
@@ -123,8 +130,9 @@ def load_input(args: argparse.Namespace) -> Any:
         if given:
             flags = ", ".join(given)
             raise ConfigError(f"{flags}: planning options apply to a picture, not a plan file")
-        return load_plan(path)
-    return plan_image(path, plan_config(args))
+        return check_wire_range(load_plan(path), str(path))
+    config = plan_config(args)
+    return plan_input(path, config, input_options(args))
 
 
 def _print_plan(plan: Any, args: argparse.Namespace) -> None:

@@ -1,9 +1,21 @@
-"""Plan a picture into a pen trajectory (Canny edges, curve search, B-splines, one point per Tc).
+"""Plan a picture or vector art into a pen trajectory (one point per Tc).
 
 Reads INPUT (PNG, JPEG or anything OpenCV decodes), finds the paper's picture curves, orders
 them to shorten pen-up travel, smooths them with least-squares B-splines and samples the pen
 path every Tc on a sheet of --width-mm x --height-mm (origin bottom-left, y up).  Prints the
 statistics; -o writes the plan file (JSON) for `omnipen draw`, --svg a preview.
+
+INPUT may also be:
+  art.svg     vector art: paths, shapes, transforms, viewBox and units are read and its curves
+              drawn as they are (no Canny, no smoothing), one vertex per --pen-speed x Tc.  An
+              SVG whose width/height state a unit (mm, cm, in, pt, px at 96/in) keeps its size,
+              its page's top-left corner on the drawing area's top-left corner (SVG's y points
+              down, the paper's up: y_paper = height - y_svg); otherwise, or with --fit, the art
+              is fitted into the drawing area.  --layer picks groups by id or inkscape:label.
+  clip.mp4    a video file (any OpenCV reads): frame --frame N (default 0) or --sharpest
+  camera:N    a picture from capture device N (the paper's live-camera host)
+
+The drawing area may be at most 10 m (10000 mm) on a side; larger sizes are refused at once.
 
 Options override the [plan] table of --config FILE (keys as in host.planner.PlanConfig).
 
@@ -24,10 +36,14 @@ from host.commands.argtypes import number, odd_or_zero
 
 #: Planning options whose value is converted; every other planning dest is a PlanConfig field.
 _CONVERTED = ("config", "start", "canny", "settle_ms", "tc_ms")
+#: Options choosing what of the input is drawn (host.planner.inputs.InputOptions).
+_INPUT = ("fit", "layers", "frame", "sharpest")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("input", type=Path, metavar="INPUT", help="picture file")
+    parser.add_argument(
+        "input", type=Path, metavar="INPUT", help="picture, SVG, video file or camera:N"
+    )
     parser.add_argument("-o", "--output", type=Path, metavar="PLAN", help="write the plan file")
     parser.add_argument("--svg", type=Path, metavar="FILE", help="write an SVG preview")
     parser.add_argument("--json", action="store_true", help="print the statistics as JSON")
@@ -78,6 +94,34 @@ def add_plan_options(
             nargs=2,
             metavar=("X", "Y"),
             help="pen start position in mm (default 0 0)",
+        ),
+    ]
+    g = parser.add_argument_group(titles.format("SVG and video input"))
+    added += [
+        g.add_argument(
+            "--fit",
+            action="store_const",
+            const=True,
+            help="SVG: fit into the drawing area even when the SVG states its size",
+        ),
+        g.add_argument(
+            "--layer",
+            dest="layers",
+            action="append",
+            metavar="NAME",
+            help="SVG: draw only this group (id or inkscape:label); repeatable",
+        ),
+        g.add_argument(
+            "--frame",
+            type=number(int, at_least=0),
+            metavar="N",
+            help="video: use frame N, counting from 0 (default 0)",
+        ),
+        g.add_argument(
+            "--sharpest",
+            action="store_const",
+            const=True,
+            help="video: use the sharpest frame (largest variance of the Laplacian)",
         ),
     ]
     g = parser.add_argument_group(titles.format("picture curves"))
@@ -189,7 +233,7 @@ def plan_config(args: argparse.Namespace) -> Any:
     changes: dict[str, Any] = {
         dest: getattr(args, dest)
         for dest in args.plan_options
-        if dest not in _CONVERTED and getattr(args, dest) is not None
+        if dest not in _CONVERTED + _INPUT and getattr(args, dest) is not None
     }
     if args.start is not None:
         changes["start_x_mm"], changes["start_y_mm"] = args.start
@@ -202,38 +246,58 @@ def plan_config(args: argparse.Namespace) -> Any:
     return dataclasses.replace(config, **changes)
 
 
+def input_options(args: argparse.Namespace) -> Any:
+    """The InputOptions (SVG layers and fit, video frame) given on the command line."""
+    from host.planner.inputs import InputOptions
+
+    return InputOptions(
+        fit=bool(args.fit),
+        layers=tuple(args.layers or ()),
+        frame=args.frame,
+        sharpest=bool(args.sharpest),
+    )
+
+
 def _text(stats: dict[str, Any], args: argparse.Namespace) -> str:
     s = stats
-    rows = [
-        (
-            "picture",
-            f"{s['image_width']} x {s['image_height']} px, "
-            f"Canny {s['canny_low']:.1f}/{s['canny_high']:.1f}",
-        ),
-        ("edge pixels", f"{s['edge_pixels']}"),
-        (
-            "removed",
-            f"salt {s['salt_removed_phase1']} + branch {s['branch_removed_phase1']} "
-            f"(phase 1), salt {s['salt_removed_phase3']} (phase 3), "
-            f"short curves {s['short_curve_pixels_dropped']}",
-        ),
-        (
-            "curves",
-            f"{s['curves']} ({s['open_curves']} open, {s['closed_curves']} closed), "
-            f"{s['curve_pixels']} pixels",
-        ),
-        (
-            "control points",
-            f"{s['control_points']} (degree {s['degree']}; DP knots "
-            f"{s['knots']}, added {s['knots_added']})",
-        ),
-        ("fit error", f"max {s['fit_max_error_px']:.3f} px, RMS {s['fit_rms_error_px']:.3f} px"),
+    curves = f"{s['curves']} ({s['open_curves']} open, {s['closed_curves']} closed), "
+    if s["image_width"] == 0:  # vector art (SVG, vpype): no picture figures
+        rows = [
+            ("curves", curves + f"{s['curve_pixels']} vertices (vector art: no Canny)"),
+            ("scale", f"{s['scale_mm_per_px']:.4f} (paper mm per SVG mm)"),
+        ]
+    else:
+        rows = [
+            (
+                "picture",
+                f"{s['image_width']} x {s['image_height']} px, "
+                f"Canny {s['canny_low']:.1f}/{s['canny_high']:.1f}",
+            ),
+            ("edge pixels", f"{s['edge_pixels']}"),
+            (
+                "removed",
+                f"salt {s['salt_removed_phase1']} + branch {s['branch_removed_phase1']} "
+                f"(phase 1), salt {s['salt_removed_phase3']} (phase 3), "
+                f"short curves {s['short_curve_pixels_dropped']}",
+            ),
+            ("curves", curves + f"{s['curve_pixels']} pixels"),
+            (
+                "control points",
+                f"{s['control_points']} (degree {s['degree']}; DP knots "
+                f"{s['knots']}, added {s['knots_added']})",
+            ),
+            (
+                "fit error",
+                f"max {s['fit_max_error_px']:.3f} px, RMS {s['fit_rms_error_px']:.3f} px",
+            ),
+            ("scale", f"{s['scale_mm_per_px']:.4f} mm/px"),
+        ]
+    rows += [
         (
             "pen-up travel",
             f"greedy {s['travel_greedy_mm']:.1f} mm, improved "
             f"{s['travel_improved_mm']:.1f} mm (using {s['order']})",
         ),
-        ("scale", f"{s['scale_mm_per_px']:.4f} mm/px"),
         (
             "samples",
             f"{s['samples']} ({s['pen_lifts']} pen lifts), max step {s['max_step_mm']:.3f} mm",
@@ -250,11 +314,12 @@ def _text(stats: dict[str, Any], args: argparse.Namespace) -> str:
 
 
 def run(args: argparse.Namespace) -> int:
-    from host.planner.pipeline import plan_image
+    config = plan_config(args)  # refuses bad sizes before the heavy planner imports
+    from host.planner.inputs import plan_input
     from host.planner.planfile import save_plan
     from host.planner.svg import write_svg
 
-    plan = plan_image(args.input, plan_config(args))
+    plan = plan_input(args.input, config, input_options(args))
     if args.output:
         save_plan(plan, args.output)
     if args.svg:

@@ -22,6 +22,10 @@ TC_S_DEFAULT = 0.020
 D_MAX_MM_DEFAULT = 2.0
 #: Pen servo settle time after a pen up/down command (s).
 PEN_SETTLE_S_DEFAULT = 0.150
+#: Largest drawing area side and start coordinate magnitude (mm): 10 m, far beyond any sheet
+#: the robot draws on, and far inside the wire's int32 µm range (±2147 m), so a plan within
+#: it always fits the wire.  Larger sizes are refused before any planning work starts.
+MAX_SIZE_MM = 10_000.0
 
 ORDERS = ("greedy", "improved")
 SAMPLINGS = ("paper", "arclength")
@@ -96,6 +100,12 @@ class PlanConfig:
         for name in ("margin_mm", "pen_settle_s", "start_x_mm", "start_y_mm", "fit_tolerance_px"):
             if not math.isfinite(getattr(self, name)):
                 raise ConfigError(f"{name} must be finite")
+        for name in ("width_mm", "height_mm", "start_x_mm", "start_y_mm"):
+            if abs(getattr(self, name)) > MAX_SIZE_MM:
+                raise ConfigError(
+                    f"{name} must be at most {MAX_SIZE_MM:g} mm (10 m) in size, "
+                    f"got {getattr(self, name):g}"
+                )
         if self.margin_mm < 0 or self.pen_settle_s < 0 or self.fit_tolerance_px < 0:
             raise ConfigError("margin_mm, pen_settle_s and fit_tolerance_px must be >= 0")
         if 2 * self.margin_mm >= min(self.width_mm, self.height_mm):
