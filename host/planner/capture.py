@@ -8,6 +8,9 @@ The frame goes to the picture planner as a BGR array.
 
 from __future__ import annotations
 
+import contextlib
+import os
+from collections.abc import Iterator
 from pathlib import Path
 
 import cv2
@@ -26,7 +29,8 @@ def camera_frame(source: str) -> NDArray[np.uint8]:
     text = source[len(CAMERA_PREFIX) :]
     if not text.isdigit():
         raise ImageError(f"{source}: a camera is camera:N with N a device number, e.g. camera:0")
-    cap = cv2.VideoCapture(int(text))
+    with _native_stderr_silenced():
+        cap = cv2.VideoCapture(int(text))
     try:
         if not cap.isOpened():
             raise ImageError(f"{source}: cannot open the capture device")
@@ -47,7 +51,8 @@ def video_frame(path: str | Path, frame: int | None = None, *, sharpest: bool = 
     p = Path(path)
     if not p.is_file():
         raise ImageError(f"{p}: no such file")
-    cap = cv2.VideoCapture(str(p))
+    with _native_stderr_silenced():  # FFmpeg logs its complaints straight to fd 2
+        cap = cv2.VideoCapture(str(p))
     try:
         if not cap.isOpened():
             raise ImageError(f"{p}: cannot open the video (not a video OpenCV can decode)")
@@ -74,3 +79,21 @@ def video_frame(path: str | Path, frame: int | None = None, *, sharpest: bool = 
         raise ImageError(f"{p}: has {index} frames, no frame {want} (frames count from 0)")
     finally:
         cap.release()
+
+
+@contextlib.contextmanager
+def _native_stderr_silenced() -> Iterator[None]:
+    """Point file descriptor 2 at /dev/null meanwhile (OpenCV's back-ends write there)."""
+    try:
+        saved = os.dup(2)
+    except OSError:  # no stderr at all: nothing to silence
+        yield
+        return
+    null = os.open(os.devnull, os.O_WRONLY)
+    try:
+        os.dup2(null, 2)
+        yield
+    finally:
+        os.dup2(saved, 2)
+        os.close(saved)
+        os.close(null)

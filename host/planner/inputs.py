@@ -11,6 +11,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
+from numpy.typing import NDArray
+
 from host.planner.config import PlanConfig
 from host.planner.plan import Plan
 from protocol.errors import PlanError
@@ -73,10 +76,12 @@ def plan_input(source: str | Path, config: PlanConfig, options: InputOptions | N
 
         return plan_svg(source, config, fit=opts.fit, layers=opts.layers)
     from host.planner import capture
-    from host.planner.pipeline import plan_image
 
+    picture: str | Path | NDArray[np.uint8] = source
     if is_camera(source):
-        return plan_image(capture.camera_frame(str(source)), config)
-    if is_video(source):
-        return plan_image(capture.video_frame(source, opts.frame, sharpest=opts.sharpest), config)
-    return plan_image(source, config)
+        picture = capture.camera_frame(str(source))
+    elif is_video(source):
+        picture = capture.video_frame(source, opts.frame, sharpest=opts.sharpest)
+    from host.planner.pipeline import plan_image  # after the frame: bad input fails fast
+
+    return plan_image(picture, config)

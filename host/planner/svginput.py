@@ -20,8 +20,8 @@ drawing area's top-left corner, so ``x_paper = x_svg`` and ``y_paper = height_mm
 
 Before anything is flattened the bounding boxes are checked against
 :data:`~host.planner.config.MAX_SIZE_MM`, so art whose coordinates would leave the wire's
-int32 µm range is refused at once.  :func:`plan_art` also plans polylines that come from
-elsewhere (the vpype plugin).
+int32 µm range is refused at once, before the numba planner stages are even imported.
+:func:`plan_art` also plans polylines that come from elsewhere (the vpype plugin).
 """
 
 from __future__ import annotations
@@ -36,12 +36,9 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import NDArray
 
-from host.planner.bspline import SplineBatch
 from host.planner.config import MAX_SIZE_MM, PlanConfig
-from host.planner.ordering import greedy_order, improve_order, travel_length
 from host.planner.placement import Placement
 from host.planner.plan import Plan, plan_from_points
-from host.planner.trajectory import build_trajectory
 from protocol.errors import PlanError
 
 #: mm per CSS px (1/96 in), exactly; vpype's unit.
@@ -329,7 +326,11 @@ def plan_art(art: VectorArt, config: PlanConfig | None = None, *, fit: bool = Fa
 
 
 def _plan(art: VectorArt, placement: Placement, cfg: PlanConfig) -> Plan:
+    # numba/SciPy stages load only now, so bad input is refused before their import cost
+    from host.planner.bspline import SplineBatch
+    from host.planner.ordering import greedy_order, improve_order, travel_length
     from host.planner.pipeline import rotate_loops
+    from host.planner.trajectory import build_trajectory
 
     step = step_mm(cfg) / placement.scale
     curves = [resample(p, k, step) for p, k in art.pieces]

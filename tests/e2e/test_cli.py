@@ -181,3 +181,69 @@ def test_sigint_stops_the_robot_and_exits_130(
     report = json.loads((tmp_path / "report.json").read_text())
     assert report["completed"] is False and 0 < report["points_executed"] < report["points"]
     assert report["underruns"] == 0  # a second of real-time streaming on a healthy link
+
+
+@pytest.fixture(scope="module")
+def bad_inputs(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """A picture and the broken or useless SVG and video files of the plan error table."""
+    import cv2
+    import numpy as np
+
+    d = tmp_path_factory.mktemp("inputs")
+    img = np.full((60, 80), 255, np.uint8)
+    cv2.line(img, (10, 30), (70, 30), 0, 2)
+    cv2.imwrite(str(d / "line.png"), img)
+    ns = 'xmlns="http://www.w3.org/2000/svg"'
+    (d / "text.svg").write_text(f'<svg {ns} width="10mm" height="10mm"><text>hi</text></svg>')
+    (d / "broken.svg").write_text(f'<svg {ns}><path d="M 0 0 L 1 1"')
+    (d / "huge.svg").write_text(
+        f'<svg {ns} width="1e9mm" height="1e9mm" viewBox="0 0 1 1">'
+        '<rect width="1" height="1"/></svg>'
+    )
+    (d / "layers.svg").write_text(f'<svg {ns}><g id="a"><line x2="5" y2="5"/></g></svg>')
+    (d / "clip.mp4").write_bytes(b"not a video at all" * 64)
+    return d
+
+
+@pytest.mark.parametrize(
+    ("args", "expected"),
+    [
+        (["line.png", "--width-mm", "1e9"], "width_mm must be at most 10000 mm (10 m)"),
+        (["line.png", "--width-mm", "3e6", "--height-mm", "3e6"], "width_mm must be at most"),
+        (["line.png", "--start", "0", "2e4"], "start_y_mm must be at most 10000 mm"),
+        (["text.svg"], "text.svg: no drawable path (text and images are not drawn)"),
+        (["broken.svg"], "broken.svg: not a readable SVG file"),
+        (["huge.svg"], "huge.svg: coordinates reach 1e+09 mm, beyond the 10000 mm (10 m) limit"),
+        (["layers.svg", "--layer", "b"], "no layer (group id or inkscape:label) named b"),
+        (["clip.mp4"], "clip.mp4: cannot open the video"),
+        (["line.png", "--sharpest"], "--sharpest: applies to a video input only"),
+        (["line.png", "--fit"], "--fit: applies to an SVG input only"),
+        (["camera:x"], "camera:x: a camera is camera:N"),
+    ],
+    ids=[
+        "width-1e9", "size-3e6", "start-beyond-10m", "svg-no-path", "svg-broken",
+        "svg-beyond-range", "svg-missing-layer", "video-unreadable", "sharpest-on-picture",
+        "fit-on-picture", "camera-name",
+    ],
+)  # fmt: skip
+def test_plan_user_errors(
+    args: list[str], expected: str, bad_inputs: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """Refused before any planning work, in one line (in-process: no interpreter start-up)."""
+    from host.cli import main
+
+    path = bad_inputs / args[0]
+    code = main(["plan", str(path) if path.exists() else args[0], *args[1:]])
+    err = capsys.readouterr().err
+    assert code == 1, err
+    line = one_line_error(subprocess.CompletedProcess([], code, "", err))
+    assert line.startswith("omnipen plan: error: ") and expected in line
+
+
+def test_huge_drawing_size_exits_at_once(bad_inputs: Path) -> None:
+    """The issue's case: it planned for minutes; now the config check runs before the planner
+    is even imported (measured about 1 s wall per process, mostly interpreter start-up)."""
+    for size in (["--width-mm", "1e9"], ["--width-mm", "3e6", "--height-mm", "3e6"]):
+        proc = omnipen("plan", str(bad_inputs / "line.png"), *size, timeout=60)
+        assert proc.returncode == 1
+        assert "must be at most 10000 mm (10 m)" in one_line_error(proc)
