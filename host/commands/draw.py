@@ -135,9 +135,10 @@ def load_input(args: argparse.Namespace) -> Any:
     return plan_input(path, config, input_options(args))
 
 
-def _print_plan(plan: Any, args: argparse.Namespace) -> None:
+def print_plan(plan: Any, port: str, speed: str) -> None:
+    """The plan's figures and estimated drawing time, before drawing."""
     s = plan.stats
-    speed = args.speed if args.port == EMU else "1"
+    speed = speed if port == EMU else "1"
     at = ""
     if speed == "max":
         at = " (emulator at --speed max: as fast as it can compute)"
@@ -153,14 +154,19 @@ def _print_plan(plan: Any, args: argparse.Namespace) -> None:
     )
 
 
+def check_port_options(port: str, speed: str, faults: str) -> None:
+    """--speed and --faults only make sense for the emulator we start."""
+    if port != EMU and (faults or speed != "1"):
+        raise ConfigError("--speed and --faults apply to the emulator only (--port emu)")
+
+
 def run(args: argparse.Namespace) -> int:
-    from host.client.drawing import DrawRequest, draw
+    from host.client.drawing import DrawRequest
     from host.client.robot import load_robot_settings
 
-    if args.port != EMU and (args.faults or args.speed != "1"):
-        raise ConfigError("--speed and --faults apply to the emulator only (--port emu)")
+    check_port_options(args.port, args.speed, args.faults)
     plan = load_input(args)
-    _print_plan(plan, args)
+    print_plan(plan, args.port, args.speed)
     out = args.out or Path("omnipen-out") / args.input.stem
     request = DrawRequest(
         plan=plan,
@@ -179,6 +185,13 @@ def run(args: argparse.Namespace) -> int:
         from protocol.events import LinkConfig
 
         request = dataclasses.replace(request, link=LinkConfig(rto_us=round(args.rto_ms * 1000)))
+    return execute(request)
+
+
+def execute(request: Any, command: str = "omnipen draw") -> int:
+    """Draw ``request`` (a DrawRequest), print the outcome; the exit code (130: stopped)."""
+    from host.client.drawing import draw
+
     outcome = draw(request)
     rep = outcome.report
     err = "n/a" if rep.max_error_mm is None else f"{rep.max_error_mm:.3f}"
@@ -194,6 +207,6 @@ def run(args: argparse.Namespace) -> int:
         print(f"ink trace sha256 {rep.ink_trace_sha256}")
     print("wrote " + ", ".join(str(p) for p in outcome.paths.values()))
     if not rep.completed:
-        print(f"omnipen draw: stopped: {rep.stopped_by}", file=sys.stderr)
+        print(f"{command}: stopped: {rep.stopped_by}", file=sys.stderr)
         return 130
     return 0
