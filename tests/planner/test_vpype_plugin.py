@@ -34,8 +34,10 @@ def test_css_px_become_mm_exactly() -> None:
 
 def test_pipeline_draws_and_writes_the_outputs(tmp_path: Path) -> None:
     svg = tmp_path / "art.svg"
-    svg.write_text('<svg xmlns="http://www.w3.org/2000/svg" width="60mm" height="40mm"'
-                   ' viewBox="0 0 60 40"><path d="M 10 10 L 30 10 M 30 20 L 10 20"/></svg>')  # fmt: skip
+    svg.write_text(
+        '<svg xmlns="http://www.w3.org/2000/svg" width="60mm" height="40mm" viewBox="0 0 60 40">'
+        '<path d="M 10 10 L 30 10 M 30 20 L 10 20"/></svg>'
+    )
     if "omnipen" not in vpype_cli.cli.commands:  # the entry point needs a reinstall to show
         vpype_cli.cli.add_command(omnipen)
     out = tmp_path / "out"
