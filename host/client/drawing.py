@@ -10,6 +10,7 @@ is opened as it is: the same :class:`~host.client.session.Session` and
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import math
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
@@ -19,10 +20,14 @@ from typing import IO, Any
 import numpy as np
 
 from host.client.job import DrawJob, JobOptions, JobResult
+from host.client.journal import FILENAME as JOURNAL
+from host.client.journal import Journal, plan_digest, read_journal
+from host.client.keyboard import Keyboard
 from host.client.outputs import write_outputs
 from host.client.report import Report
 from host.client.robot import RobotSettings
 from host.client.session import Session
+from protocol.errors import ConfigError
 from protocol.events import LinkConfig
 
 EMU = "emu"
@@ -67,6 +72,8 @@ class DrawRequest:
     link: LinkConfig | None = None  # None: :func:`link_config` chooses
     robot: RobotSettings | None = None  # None: no CONFIGURE (the device keeps its own)
     on_progress: Callable[[int], None] | None = None  # executed points, every I/O round
+    keyboard: bool = False  # space/p pause and resume, q stops (when stdin is a terminal)
+    resume: bool = False  # continue the job of the journal in out_dir (a new host process)
 
 
 @dataclass
@@ -102,13 +109,34 @@ def _device(
         emu.stop()
 
 
+def _journal_to_resume(request: DrawRequest, path: Path) -> Journal:
+    """The journal of the job to resume; one-line errors before any port is opened."""
+    from host.client.stream import to_wire_points
+
+    if request.port == EMU:
+        raise ConfigError(
+            "--resume needs the port of the device that was drawing (a new emulator "
+            "knows nothing of the job)"
+        )
+    journal = read_journal(path)
+    plan = request.plan
+    if journal.plan_sha256 != plan_digest(to_wire_points(plan.points_mm, plan.pen_down), plan.tc_s):
+        raise ConfigError(f"{path} is the journal of another plan: cannot resume this one")
+    if journal.completed:
+        raise ConfigError(f"{path}: that job was completed: nothing to resume")
+    return journal
+
+
 def draw(request: DrawRequest, *, say: Callable[[str], None] = print) -> DrawOutcome:
     """Draw ``request.plan`` and write plan.svg, drawn.png, error.png and report.json."""
     out = Path(request.out_dir)
+    plan = request.plan
+    resume = None
+    if request.resume:
+        resume = _journal_to_resume(request, out / JOURNAL)
     out.mkdir(parents=True, exist_ok=True)
     trace_path = out / "trace.npz"
     trace_path.unlink(missing_ok=True)
-    plan = request.plan
     options = JobOptions(
         theta0_rad=math.radians(request.theta0_deg),
         restart_on_reboot=request.restart_on_reboot,
@@ -116,9 +144,14 @@ def draw(request: DrawRequest, *, say: Callable[[str], None] = print) -> DrawOut
         progress_file=request.progress_file,
         robot=request.robot,
         on_progress=request.on_progress,
+        journal=out / JOURNAL,
+        resume=resume,
     )
     summary: dict[str, Any] = {}
-    with _device(request, trace_path) as (port, stop):
+    with _device(request, trace_path) as (port, stop), Keyboard() as keys:
+        if request.keyboard and keys.active:
+            options = dataclasses.replace(options, read_keys=keys.keys)
+            say("keys: space or p pauses and resumes, q stops")
         session = Session(port, link_config=link_config(request))
         job = DrawJob(session, plan.points_mm, plan.pen_down, plan.tc_s, options, say=say)
         result = job.run()

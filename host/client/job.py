@@ -14,7 +14,15 @@
 5. on an emulator, ask SIM_REPORT (ink digest, true tracking error).
 
 Ctrl-C (KeyboardInterrupt) while drawing sends ESTOP on the priority lane and waits until a
-STATUS shows the pen up, then returns a result with ``stopped_by="ctrl-c"``.
+STATUS shows the pen up, then returns a result with ``stopped_by="ctrl-c"``.  With
+``JobOptions.read_keys`` (a terminal, :mod:`host.client.keyboard`), space or p sends PAUSE on the
+priority lane (the device holds its set-points and leaves the pen as it is), the same key
+RESUME; the progress bar shows the state the device reports; q stops as Ctrl-C does.
+
+With ``JobOptions.journal`` the job's progress is kept in a job journal
+(:mod:`host.client.journal`); ``JobOptions.resume`` continues a job a previous client process
+left (it crashed or was killed): same boot epoch, no SET_POSE, STATUS for where the device is,
+then the stream restarts at the journal's acknowledged index.
 """
 
 from __future__ import annotations
@@ -22,11 +30,13 @@ from __future__ import annotations
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import IO
 
 import numpy as np
 from numpy.typing import NDArray
 
+from host.client.journal import Journal, plan_digest, write_journal
 from host.client.linkio import PortHangup
 from host.client.progress import Progress, cumulative_ink_mm
 from host.client.robot import RobotSettings
@@ -63,6 +73,11 @@ class JobOptions:
     estop_timeout_s: float = 3.0
     #: Called with the executed point count after every I/O round (GUIs, tests).
     on_progress: Callable[[int], None] | None = None
+    #: Keys typed since the last call (``Keyboard.keys``); None: no key handling.
+    read_keys: Callable[[], str] | None = None
+    journal: Path | None = None  # keep the job journal here
+    resume: Journal | None = None  # continue this journal's job instead of starting one
+    journal_interval_s: float = 0.1  # rewrite the journal at most this often while streaming
 
 
 @dataclass
@@ -128,6 +143,12 @@ class DrawJob:
         self.fault: m.Event | None = None
         self.executed = 0
         self.reboots = 0
+        self.digest = plan_digest(self.streamer.points, tc_s)
+        self._journal: Journal | None = None
+        self._journal_at = -1.0
+        self._paused = False  # PAUSE sent (by a key) and not yet resumed
+        self._shown_state: m.DeviceState | None = None
+        self._stop_key = "ctrl-c"
         self._acked: set[m.MsgType] = set()
         self._session_lost = False
         self._stalled = False
@@ -170,7 +191,7 @@ class DrawJob:
 
     @property
     def started(self) -> bool:
-        return self.streamer.batches_sent > 0
+        return self.streamer.batches_sent > 0 or self.options.resume is not None
 
     # ----------------------------------------------------------------- running
 
@@ -198,19 +219,24 @@ class DrawJob:
             file=self.options.progress_file,
         )
         try:  # Ctrl-C from the job set-up on stops the robot
-            self._prepare()
+            if self.options.resume is not None:
+                self._reattach(info, self.options.resume)
+            else:
+                self._prepare()
             result.start_tick = self._start_tick
+            self._write_journal(force=True)
             t0 = self.clock()
             self._stream()
             result.completed = True
             self._bar.update(self.executed, self.session.link.stats.retransmits)
             result.wall_s = self.clock() - t0
             self._bar.close()
+            self._write_journal(force=True, completed=True)
             self._finish(info)
         except KeyboardInterrupt:
             result.wall_s = self.clock() - t0
             self._bar.close()
-            result.stopped_by = self._estop()
+            result.stopped_by = self._estop(self._stop_key)
         result.points_executed = self.executed
         result.done_tick = self.done_tick
         result.telemetry = self.telemetry
@@ -250,6 +276,96 @@ class DrawJob:
         last = self.telemetry.statuses[-1]
         self._start_tick = last.tick
 
+    def _reattach(self, info: DeviceInfo, journal: Journal) -> None:
+        """Resume: check the device still holds the journal's job and stream on from it."""
+        if info.boot_epoch != journal.boot_epoch:
+            raise DeviceRebootedError(
+                f"the device rebooted since the job began (boot epoch {journal.boot_epoch:08x} "
+                f"-> {info.boot_epoch:08x}): the drawing is lost; draw again without --resume"
+            )
+        if journal.plan_sha256 != self.digest:
+            raise ConfigError("the job journal is of another plan: cannot resume this one")
+        s = self.session
+        n = len(self.telemetry.statuses)
+        s.send(m.StatusRequest())
+        s.wait_until(
+            lambda: len(self.telemetry.statuses) > n,
+            self.options.command_timeout_s,
+            "report its status",
+        )
+        st = self.telemetry.statuses[-1]
+        if st.state is m.DeviceState.DONE:
+            self.done_tick = st.tick
+            self._advance(self.streamer.total)
+        elif st.state not in (
+            m.DeviceState.RUNNING,
+            m.DeviceState.UNDERRUN,
+            m.DeviceState.PAUSED,
+        ):
+            raise DeviceFaultError(
+                f"the device no longer runs the job (state {st.state.name.lower()}, at point "
+                f"{max(st.executing_index, 0)}/{self.streamer.total}; its watchdog stops a "
+                "job whose host stays away): draw again without --resume"
+            )
+        self._paused = st.state is m.DeviceState.PAUSED
+        self._start_tick = journal.start_tick
+        self.streamer.acked_index = journal.acked_index
+        self.streamer.rewind(journal.acked_index)
+        self._write(
+            f"resuming the job (boot epoch {info.boot_epoch:08x} unchanged): device at point "
+            f"{max(st.executing_index, 0)}, {st.state.name.lower()}; streaming from point "
+            f"{self.streamer.next_index}"
+        )
+
+    def _write_journal(self, *, force: bool = False, completed: bool = False) -> None:
+        """Rewrite the job journal if the acknowledged index moved (at most every interval)."""
+        path = self.options.journal
+        device = self.session.device
+        if path is None or device is None:
+            return
+        now = self.clock()
+        if not force and now - self._journal_at < self.options.journal_interval_s:
+            return
+        journal = Journal(
+            plan_sha256=self.digest,
+            points=self.streamer.total,
+            port=self.session.url,
+            boot_epoch=device.boot_epoch,
+            start_tick=self._start_tick,
+            acked_index=self.streamer.acked_index,
+            completed=completed,
+        )
+        if journal != self._journal:
+            write_journal(path, journal)
+            self._journal = journal
+        self._journal_at = now
+
+    def _on_key(self, key: str) -> None:
+        """Space/p: PAUSE or RESUME on the priority lane; q: stop (ESTOP) as Ctrl-C does."""
+        s = self.session
+        if key in (" ", "p", "P"):
+            self._paused = not self._paused
+            s.send(m.Pause() if self._paused else m.Resume())
+            s.send(m.StatusRequest())
+        elif key in ("q", "Q"):
+            self._stop_key = "q"
+            raise KeyboardInterrupt
+
+    def _show_state(self) -> str:
+        """The progress bar's note: the device's PAUSED state, or the pause/resume asked."""
+        last = self.telemetry.last
+        state = last.state if last is not None else None
+        if state is not self._shown_state and m.DeviceState.PAUSED in (state, self._shown_state):
+            at = f"point {self.executed}/{self.streamer.total}"
+            if state is m.DeviceState.PAUSED:
+                self._write(f"device PAUSED at {at}: space or p resumes, q stops")
+            else:
+                self._write(f"device resumed at {at}")
+        self._shown_state = state
+        if state is m.DeviceState.PAUSED:
+            return "PAUSED (space: resume)" if self._paused else "PAUSED, resuming"
+        return "pausing" if self._paused else ""
+
     def _stream(self) -> None:
         s = self.session
         last_heard = self.clock()
@@ -279,8 +395,12 @@ class DrawJob:
                 last_heard = self.clock()
             self._check_fault()
             self._check_naks()
+            if self.options.read_keys is not None:
+                for key in self.options.read_keys():
+                    self._on_key(key)
+            self._write_journal()
             assert self._bar is not None
-            self._bar.update(self.executed, s.link.stats.retransmits)
+            self._bar.update(self.executed, s.link.stats.retransmits, note=self._show_state())
             if self.options.on_progress is not None:
                 self.options.on_progress(self.executed)
 
@@ -380,10 +500,10 @@ class DrawJob:
         except (NoAnswerError, PortHangup) as err:  # the drawing is done; report without it
             self._write(f"warning: no final report from the device ({err})")
 
-    def _estop(self) -> str:
-        """Ctrl-C: ESTOP, wait for the pen to be up; returns the stop description."""
+    def _estop(self, key: str = "ctrl-c") -> str:
+        """Ctrl-C (or q): ESTOP, wait for the pen to be up; returns the stop description."""
         s = self.session
-        at = f"{self.executed}/{self.streamer.total}"
+        at = f"{key} at point {self.executed}/{self.streamer.total}"
         try:
             n = len(self.telemetry.statuses)
             s.send(m.Estop())
@@ -395,10 +515,10 @@ class DrawJob:
 
             s.wait_until(stopped, self.options.estop_timeout_s, "confirm the ESTOP")
         except (PortHangup, LinkError, ProtocolError) as err:
-            return f"ctrl-c at point {at}: ESTOP not confirmed ({err})"
+            return f"{at}: ESTOP not confirmed ({err})"
         except KeyboardInterrupt:
-            return f"ctrl-c at point {at}: ESTOP sent, not confirmed (interrupted again)"
-        return f"ctrl-c at point {at}: ESTOP sent, pen up"
+            return f"{at}: ESTOP sent, not confirmed (interrupted again)"
+        return f"{at}: ESTOP sent, pen up"
 
     def _write(self, text: str) -> None:
         if self._bar is not None and self.options.progress:

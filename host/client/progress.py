@@ -49,19 +49,24 @@ class Progress:
             mininterval=0.2,
         )
         self._done = initial
-        self._shown: tuple[int, int] = (-1, -1)
+        self._shown: tuple[int, int, str] = (-1, -1, "")
 
     def update(self, executed: int, retransmits: int, *, note: str = "") -> None:
-        """Move the bar to ``executed`` points (monotone) and refresh the postfix."""
+        """Move the bar to ``executed`` points (monotone) and refresh the postfix.
+
+        A changed ``note`` (e.g. the device's PAUSED state) redraws the bar at once, since a
+        paused bar gets no count updates that would redraw it."""
         executed = min(max(executed, self._done), len(self._ink))
         if executed > self._done:
             self._bar.update(executed - self._done)
             self._done = executed
-        if (executed, retransmits) != self._shown or note:
+        if (executed, retransmits, note) != self._shown:
             mm = float(self._ink[executed - 1]) if executed else 0.0
             post = f"{mm:.0f}/{self._total_ink:.0f} mm, rtx {retransmits}"
             self._bar.set_postfix_str(f"{post}, {note}" if note else post, refresh=False)
-            self._shown = (executed, retransmits)
+            if note != self._shown[2]:
+                self._bar.refresh()
+            self._shown = (executed, retransmits, note)
 
     @property
     def executed(self) -> int:

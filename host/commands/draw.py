@@ -17,11 +17,23 @@ Outputs in --out DIR (default omnipen-out/<INPUT name>):
   report.json   duration_s (robot time), wall_s, points, ink/travel length, max/RMS error,
                 frames sent/retransmitted, CRC errors, underruns, ink_trace_sha256 (emulator)
   trace.npz     (emulator only) the emulator's per-tick trace
+  job.json      the job journal (for --resume)
 
 If the link drops (port hang-up, Bluetooth out of range) the client reconnects with backoff;
 if the device kept its state (same boot epoch) the drawing resumes where the device is, with
 no stroke drawn twice or skipped.  If it rebooted, the client stops (or, with --restart,
 starts the drawing over).  Ctrl-C sends an emergency stop (pen up) and exits.
+
+Keys (when stdin is a terminal): space or p pauses (PAUSE on the priority lane: the robot
+holds its set-points, the pen stays as it is) and the same key resumes; the progress bar
+shows the state the device reports; q stops like Ctrl-C.
+
+The client keeps a job journal, job.json in DIR (plan digest, device boot epoch, last point
+the device acknowledged).  If the client itself dies mid-drawing (crash, kill, closed
+terminal), run `omnipen draw PLAN --port P --out DIR --resume` before the device's watchdog
+stops the job: it reconnects, checks the boot epoch and the plan, asks the device where it is
+and continues with no point drawn twice or skipped.  A rebooted device or another plan is a
+one-line error.
 
 Examples:
   omnipen draw examples/house.png --speed 10
@@ -83,6 +95,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--restart",
         action="store_true",
         help="if the device reboots mid-drawing, start the drawing over instead of stopping",
+    )
+    parser.add_argument(
+        "--resume",
+        action="store_true",
+        help="continue the job a crashed client left on --port (job.json in --out)",
     )
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     parser.add_argument(
@@ -180,6 +197,8 @@ def run(args: argparse.Namespace) -> int:
         restart_on_reboot=args.restart,
         progress=not args.no_progress,
         robot=load_robot_settings(args.robot) if args.robot else None,
+        keyboard=True,
+        resume=args.resume,
     )
     if args.rto_ms is not None:
         from protocol.events import LinkConfig

@@ -1,0 +1,77 @@
+"""The job journal: enough of a drawing's progress, next to its outputs, to resume it.
+
+``job.json`` in the output folder holds the plan's digest (SHA-256 over its wire points and
+Tc), the device's boot epoch and start tick, and the last point index the device has
+acknowledged.  The client rewrites it (atomically: a temporary file, then a rename) as the
+acknowledged index advances.  ``omnipen draw PLAN --port P --resume`` in a new process reads
+it back: same plan digest and same boot epoch mean the device still holds the job; the stream
+then restarts at the journal's index, and the device, which appends only the index it expects
+next, skips what it already has, so no point is executed twice or skipped.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import json
+import os
+from collections.abc import Sequence
+from pathlib import Path
+
+from protocol import messages as m
+from protocol.errors import PlanError
+
+FORMAT = "omnipen-job"
+VERSION = 1
+FILENAME = "job.json"
+
+
+@dataclasses.dataclass(frozen=True)
+class Journal:
+    """One job's progress (see the module docstring)."""
+
+    plan_sha256: str
+    points: int
+    port: str
+    boot_epoch: int
+    start_tick: int
+    acked_index: int = 0  # every point below this index has been acknowledged by the device
+    completed: bool = False
+
+
+def plan_digest(points: Sequence[m.Point], tc_s: float) -> str:
+    """SHA-256 (hex) of the points as they go on the wire, and the plan's Tc."""
+    h = hashlib.sha256(f"tc_us={round(tc_s * 1e6)};".encode())
+    for p in points:
+        h.update(p.x_um.to_bytes(4, "little", signed=True))
+        h.update(p.y_um.to_bytes(4, "little", signed=True))
+        h.update(b"\x01" if p.pen_down else b"\x00")
+    return h.hexdigest()
+
+
+def write_journal(path: str | Path, journal: Journal) -> None:
+    """Replace the journal at ``path`` in one rename (a crash leaves the old or the new one)."""
+    p = Path(path)
+    tmp = p.with_name(p.name + ".tmp")
+    doc = {"format": FORMAT, "version": VERSION, **dataclasses.asdict(journal)}
+    tmp.write_text(json.dumps(doc, indent=1) + "\n")
+    os.replace(tmp, p)
+
+
+def read_journal(path: str | Path) -> Journal:
+    """The journal at ``path``; PlanError (one line) if it is missing or malformed."""
+    p = Path(path)
+    try:
+        doc = json.loads(p.read_text())
+    except FileNotFoundError:
+        raise PlanError(f"{p}: no job journal: nothing to resume (draw without --resume)") from None
+    except (OSError, json.JSONDecodeError) as err:
+        raise PlanError(f"{p}: unreadable job journal ({err})") from err
+    if not isinstance(doc, dict) or doc.get("format") != FORMAT or doc.get("version") != VERSION:
+        raise PlanError(f"{p}: not an omnipen job journal of version {VERSION}")
+    fields = {f.name: f.type for f in dataclasses.fields(Journal)}
+    try:
+        values = {k: doc[k] for k in fields}
+    except KeyError as err:
+        raise PlanError(f"{p}: job journal lacks {err.args[0]!r}") from None
+    return Journal(**values)
