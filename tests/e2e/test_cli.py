@@ -247,3 +247,39 @@ def test_huge_drawing_size_exits_at_once(bad_inputs: Path) -> None:
         proc = omnipen("plan", str(bad_inputs / "line.png"), *size, timeout=60)
         assert proc.returncode == 1
         assert "must be at most 10000 mm (10 m)" in one_line_error(proc)
+
+
+@pytest.mark.parametrize(
+    ("args", "expected"),
+    [
+        (["huge.plan.json", "--port", "/dev/omnipen-none"],
+         "huge.plan.json: coordinates reach 3e+06 mm, beyond the wire's int32 µm range"),
+        (["small.plan.json", "--resume"], "--resume needs the port of the device that was drawing"),
+        (["small.plan.json", "--resume", "--port", "/dev/omnipen-none"],
+         "job.json: no job journal: nothing to resume"),
+        (["small.plan.json", "--frame", "2"], "--frame: planning options apply to a picture"),
+    ],
+    ids=["plan-beyond-wire-range", "resume-on-new-emulator", "resume-without-journal",
+         "frame-on-plan-file"],
+)  # fmt: skip
+def test_draw_input_errors(
+    args: list[str],
+    expected: str,
+    plan_file: Path,
+    tmp_path: Path,
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    """Refused before a port is opened or an emulator started, in one line (in-process)."""
+    import numpy as np
+
+    from host.cli import main
+    from host.planner import plan_from_points, save_plan
+
+    huge = tmp_path / "huge.plan.json"
+    save_plan(plan_from_points(np.array([[0.0, 0.0], [3e6, 0.0]]), np.zeros(2, bool)), huge)
+    files = {"huge.plan.json": huge, "small.plan.json": plan_file}
+    code = main(["draw", str(files[args[0]]), "--out", str(tmp_path / "out"), *args[1:]])
+    err = capsys.readouterr().err
+    assert code == 1, err
+    line = one_line_error(subprocess.CompletedProcess([], code, "", err))
+    assert line.startswith("omnipen draw: error: ") and expected in line
