@@ -12,6 +12,8 @@ Pipeline (one module per step)::
     trajectory.py  sampling every Tc, d_max, pen-up moves, pen up/down dwell
     pipeline.py    plan_image(): all of the above
     planfile.py    versioned JSON plan file;  svg.py: SVG preview
+    svginput.py    SVG input: svgelements paths -> polylines -> ordering + trajectory (no Canny)
+    capture.py     a frame from camera:N or a video file;  inputs.py: INPUT kind -> Plan
 
 Coordinates of a Plan: mm, x right, y up, origin at the bottom-left corner of the drawing area;
 the pen starts at ``start_mm`` (default (0, 0)) and the plan's first point is the start.
