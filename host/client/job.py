@@ -285,15 +285,7 @@ class DrawJob:
             )
         if journal.plan_sha256 != self.digest:
             raise ConfigError("the job journal is of another plan: cannot resume this one")
-        s = self.session
-        n = len(self.telemetry.statuses)
-        s.send(m.StatusRequest())
-        s.wait_until(
-            lambda: len(self.telemetry.statuses) > n,
-            self.options.command_timeout_s,
-            "report its status",
-        )
-        st = self.telemetry.statuses[-1]
+        st = self._ask_status("report its status")
         if st.state is m.DeviceState.DONE:
             self.done_tick = st.tick
             self._advance(self.streamer.total)
@@ -316,6 +308,15 @@ class DrawJob:
             f"{max(st.executing_index, 0)}, {st.state.name.lower()}; streaming from point "
             f"{self.streamer.next_index}"
         )
+
+    def _ask_status(self, what: str) -> m.Status:
+        """STATUS_REQUEST and wait for the STATUS it brings."""
+        n = len(self.telemetry.statuses)
+        self.session.send(m.StatusRequest())
+        self.session.wait_until(
+            lambda: len(self.telemetry.statuses) > n, self.options.command_timeout_s, what
+        )
+        return self.telemetry.statuses[-1]
 
     def _write_journal(self, *, force: bool = False, completed: bool = False) -> None:
         """Rewrite the job journal if the acknowledged index moved (at most every interval)."""
@@ -455,14 +456,7 @@ class DrawJob:
             return
         # Same epoch: the device kept its buffer and pose.  Ask where it is before resuming,
         # since events raised while the link was down were not delivered.
-        n = len(self.telemetry.statuses)
-        s.send(m.StatusRequest())
-        s.wait_until(
-            lambda: len(self.telemetry.statuses) > n,
-            self.options.command_timeout_s,
-            "report its status after reconnecting",
-        )
-        st = self.telemetry.statuses[-1]
+        st = self._ask_status("report its status after reconnecting")
         if st.state is m.DeviceState.DONE and self.streamer.all_queued:
             self.done_tick = st.tick
             self._advance(self.streamer.total)
