@@ -65,3 +65,34 @@ def test_draw_a_frame_of_a_video(clip: Path, tmp_path: Path) -> None:
     # frame 0's rectangle, 20 x 35 px between edge centres, at min(36/80, 26/60) mm/px
     expected = 2 * (20 + 35) * min(36 / 80, 26 / 60)
     assert report["ink_length_mm"] == pytest.approx(expected, rel=0.02)  # measured -0.9 %
+
+
+class _FakeCamera:
+    """cv2.VideoCapture stand-in: frame k is all k (so the warm-up is visible)."""
+
+    opened: list[object] = []
+
+    def __init__(self, device: object) -> None:
+        self.device, self.k = device, 0
+        _FakeCamera.opened.append(device)
+
+    def isOpened(self) -> bool:  # noqa: N802 - OpenCV's name
+        return self.device == 0
+
+    def read(self) -> tuple[bool, np.ndarray]:
+        self.k += 1
+        return True, np.full((4, 4, 3), self.k, np.uint8)
+
+    def release(self) -> None:
+        pass
+
+
+def test_camera_frame_after_warm_up(monkeypatch: pytest.MonkeyPatch) -> None:
+    from host.planner import capture
+    from protocol.errors import ImageError
+
+    monkeypatch.setattr(capture.cv2, "VideoCapture", _FakeCamera)
+    assert int(capture.camera_frame("camera:0")[0, 0, 0]) == 6  # 5 warm-up frames, then one
+    assert _FakeCamera.opened[-1] == 0  # the device number, not the string
+    with pytest.raises(ImageError, match="camera:1: cannot open the capture device"):
+        capture.camera_frame("camera:1")
