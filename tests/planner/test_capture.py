@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
+from typing import ClassVar
 
 import cv2
 import numpy as np
@@ -70,13 +71,13 @@ def test_draw_a_frame_of_a_video(clip: Path, tmp_path: Path) -> None:
 class _FakeCamera:
     """cv2.VideoCapture stand-in: frame k is all k (so the warm-up is visible)."""
 
-    opened: list[object] = []
+    opened: ClassVar[list[object]] = []
 
     def __init__(self, device: object) -> None:
         self.device, self.k = device, 0
         _FakeCamera.opened.append(device)
 
-    def isOpened(self) -> bool:  # noqa: N802 - OpenCV's name
+    def isOpened(self) -> bool:
         return self.device == 0
 
     def read(self) -> tuple[bool, np.ndarray]:
