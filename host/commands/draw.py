@@ -1,7 +1,7 @@
 """Draw a picture with the robot: the emulator by default, or a real robot over a serial port.
 
-INPUT is a picture (PNG, JPEG, ...; planned with the options below, as `omnipen plan` does) or
-a plan file written by `omnipen plan -o`.  Before drawing, the plan statistics and the
+INPUT is a picture (PNG, JPEG, ...), an SVG, a video file or camera:N (planned with the options
+below, as `omnipen plan` does; see `omnipen plan --help`) or a plan file from `omnipen plan -o`.  Before drawing, the plan statistics and the
 estimated drawing time are printed; while drawing, a progress bar shows the points the robot
 has executed, the mm of ink drawn, the ETA and the retransmitted frames.
 
@@ -39,6 +39,9 @@ Examples:
   omnipen draw examples/house.png --speed 10
   omnipen draw photo.jpg --width-mm 200 --height-mm 150 --port /dev/rfcomm0
   omnipen draw house.plan.json --port emu --speed max --faults flip=0.01,drop=0.005
+  omnipen draw art.svg --fit --layer Outline
+  omnipen draw clip.mp4 --sharpest --speed max
+  omnipen draw house.plan.json --port /dev/rfcomm0 --out run1 --resume
 """
 
 from __future__ import annotations
