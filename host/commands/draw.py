@@ -1,9 +1,10 @@
 """Draw a picture with the robot: the emulator by default, or a real robot over a serial port.
 
 INPUT is a picture (PNG, JPEG, ...), an SVG, a video file or camera:N (planned with the options
-below, as `omnipen plan` does; see `omnipen plan --help`) or a plan file from `omnipen plan -o`.  Before drawing, the plan statistics and the
-estimated drawing time are printed; while drawing, a progress bar shows the points the robot
-has executed, the mm of ink drawn, the ETA and the retransmitted frames.
+below, as `omnipen plan` does; see `omnipen plan --help`) or a plan file from `omnipen plan
+-o`.  Before drawing, the plan statistics and the estimated drawing time are printed; while
+drawing, a progress bar shows the points the robot has executed, the mm of ink drawn, the ETA
+and the retransmitted frames.
 
 --port emu (the default) starts the emulator on a pseudo-terminal in a child process and stops
 it afterwards (--speed, --faults and --seed are passed to it).  Any other PORT is a device
