@@ -370,7 +370,7 @@ def _plan(art: VectorArt, placement: Placement, cfg: PlanConfig) -> Plan:
         order=cfg.order,
         scale_mm_per_px=placement.scale,
     )
-    return Plan(plan.points_mm, plan.pen_down, plan.tc_s, plan.start_mm, stats, cfg)
+    return dataclasses.replace(plan, stats=stats)
 
 
 def _distinct(pts: NDArray[np.float64]) -> NDArray[np.bool_]:
