@@ -27,6 +27,7 @@ import pytest
 
 from host.cli import main
 from host.planner import plan_from_points, save_plan
+from tests.e2e.conftest import EMU_PLANT_ARGS
 
 REPO = Path(__file__).resolve().parents[2]
 DWELL = 350
@@ -59,7 +60,8 @@ def dwell_plan(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, range, d
     path = d / "dwell.plan.json"
     save_plan(plan_from_points(pts, pen), path)
     out = d / "clean"
-    assert main(["draw", str(path), "--speed", "max", "--out", str(out), "--no-progress"]) == 0
+    args = ["draw", str(path), "--speed", "max", "--out", str(out), "--no-progress"]
+    assert main([*args, *EMU_PLANT_ARGS]) == 0
     return path, dwell, json.loads((out / "report.json").read_text())
 
 
@@ -110,7 +112,9 @@ def test_space_pauses_and_resumes_with_the_same_ink(
     dwell_plan: tuple[Path, range, dict], tmp_path: Path
 ) -> None:
     plan, dwell, clean = dwell_plan
-    client = PtyClient([str(plan), "--port", "emu", "--speed", "3", "--out", str(tmp_path)])
+    client = PtyClient(
+        [str(plan), "--port", "emu", "--speed", "3", "--out", str(tmp_path), *EMU_PLANT_ARGS]
+    )
     client.expect("keys: space or p pauses")
     total = clean["points"]
     while int(client.expect(rf"(\d+)/{total} \[").group(1)) < dwell.start + 20:
@@ -135,7 +139,7 @@ def emulator(tmp_path: Path) -> Iterator[Path]:
     link = tmp_path / "omnipen0"
     proc = subprocess.Popen(
         [sys.executable, "-m", "host", "emulator", "--link", str(link), "--speed", "6",
-         "--hold-grace", "60", "--quiet"], cwd=REPO,
+         "--hold-grace", "60", "--quiet", *EMU_PLANT_ARGS], cwd=REPO,
     )  # fmt: skip
     deadline = time.monotonic() + 120
     while not link.exists():

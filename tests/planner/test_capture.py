@@ -16,6 +16,7 @@ import pytest
 
 from host.cli import main
 from host.planner.capture import video_frame
+from tests.e2e.conftest import EMU_PLANT_ARGS
 
 FRAMES, SHARP = 5, 3
 
@@ -60,7 +61,7 @@ def test_draw_a_frame_of_a_video(clip: Path, tmp_path: Path) -> None:
     out = tmp_path / "out"
     args = ["draw", str(clip), "--speed", "max", "--out", str(out), "--no-progress",
             "--width-mm", "40", "--height-mm", "30", "--margin-mm", "2"]  # fmt: skip
-    assert main(args) == 0
+    assert main([*args, *EMU_PLANT_ARGS]) == 0
     report = json.loads((out / "report.json").read_text())
     assert report["completed"] and report["input"] == "clip.mp4"
     # frame 0's rectangle, 20 x 35 px between edge centres, at min(36/80, 26/60) mm/px

@@ -18,6 +18,7 @@ from host.client.outputs import trace_ink
 from host.planner import PlanConfig
 from host.planner.svginput import MM_PER_PX, plan_art, plan_svg, polyline_art
 from protocol.errors import PlanError
+from tests.e2e.conftest import EMU_PLANT_ARGS
 
 CUBIC = ((20.0, 100.0), (40.0, 70.0), (80.0, 130.0), (120.0, 90.0))
 SHAPES = f"""<svg xmlns="http://www.w3.org/2000/svg" width="150mm" height="120mm"
@@ -51,7 +52,8 @@ def _write(tmp_path: Path, text: str, name: str = "art.svg") -> Path:
 def test_svg_shapes_draw_with_exact_lengths_and_extents(tmp_path: Path) -> None:
     svg = _write(tmp_path, SHAPES)
     out = tmp_path / "out"
-    assert main(["draw", str(svg), "--speed", "max", "--out", str(out), "--no-progress"]) == 0
+    args = ["draw", str(svg), "--speed", "max", "--out", str(out), "--no-progress"]
+    assert main([*args, *EMU_PLANT_ARGS]) == 0
     with np.load(out / "trace.npz") as npz:
         strokes = trace_ink({k: npz[k] for k in npz.files})
     cubic = _to_paper(_cubic(200_001))
