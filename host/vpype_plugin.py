@@ -44,6 +44,8 @@ def document_art(document: vp.Document) -> VectorArt:
 @click.option("--speed", default="1", help="emulator virtual time speed: N or max")
 @click.option("--faults", default="", help="emulator link faults, e.g. flip=0.01")
 @click.option("--seed", type=int, default=0, help="emulator fault seed")
+@click.option("--plant", default="realistic", help="emulator plant: ideal, realistic or FILE.toml")
+@click.option("--plant-seed", type=int, default=0, help="emulator plant seed")
 @click.option("--fit", is_flag=True, help="fit into the drawing area even with a page size")
 @click.option("--width-mm", type=float, help="drawing area width (default 150)")
 @click.option("--height-mm", type=float, help="drawing area height (default 120)")
@@ -68,7 +70,13 @@ def omnipen(document: vp.Document, **options: Any) -> vp.Document:
     if options["pen_speed"] is not None:
         changes["max_speed_mm_s"] = options["pen_speed"]
     try:
-        check_port_options(options["port"], options["speed"], options["faults"])
+        check_port_options(
+            options["port"],
+            options["speed"],
+            options["faults"],
+            options["plant"],
+            options["plant_seed"],
+        )
         config = dataclasses.replace(PlanConfig(), **changes)
         plan = plan_art(document_art(document), config, fit=options["fit"])
         print_plan(plan, options["port"], options["speed"])
@@ -80,6 +88,8 @@ def omnipen(document: vp.Document, **options: Any) -> vp.Document:
             speed=options["speed"],
             faults=options["faults"],
             seed=options["seed"],
+            plant=options["plant"],
+            plant_seed=options["plant_seed"],
             progress=not options["no_progress"],
         )
         code = execute(request, "vpype omnipen")

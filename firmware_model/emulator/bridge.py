@@ -10,7 +10,8 @@ message                      DeviceCore call (NAK reason if refused)
 TRAJECTORY_BATCH             ``push_points`` (BAD_STATE in ESTOP/FAULT; BUFFER_FULL if
                              the in-order part did not fit)
 PAUSE / RESUME / ESTOP       ``pause`` / ``resume`` / ``estop`` (BAD_STATE)
-CONFIGURE                    ``configure_wire`` (d_max, ΔΘmax, PID gains, watchdog_ms;
+CONFIGURE                    ``configure_wire`` (d_max, ΔΘmax, PID gains, watchdog_ms,
+                             since 1.1 the geometry r1, r2, L, D;
                              BAD_STATE while running, BAD_VALUE); ``k1``/``k2`` are
                              not used by the discrete law (eqs. 10-13)
 SET_POSE                     ``set_pose`` (BAD_STATE while running or paused)
@@ -24,12 +25,14 @@ configuration time only (the core turns them into its own fixed-point constants)
 
 from __future__ import annotations
 
+import math
 from typing import Protocol
 
 import numpy as np
 from numpy.typing import NDArray
 
 from firmware_model.device import TICK_FIELDS, DeviceCore
+from firmware_model.plant_profile import IDEAL_PLANT, PlantProfile
 from firmware_model.profile import RobotProfile
 from protocol import messages as m
 from protocol.errors import ConfigError, DeviceStateError
@@ -62,7 +65,7 @@ class CoreLike(Protocol):
     def status(
         self, *, crc_errors: int, frame_errors: int, duplicates: int, retransmits: int
     ) -> m.Status: ...
-    def sim_report(self) -> m.SimReport: ...
+    def sim_report(self, *, ink_ends: bool = False) -> m.SimReport: ...
     def ink_digest(self) -> bytes: ...
     def host_deadlines(self, now: int) -> tuple[int | None, int | None]: ...
     def busy(self) -> bool: ...
@@ -73,8 +76,15 @@ class CoreLike(Protocol):
 class CoreBridge:
     """:class:`CoreLike` on the fixed-point DeviceCore (see the module docstring)."""
 
-    def __init__(self, profile: RobotProfile, *, seed: int = 0, record: bool = False) -> None:
-        self.core = DeviceCore(profile, seed=seed, record=record)
+    def __init__(
+        self,
+        profile: RobotProfile,
+        *,
+        seed: int = 0,
+        record: bool = False,
+        plant: PlantProfile = IDEAL_PLANT,
+    ) -> None:
+        self.core = DeviceCore(profile, seed=seed, record=record, plant=plant)
         self._last_kick = 0
         #: Every point appended to the buffer in this job, in index order (x_um, y_um, pen):
         #: what the device was given to execute, for checking that nothing corrupt got in.
@@ -145,6 +155,9 @@ class CoreBridge:
                 ki_q16=msg.gains.ki_q16,
                 kd_q16=msg.gains.kd_q16,
                 watchdog_ms=msg.watchdog_ms,
+                geometry_nm=None
+                if (g := msg.geometry) is None
+                else (g.r1_nm, g.r2_nm, g.l_nm, g.d_nm),
             )
         except DeviceStateError:
             return m.NakReason.BAD_STATE
@@ -201,14 +214,20 @@ class CoreBridge:
             retransmits=retransmits & 0xFFFF_FFFF,
         )
 
-    def sim_report(self) -> m.SimReport:
+    def sim_report(self, *, ink_ends: bool = False) -> m.SimReport:
         err = self.core.tracking_error()
+        ends = None
+        strokes = [s for s in self.core.ink_strokes() if len(s)]
+        if ink_ends and strokes:
+            first, last = strokes[0][0], strokes[-1][-1]
+            ends = m.InkEnds(*(math.floor(v * 1000.0 + 0.5) for v in (*first, *last)))
         return m.SimReport(
             ink_sha256=self.core.ink_digest(),
             ink_length_um=min(self.core.ink_length_um(), 0xFFFF_FFFF),
             max_error_um=min(err.max_um, 0xFFFF_FFFF),
             rms_error_um=min(err.rms_um, 0xFFFF_FFFF),
             samples=err.samples,
+            ink_ends=ends,
         )
 
     def ink_digest(self) -> bytes:

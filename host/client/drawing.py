@@ -63,7 +63,9 @@ class DrawRequest:
     input_name: str = "plan"
     speed: str = "1"  # emulator only
     faults: str = ""  # emulator only
-    seed: int = 0  # emulator only
+    seed: int = 0  # emulator only: fault seed
+    plant: str = "realistic"  # emulator only: ideal, realistic or a plant FILE.toml
+    plant_seed: int = 0  # emulator only
     emulator_args: tuple[str, ...] = ()  # emulator only: extra command-line options
     theta0_deg: float = 0.0
     restart_on_reboot: bool = False
@@ -87,7 +89,7 @@ class DrawOutcome:
 
 
 @contextlib.contextmanager
-def _device(
+def emulator_port(
     request: DrawRequest, trace: Path
 ) -> Iterator[tuple[str, Callable[[], dict[str, Any]]]]:
     """The port to open, and a function that stops the emulator (if we started one)."""
@@ -101,6 +103,8 @@ def _device(
         faults=request.faults,
         seed=request.seed,
         trace=trace,
+        plant=request.plant,
+        plant_seed=request.plant_seed,
         extra_args=request.emulator_args,
     )
     try:
@@ -148,7 +152,7 @@ def draw(request: DrawRequest, *, say: Callable[[str], None] = print) -> DrawOut
         resume=resume,
     )
     summary: dict[str, Any] = {}
-    with _device(request, trace_path) as (port, stop), Keyboard() as keys:
+    with emulator_port(request, trace_path) as (port, stop), Keyboard() as keys:
         if request.keyboard and keys.active:
             options = dataclasses.replace(options, read_keys=keys.keys)
             say("keys: space or p pauses and resumes, q stops")

@@ -7,7 +7,9 @@ drawing, a progress bar shows the points the robot has executed, the mm of ink d
 and the retransmitted frames.
 
 --port emu (the default) starts the emulator on a pseudo-terminal in a child process and stops
-it afterwards (--speed, --faults and --seed are passed to it).  Any other PORT is a device
+it afterwards (--speed, --faults, --seed, --plant and --plant-seed are passed to it; the
+default plant, realistic, errs like a real robot, --plant ideal is the robot exactly as the
+firmware believes it).  Any other PORT is a device
 path (/dev/rfcomm0, /dev/ttyUSB0, an emulator's /dev/pts/N) or a pyserial URL
 (socket://host:port, spy:///dev/rfcomm0 for a hexdump): the same client drives it.
 
@@ -53,6 +55,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from firmware_model.plant_profile import DEFAULT_PLANT, add_plant_arguments
 from host.commands.argtypes import number
 from host.commands.plan import add_plan_options, input_options, plan_config, plan_options_given
 from protocol.errors import ConfigError
@@ -62,7 +65,7 @@ PLAN_SUFFIXES = (".json",)
 _POSITIVE = number(above=0)
 
 
-def _speed(text: str) -> str:
+def speed_value(text: str) -> str:
     if text == "max":
         return text
     try:
@@ -121,7 +124,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     g = parser.add_argument_group("emulator (--port emu)")
     g.add_argument(
         "--speed",
-        type=_speed,
+        type=speed_value,
         default="1",
         metavar="S",
         help="virtual time speed: 1 = real time (default), N = N times faster, max",
@@ -133,6 +136,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="link faults, e.g. flip=0.01,drop=0.005,dup=0.001",
     )
     g.add_argument("--seed", type=number(int, at_least=0), default=0, help="fault seed (default 0)")
+    add_plant_arguments(g)
     add_plan_options(parser, speed_flag="--pen-speed", titles="{} (planning a picture INPUT)")
 
 
@@ -175,17 +179,22 @@ def print_plan(plan: Any, port: str, speed: str) -> None:
     )
 
 
-def check_port_options(port: str, speed: str, faults: str) -> None:
-    """--speed and --faults only make sense for the emulator we start."""
-    if port != EMU and (faults or speed != "1"):
-        raise ConfigError("--speed and --faults apply to the emulator only (--port emu)")
+def check_port_options(
+    port: str, speed: str, faults: str, plant: str = DEFAULT_PLANT, plant_seed: int = 0
+) -> None:
+    """--speed, --faults and the plant only make sense for the emulator we start."""
+    emulator_only = faults or speed != "1" or plant != DEFAULT_PLANT
+    if port != EMU and (emulator_only or plant_seed):
+        raise ConfigError(
+            "--speed, --faults, --plant and --plant-seed apply to the emulator only (--port emu)"
+        )
 
 
 def run(args: argparse.Namespace) -> int:
     from host.client.drawing import DrawRequest
     from host.client.robot import load_robot_settings
 
-    check_port_options(args.port, args.speed, args.faults)
+    check_port_options(args.port, args.speed, args.faults, args.plant, args.plant_seed)
     plan = load_input(args)
     print_plan(plan, args.port, args.speed)
     out = args.out or Path("omnipen-out") / args.input.stem
@@ -197,6 +206,8 @@ def run(args: argparse.Namespace) -> int:
         speed=args.speed,
         faults=args.faults,
         seed=args.seed,
+        plant=args.plant,
+        plant_seed=args.plant_seed,
         theta0_deg=args.theta0,
         restart_on_reboot=args.restart,
         progress=not args.no_progress,

@@ -68,7 +68,7 @@ def test_clean_drawing_writes_the_four_outputs_and_meets_the_targets(
     eshape, ecols = error_png_figures(clean_run.out / "error.png")
     rep = clean_run.report
     print(
-        f"\nclean run: max e(k) {rep['max_error_mm']:.4f} mm; drawn.png {shape}, "
+        f"\nclean run: max e(k) {rep['ek_max_error_mm']:.4f} mm; drawn.png {shape}, "
         f"{plan_px} plan px, {covered:.3f} under ink; error.png {eshape}, curve {ecols:.3f}"
     )
     # drawn.png is 8 x 6.4 in at 120 dpi; measured: 2875 plan px, 0.991 of them under ink.
@@ -76,7 +76,7 @@ def test_clean_drawing_writes_the_four_outputs_and_meets_the_targets(
     assert eshape[1] == 960 and ecols >= 0.6  # measured 0.820: the curve spans the time axis
     assert set(REQUIRED_KEYS) <= rep.keys()
     assert rep["completed"] and rep["points"] == rep["points_executed"] == len(plan.points_mm)
-    assert rep["max_error_mm"] <= (EMU_TRACKING_MM if port_option == "emu" else ACCEPTANCE_MM)
+    assert rep["ek_max_error_mm"] <= (EMU_TRACKING_MM if port_option == "emu" else ACCEPTANCE_MM)
     assert rep["underruns"] == 0
     assert rep["duration_s"] >= len(plan.points_mm) * plan.tc_s  # one point per Tc at most
 
@@ -91,11 +91,17 @@ def test_drawn_ink_matches_the_plan_within_half_a_millimetre(
     ink_to_plan, plan_to_ink = hausdorff_parts(ink, plan.strokes)
     print(f"\nHausdorff parts: ink->plan {ink_to_plan:.4f} mm, plan->ink {plan_to_ink:.4f} mm")
     assert ink_to_plan <= HAUSDORFF_MM and plan_to_ink <= HAUSDORFF_MM
+    # report.json's two-sided figures against this independent densified oracle (its 0.05 mm
+    # step bounds the difference by 0.025 mm).
+    rep = clean_run.report
+    assert rep["ink_to_plan_mm"] == pytest.approx(ink_to_plan, abs=0.026)
+    assert rep["plan_to_ink_mm"] == pytest.approx(plan_to_ink, abs=0.026)
+    assert rep["max_error_mm"] == max(rep["ink_to_plan_mm"], rep["plan_to_ink_mm"])
     assert len(clean_run.report["ink_trace_sha256"]) == 64
     # error.png plots the same e(k) that the device summarised in SIM_REPORT (µm rounding)
     _, err, _, _ = trace_error(trace)
     assert len(err) == len(plan.points_mm)
-    assert abs(err.max() - clean_run.report["max_error_mm"]) <= 0.0005
+    assert abs(err.max() - clean_run.report["ek_max_error_mm"]) <= 0.0005
     assert abs(np.sqrt(np.mean(err**2)) - clean_run.report["rms_error_mm"]) <= 0.0005
 
 

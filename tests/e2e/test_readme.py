@@ -54,7 +54,8 @@ def test_readme_first_command_draws_the_example(tmp_path: Path) -> None:
     assert estimate is not None, proc.stdout
     shape, plan_px, covered = drawn_png_figures(out / "drawn.png")
     print(
-        f"\nhouse: max e(k) {report['max_error_mm']:.4f} mm, estimate {estimate.group(1)} s, "
+        f"\nhouse: max e(k) {report['ek_max_error_mm']:.4f} mm, "
+        f"estimate {estimate.group(1)} s, "
         f"duration {report['duration_s']:.2f} s; drawn.png {plan_px} plan px, {covered:.3f} inked"
     )
     assert svg_strokes(out / "plan.svg") > 0 and (out / "error.png").is_file()
@@ -62,4 +63,4 @@ def test_readme_first_command_draws_the_example(tmp_path: Path) -> None:
     assert report["completed"] and report["underruns"] == 0
     # measured: estimate 55.2 s for 57.72 s of robot time; e(k) 0.0100 mm (ideal plant)
     assert abs(float(estimate.group(1)) - report["duration_s"]) <= 0.1 * report["duration_s"]
-    assert report["max_error_mm"] <= EMU_TRACKING_MM
+    assert report["ek_max_error_mm"] <= EMU_TRACKING_MM

@@ -13,6 +13,7 @@ vp = pytest.importorskip("vpype")
 vpype_cli = pytest.importorskip("vpype_cli")
 
 from host.vpype_plugin import document_art, omnipen  # noqa: E402
+from tests.e2e.conftest import EMU_PLANT_ARGS  # noqa: E402
 
 REPO = Path(__file__).resolve().parents[2]
 
@@ -42,7 +43,8 @@ def test_pipeline_draws_and_writes_the_outputs(tmp_path: Path) -> None:
         vpype_cli.cli.add_command(omnipen)
     out = tmp_path / "out"
     vpype_cli.execute(
-        f"read {svg} linemerge linesort omnipen --port emu --speed max --out {out} --no-progress"
+        f"read {svg} linemerge linesort omnipen --port emu --speed max --out {out} --no-progress "
+        + " ".join(EMU_PLANT_ARGS)
     )
     report = json.loads((out / "report.json").read_text())
     assert report["completed"] is True and report["input"] == "vpype document"
