@@ -141,11 +141,11 @@ def simulate(ticks: Sequence[TrajInputs]) -> tuple[list[TrajOutputs], list[int]]
     for row in proc.stdout.splitlines():
         n, *raw = (int(x) for x in row.split())
         cycles.append(n)
-        vals = {
+        fields: dict[str, int] = {
             name: _signed(v, bits) if signed else v
             for (name, _, bits, signed), v in zip(_OUT, raw, strict=True)
         }
-        outs.append(TrajOutputs(**vals))
+        outs.append(TrajOutputs(**fields))
     if len(outs) != len(ticks):
         raise RuntimeError(f"verilated unit returned {len(outs)} of {len(ticks)} ticks")
     return outs, cycles
