@@ -50,7 +50,7 @@ from firmware_model.params import (
     CP_R,
     CP_WSTEP,
 )
-from firmware_model.plant import encoder, pen_position, plant_step
+from firmware_model.plant import encoder, pen_position, plant_step_latched
 
 _TWO_PI = 2.0 * math.pi
 
@@ -183,6 +183,41 @@ def _pid(cs: NDArray[np.float64], cp: NDArray[np.float64], w: int, enc: float) -
 
 
 @njit(cache=True)
+def tick_run(
+    n: int,
+    cs: NDArray[np.float64],
+    cp: NDArray[np.float64],
+    ps: NDArray[np.float64],
+    fp: NDArray[np.float64],
+    path: NDArray[np.float64],
+    contact: float,
+    traj: int,
+    tx: float,
+    ty: float,
+    control: int,
+    regs: NDArray[np.float64],
+) -> int:
+    """``n`` Ts periods from a strobe, as :func:`firmware_model.ctrl_fixed.tick_run` (same
+    latencies; ``regs`` is ignored: the float controller has no architectural registers)."""
+    reached = 0
+    for j in range(n):
+        e1 = float(encoder(ps, fp, 0))
+        e2 = float(encoder(ps, fp, 1))
+        old1 = cs[CS_PWM]
+        old2 = cs[CS_PWM + 1]
+        p1 = _pid(cs, cp, 0, e1)
+        p2 = _pid(cs, cp, 1, e2)
+        if j == 0 and traj:
+            reached = traj_tick(cs, cp, ps, fp, tx, ty, control)
+        x, y = pen_position(ps, fp)
+        plant_step_latched(ps, fp, old1, old2, p1, p2)
+        path[j, 0] = x
+        path[j, 1] = y
+        path[j, 2] = contact
+    return reached
+
+
+@njit(cache=True)
 def servo_run(
     n: int,
     cs: NDArray[np.float64],
@@ -194,15 +229,6 @@ def servo_run(
     contact: float,
 ) -> int:
     """``n`` Ts periods of PID + plant, as :func:`firmware_model.ctrl_fixed.servo_run`."""
-    for _ in range(n):
-        e1 = float(encoder(ps, fp, 0))
-        e2 = float(encoder(ps, fp, 1))
-        p1 = _pid(cs, cp, 0, e1)
-        p2 = _pid(cs, cp, 1, e2)
-        x, y = pen_position(ps, fp)
-        plant_step(ps, fp, p1, p2)
-        path[pos, 0] = x
-        path[pos, 1] = y
-        path[pos, 2] = contact
-        pos += 1
-    return pos
+    none = np.zeros((0, 1))
+    tick_run(n, cs, cp, ps, fp, path[pos:], contact, 0, 0.0, 0.0, 0, none)
+    return pos + n

@@ -5,11 +5,31 @@ front of, and what :func:`firmware_model.sim.simulate` drives headless.  It take
 the protocol layer has already decoded and range-checked.  Time only moves in
 :meth:`DeviceCore.run_until`; commands act at the current cycle.
 
-Scheduling (integer cycles, Ts = ``profile.ts_cycles``, Tc = ``profile.tc_cycles``): PID ticks
-at every positive multiple of Ts (50 000), trajectory ticks at every positive multiple of Tc
-(1 000 000).  At a cycle that is both, the trajectory tick runs first and the PID tick uses the
-new set-points.  A PID tick samples the encoders at its cycle, updates both PWM outputs and the
-plant is integrated over the following Ts with them.  The watchdog is checked at PID ticks.
+Scheduling (integer cycles, Ts = ``profile.ts_cycles``, Tc = ``profile.tc_cycles``, latencies
+L_PID = 16 and L_TRAJ = 1024 from :mod:`firmware_model.latency`), exactly what the RTL does:
+
+* **Ts strobe** at every positive multiple c of Ts (50 000): both PIDs sample the encoder
+  counters at c and read the set-points as committed at c.  Their new PWM duties (and the
+  PID registers: integrators, previous counts, speeds) take effect at c + L_PID.  The plant
+  is integrated over [c, c + L_PID) with the previous duties and over [c + L_PID, c + Ts) with
+  the new ones.
+* **Tc strobe** at every positive multiple c of Tc (1 000 000; always a Ts strobe too): the
+  trajectory law and odometry sample the *same* encoder snapshot as the PID at c and the
+  point at the buffer head; they commit the odometry registers (x_b, y_b, θ, pen estimate,
+  previous counts), the set-point accumulators and the step registers at c + L_TRAJ.  So the
+  PID at c still uses the old set-points and the PID at c + Ts is the first to use the new
+  ones (L_TRAJ < Ts is a profile rule).
+* A read (:meth:`DeviceCore.status`) at a cycle in [c, c + L_TRAJ) sees the trajectory unit's
+  registers as before the strobe.  A command that writes them in that window (SET_POSE,
+  ESTOP, a watchdog trip, placing the robot) cancels the pending commit first, so the
+  odometry integrates that Tc's motion at the next strobe instead (nothing is lost).
+* The watchdog is checked at Ts strobes, before the Tc strobe of the same cycle: a trip at c
+  freezes the set-points at the snapshot of c and the law does not run at c.
+
+:meth:`DeviceCore.register_trace` (``record_registers=True``) exports every architectural
+register (:data:`firmware_model.ctrl_layout.ARCH_REGISTERS`) after every Ts strobe's commits
+(row k holds the registers in cycles [c_k + L, c_k + Ts), L the strobe's latency), with the
+stimulus the law saw, for the RTL co-simulation (``firmware_model/rtl/cosim.py``).
 
 Device semantics (ARCHITECTURE.md): the job starts when point 0 arrives in IDLE or DONE; each
 Tc tick executes the point at the buffer head (a point farther than d_max takes several ticks
@@ -41,6 +61,7 @@ from firmware_model.ctrl_layout import (
     CS_DT,
     CS_DX,
     CS_DY,
+    CS_ENC,
     CS_FLAGS,
     CS_N_CLAMP,
     CS_N_DMAX,
@@ -49,9 +70,12 @@ from firmware_model.ctrl_layout import (
     CS_SIZE,
     CS_SP,
     CS_TH,
+    N_ARCH,
+    TRAJ_INDEX,
 )
 from firmware_model.device_types import DeviceEvent, DeviceStatus, TrackingStats
 from firmware_model.ink import Ink
+from firmware_model.latency import L_TRAJ
 from firmware_model.params import fixed_params, float_params, pos_to_um
 from firmware_model.plant import (
     PS_TH,
@@ -102,6 +126,21 @@ TICK_FIELDS = (
 )
 
 
+class RegisterTrace(NamedTuple):
+    """Per Ts strobe k: its cycle, the registers after it (ctrl_layout.ARCH_REGISTERS order),
+    whether it was a Tc strobe and the law's (tx, ty, control) there; ``cs0`` the whole
+    controller state before strobe 0.  The encoder snapshot of strobe k is the row's
+    ``pid_prev1``/``pid_prev2``.  The rows are a pure function of ``cs0`` and the stimulus
+    (:func:`firmware_model.datapath.run_counts`) while no command writes the registers
+    between strobes (SET_POSE, ESTOP, a watchdog trip)."""
+
+    cycles: NDArray[np.int64]
+    regs: NDArray[np.int64]
+    traj: NDArray[np.int64]
+    target: NDArray[np.int64]
+    cs0: NDArray[np.int64]
+
+
 class _Point(NamedTuple):
     x: Any  # POS int (fixed) or mm float (reference)
     y: Any
@@ -115,7 +154,8 @@ class DeviceCore:
 
     ``seed`` sets the encoders' initial phase within a count.  ``fixed=False`` runs the float64
     reference controller on the same plant.  ``record=True`` keeps one row per Tc tick
-    (:data:`TICK_FIELDS`) and the whole 1 ms true path, for :mod:`firmware_model.sim`.
+    (:data:`TICK_FIELDS`) and the whole 1 ms true path, for :mod:`firmware_model.sim`;
+    ``record_registers=True`` (fixed model) keeps :meth:`register_trace`.
     """
 
     def __init__(
@@ -125,6 +165,7 @@ class DeviceCore:
         seed: int = 0,
         fixed: bool = True,
         record: bool = False,
+        record_registers: bool = False,
     ) -> None:
         self.plant_profile = profile
         self.fixed = fixed
@@ -156,6 +197,15 @@ class DeviceCore:
         self._err_sq = 0.0
         self._err_n = 0
         self._scratch = np.zeros((self._tc // self._ts, 3))
+        self.record_registers = record_registers and fixed
+        rows = self._tc // self._ts if self.record_registers else 0
+        self._regs: NDArray[Any] = np.zeros((rows, N_ARCH), dtype=self._cs.dtype)
+        self._reg_rows: list[NDArray[Any]] = []
+        self._reg_stim: list[tuple[int, int, int, int, int]] = []  # tick, traj, tx, ty, control
+        self._reg_ticks = 0
+        self._reg_cs0: NDArray[Any] | None = None
+        self._pre: NDArray[Any] = self._cs.copy()  # trajectory registers before the last Tc
+        self._commit_at = 0  # cycle at which the last Tc strobe's results commit
         self._rows: list[tuple[float, ...]] = []
         self._path: list[NDArray[np.float64]] = []
         self._path_cycle0 = self._ts  # one sample per PID tick, at the tick
@@ -222,6 +272,7 @@ class DeviceCore:
         """
         self._require_stopped("place_robot")
         place(self._ps, self._fp, x_mm, y_mm, yaw_rad)
+        self._cancel_pending()
         self._k.freeze(self._cs, self._ps, self._fp)
 
     def set_pose(self, x_um: int, y_um: int, theta_bam: int, *, place_plant: bool = True) -> None:
@@ -231,6 +282,7 @@ class DeviceCore:
         theta_bam &= 0xFFFF_FFFF
         if place_plant:
             self.place_robot(x_um / 1000.0, y_um / 1000.0, theta_bam / _BAM_PER_RAD)
+        self._cancel_pending()
         self._k.freeze(self._cs, self._ps, self._fp)
         if self.fixed:
             self._k.set_pose(
@@ -330,6 +382,7 @@ class DeviceCore:
 
     def _trip(self, cycle: int, kind: EventKind, reason: FaultReason) -> None:
         self._command_pen(False, cycle)
+        self._cancel_pending()
         self._k.freeze(self._cs, self._ps, self._fp)
         self._buffer.flush()
         self._target = None
@@ -370,13 +423,15 @@ class DeviceCore:
         tc = self._tc
         while self._next_pid <= cycle:
             c = self._next_pid
-            if c % tc == 0:
-                self._traj_tick(c)
+            self._cycle = c
+            traj = c % tc == 0
+            point = self._select_point(c) if traj and self._state is DeviceState.RUNNING else None
             n = (min(cycle, (c // tc + 1) * tc - 1) - c) // ts + 1
             if self._state is DeviceState.RUNNING and self._wd_cycles:
                 deadline = self._last_kick + self._wd_cycles
                 if c >= deadline:
                     self._trip(c, EventKind.WATCHDOG, FaultReason.WATCHDOG)
+                    point = None  # the trip precedes the law at this strobe
                 else:
                     n = min(n, -(-(deadline - c) // ts))
             if self._contact_at is not None:
@@ -386,18 +441,55 @@ class DeviceCore:
                     self._contact_at = None
                 else:  # the samples of this call, at c + j Ts, must all precede the change
                     n = min(n, -(-(self._contact_at - c) // ts))
-            self._servo(n)
+            if traj:
+                self._traj_tick(c, n, point)
+            else:
+                self._servo(n, 0, None)
             self._next_pid = c + n * ts
         self._cycle = cycle
 
-    def _servo(self, n: int) -> None:
+    def _servo(self, n: int, traj: int, point: _Point | None) -> int:
+        """``n`` Ts periods in one kernel call from the strobe at the present cycle."""
         scratch = self._scratch
-        self._k.servo_run(
-            n, self._cs, self._params, self._ps, self._fp, scratch, 0, 1.0 if self._contact else 0.0
+        if point is None:
+            tx = ty = control = 0
+        else:
+            tx, ty, control = point.x, point.y, 1
+        regs = self._regs
+        cs0 = self._cs.copy() if self.record_registers and not self._reg_ticks else None
+        reached = int(
+            self._k.tick_run(
+                n,
+                self._cs,
+                self._params,
+                self._ps,
+                self._fp,
+                scratch,
+                1.0 if self._contact else 0.0,
+                traj,
+                tx,
+                ty,
+                control,
+                regs,
+            )
         )
         self._ink.add(scratch[:n, :2], self._contact)
         if self.record:
             self._path.append(scratch[:n].copy())
+        if self.record_registers:
+            if not self._reg_ticks:
+                self._reg_cs0 = cs0
+            self._reg_rows.append(regs[:n].copy())
+            if traj:
+                self._reg_stim.append((self._reg_ticks, 1, int(tx), int(ty), control))
+            self._reg_ticks += n
+        return reached
+
+    def _cancel_pending(self) -> None:
+        """A command writes the trajectory unit's registers: drop a commit still pending."""
+        if self._cycle < self._commit_at:
+            self._cs[TRAJ_INDEX] = self._pre[TRAJ_INDEX]
+            self._commit_at = 0
 
     def _command_pen(self, down: bool, cycle: int) -> None:
         if down == self._pen_cmd:
@@ -406,8 +498,7 @@ class DeviceCore:
         self._contact_at = cycle + self._settle_cycles
         self._settle_until = cycle + self._settle_cycles if self._settle_cycles else None
 
-    def _traj_tick(self, c: int) -> None:
-        point = self._select_point(c) if self._state is DeviceState.RUNNING else None
+    def _traj_tick(self, c: int, n: int, point: _Point | None) -> None:
         if self._err_ref is not None:
             x, y = pen_position(self._ps, self._fp)
             e = math.hypot(x - self._err_ref[0], y - self._err_ref[1])
@@ -417,18 +508,15 @@ class DeviceCore:
             self._err_ref = None
         true_x, true_y = pen_position(self._ps, self._fp)
         true_yaw = float(self._ps[PS_YAW])
-        if point is None:
-            self._k.traj_tick(self._cs, self._params, self._ps, self._fp, 0, 0, 0)
-            reached = 0
-        else:
-            reached = self._k.traj_tick(
-                self._cs, self._params, self._ps, self._fp, point.x, point.y, 1
-            )
-            if reached:
-                self._target = None
-                self._err_ref = (point.x_mm, point.y_mm)
+        wheels = (float(self._ps[PS_TH]), float(self._ps[3 + PS_TH]))
+        self._pre[:] = self._cs
+        self._commit_at = c + L_TRAJ
+        reached = self._servo(n, 1, point)
+        if point is not None and reached:
+            self._target = None
+            self._err_ref = (point.x_mm, point.y_mm)
         if self.record and self._state is not DeviceState.IDLE:
-            self._record_row(c, point, reached, true_x, true_y, true_yaw)
+            self._record_row(c, point, reached, true_x, true_y, true_yaw, wheels)
 
     def _select_point(self, c: int) -> _Point | None:
         if self._settle_until is not None:
@@ -475,7 +563,14 @@ class DeviceCore:
         return float(cs[CS_PX]), float(cs[CS_PY]), float(cs[CS_TH])
 
     def _record_row(
-        self, c: int, point: _Point | None, reached: int, tx: float, ty: float, tyaw: float
+        self,
+        c: int,
+        point: _Point | None,
+        reached: int,
+        tx: float,
+        ty: float,
+        tyaw: float,
+        wheels: tuple[float, float],
     ) -> None:
         cs = self._cs
         ex, ey, eth = self._est()
@@ -498,14 +593,14 @@ class DeviceCore:
                 eth,
                 float(cs[CS_DX]) / scale if point is not None else 0.0,
                 float(cs[CS_DY]) / scale if point is not None else 0.0,
-                encoder(self._ps, self._fp, 0),
-                encoder(self._ps, self._fp, 1),
+                float(cs[CS_ENC]),  # the strobe's snapshot
+                float(cs[CS_ENC + 1]),
                 float(cs[CS_SP]),
                 float(cs[CS_SP + 1]),
                 float(cs[CS_DT]) if point is not None else 0.0,
                 float(cs[CS_DT + 1]) if point is not None else 0.0,
-                float(self._ps[PS_TH]) / g,
-                float(self._ps[3 + PS_TH]) / g,
+                wheels[0] / g,
+                wheels[1] / g,
                 int(self._pen_cmd),
                 int(self._contact),
             )
@@ -535,9 +630,18 @@ class DeviceCore:
             return self._pen_cmd  # changed since the last PID tick applied it
         return self._contact if self._cycle >= self._contact_since else not self._contact
 
+    def _visible(self) -> NDArray[Any]:
+        """The registers as a read at the present cycle sees them (a Tc strobe's results
+        only from strobe + L_TRAJ on)."""
+        if self._cycle >= self._commit_at:
+            return self._cs
+        cs = self._cs.copy()
+        cs[TRAJ_INDEX] = self._pre[TRAJ_INDEX]
+        return cs
+
     def status(self) -> DeviceStatus:
         """A snapshot of the device registers."""
-        cs = self._cs
+        cs = self._visible()
         if self.fixed:
             x_um, y_um = pos_to_um(int(cs[CS_PX])), pos_to_um(int(cs[CS_PY]))
             theta = int(cs[CS_TH])
@@ -594,6 +698,20 @@ class DeviceCore:
         return TrackingStats(
             math.floor(self._err_max * 1000.0 + 0.5), math.floor(rms * 1000.0 + 0.5), n
         )
+
+    def register_trace(self) -> RegisterTrace:
+        """``record_registers=True`` only: the architectural registers after every Ts strobe
+        since construction, and the law's stimulus (see the module docstring)."""
+        n = self._reg_ticks
+        regs = np.concatenate(self._reg_rows) if self._reg_rows else np.zeros((0, N_ARCH))
+        traj = np.zeros(n, dtype=np.int64)
+        target = np.zeros((n, 3), dtype=np.int64)
+        for k, flag, tx, ty, control in self._reg_stim:
+            traj[k] = flag
+            target[k] = (tx, ty, control)
+        cycles = self._ts * np.arange(1, n + 1, dtype=np.int64)
+        cs0 = self._reg_cs0 if self._reg_cs0 is not None else self._cs
+        return RegisterTrace(cycles, regs.astype(np.int64), traj, target, cs0.astype(np.int64))
 
     def tick_records(self) -> NDArray[np.float64]:
         """Rows of :data:`TICK_FIELDS` (``record=True`` only), shape (ticks, fields)."""

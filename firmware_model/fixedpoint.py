@@ -1,7 +1,9 @@
 """Verilog-like integer helpers for the fixed-point datapath: wrap, saturate, shift, round, divide.
 
-Every helper takes and returns plain integers (``int64`` inside jitted code; the datapath keeps
-all intermediate products below 2^62, see docs/FIXED_POINT.md).  Semantics:
+Every helper takes and returns plain integers (``int64`` inside jitted code).  Every product of
+the datapath goes through :func:`mul_s` with its declared width (``qformats.PRODUCTS``, tabulated
+in docs/FIXED_POINT.md); the declared operand bounds keep each product inside its width, so the
+wrap never acts on a validated profile, and no width exceeds the 64-bit container.  Semantics:
 
 * :func:`wrap_s`/:func:`wrap_u`: keep the low ``bits`` bits, as assigning to a ``reg signed
   [bits-1:0]`` / ``reg [bits-1:0]`` does.
@@ -10,6 +12,8 @@ all intermediate products below 2^62, see docs/FIXED_POINT.md).  Semantics:
 * :func:`rshift_round`: the datapath's one rounding mode, *round half up*: add half an output
   LSB, then shift arithmetically (ties go toward +∞).
 * :func:`div_trunc`: signed division that truncates toward zero, as Verilog ``/`` does.
+* :func:`mul_s`: ``a * b`` into a signed ``bits``-bit product register (Verilog
+  ``wire signed [bits-1:0] p = a * b``): the low ``bits`` bits of the exact product.
 * :func:`ovf_s`: 1 if a value does not fit a signed width (feeds the sticky overflow flags).
 
 The functions are ``numba.njit`` so jitted kernels inline them; with ``NUMBA_DISABLE_JIT=1``
@@ -29,7 +33,9 @@ def wrap_u(x: int, bits: int) -> int:
 
 @njit(cache=True)
 def wrap_s(x: int, bits: int) -> int:
-    """Low ``bits`` bits of ``x``, read as two's complement."""
+    """Low ``bits`` bits of ``x``, read as two's complement (``bits <= 64``)."""
+    if bits >= 64:
+        return x  # the 64-bit container itself
     half = 1 << (bits - 1)
     return ((x + half) & ((1 << bits) - 1)) - half
 
@@ -83,3 +89,9 @@ def div_trunc(a: int, b: int) -> int:
     if (a < 0) != (b < 0):
         return -q
     return q
+
+
+@njit(cache=True)
+def mul_s(a: int, b: int, bits: int) -> int:
+    """``a * b`` wrapped to a signed ``bits``-bit product (``bits <= 64``)."""
+    return wrap_s(a * b, bits)

@@ -24,8 +24,15 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
-from firmware_model.fixedpoint import rshift_round
-from firmware_model.qformats import ANGLE_BITS, PHASE_BITS, TRIG_FRAC, UNIT_FRAC
+from firmware_model.fixedpoint import mul_s, rshift_round
+from firmware_model.qformats import (
+    ANGLE_BITS,
+    P_LUT_ASIN,
+    P_LUT_SIN,
+    PHASE_BITS,
+    TRIG_FRAC,
+    UNIT_FRAC,
+)
 
 #: Sine ROM address bits (4096 words) and interpolation bits.
 SIN_INDEX_BITS = 12
@@ -68,7 +75,7 @@ def sin_phase(phase: int) -> int:
     f = phase & ((1 << SIN_INTERP_BITS) - 1)
     a = SIN_ROM[i]
     b = SIN_ROM[(i + 1) & _SIN_MASK]
-    return a + rshift_round((b - a) * f, SIN_INTERP_BITS)
+    return a + rshift_round(mul_s(b - a, f, P_LUT_SIN), SIN_INTERP_BITS)
 
 
 @njit(cache=True)
@@ -99,7 +106,7 @@ def asin_unit(u: int) -> int:
         i = m >> ASIN_INTERP_BITS
         f = m & ((1 << ASIN_INTERP_BITS) - 1)
         a = ASIN_ROM[i]
-        y = a + rshift_round((ASIN_ROM[i + 1] - a) * f, ASIN_INTERP_BITS)
+        y = a + rshift_round(mul_s(ASIN_ROM[i + 1] - a, f, P_LUT_ASIN), ASIN_INTERP_BITS)
     return -y if u < 0 else y
 
 

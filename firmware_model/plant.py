@@ -10,14 +10,17 @@ with ``Kt = Ke`` (SI).  Constants come from the profile (see :mod:`firmware_mode
 4290 rpm with the stated no-load current; ``b = Kt i_nl / ω_nl`` absorbs that current as
 viscous friction; ``J = τm Kt Ke / R`` gives the stated mechanical time constant.  The PWM
 duty is averaged (a 24 kHz PWM is far faster than τe = La/R): ``V = supply · pwm / pwm_max``,
-held for each Ts; the linear system is integrated *exactly* over Ts by its matrix exponential
-(zero-order hold, :func:`motor_matrices`).
+piecewise constant; the linear system is integrated *exactly* by its matrix exponential
+(zero-order hold, :func:`motor_matrices`).  :func:`plant_step` holds one pair of duties over a
+whole Ts; :func:`plant_step_latched` is the device's Ts: the previous duties for the first
+``L_PID`` cycles (the PID's latency, :mod:`firmware_model.latency`), the new ones for the rest,
+each part an exact ZOH step.
 
 Encoders count ``floor(θm · counts_per_rev / 2π + φ)``, with a per-wheel phase ``φ ∈ [0, 1)``
 drawn from the seed (where in its first count the shaft starts).  Counts wrap as the 32-bit
 hardware counter does.
 
-The body moves, over each Ts, along the circular arc that the two wheel increments define
+The body moves, over each step, along the circular arc that the two wheel increments define
 (constant curvature; exact for wheel speeds in constant ratio over the step, never Euler):
 ``Δs = r (Δφ1 + Δφ2) / 2``, ``Δθ = r (Δφ1 - Δφ2) / 2L`` and a chord ``Δs · sin(Δθ/2)/(Δθ/2)``
 at heading ``θ + Δθ/2`` (eqs. 1-2 integrated).  The pen tip is eq. (3):
@@ -35,6 +38,7 @@ from numpy.typing import NDArray
 from scipy.linalg import expm
 
 from firmware_model.fixedpoint import wrap_s
+from firmware_model.latency import L_PID
 from firmware_model.profile import RobotProfile
 from firmware_model.qformats import COUNT_BITS
 
@@ -58,7 +62,9 @@ FP_GEAR = 14
 FP_R = 15
 FP_L = 16
 FP_D = 17
-FP_SIZE = 18
+FP_HEAD = 18  # ZOH matrices (9 state, 3 input) over the first L_PID cycles of a Ts
+FP_TAIL = 30  # ... and over the remaining Ts - L_PID cycles
+FP_SIZE = 42
 
 
 def motor_constants(p: RobotProfile) -> dict[str, float]:
@@ -71,8 +77,11 @@ def motor_constants(p: RobotProfile) -> dict[str, float]:
     return {"ke": ke, "kt": ke, "r": r, "la": p.motor_inductance_mh * 1e-3, "b": b, "j": j}
 
 
-def motor_matrices(p: RobotProfile) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """Exact zero-order-hold discretisation ``(Ad, Bd)`` of one motor over Ts."""
+def motor_matrices(
+    p: RobotProfile, cycles: int | None = None
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Exact zero-order-hold discretisation ``(Ad, Bd)`` of one motor over ``cycles`` clock
+    cycles (default: Ts)."""
     c = motor_constants(p)
     a = np.array(
         [
@@ -83,7 +92,7 @@ def motor_matrices(p: RobotProfile) -> tuple[NDArray[np.float64], NDArray[np.flo
     )
     bvec = np.array([1.0 / c["la"], 0.0, 0.0])
     m = np.zeros((4, 4))
-    ts = p.ts_ms * 1e-3
+    ts = (p.ts_cycles if cycles is None else cycles) / p.clock_hz
     m[:3, :3] = a * ts
     m[:3, 3] = bvec * ts
     e = expm(m)
@@ -98,6 +107,10 @@ def plant_params(p: RobotProfile) -> NDArray[np.float64]:
     fp = np.zeros(FP_SIZE)
     fp[FP_AD : FP_AD + 9] = ad.ravel()
     fp[FP_BD : FP_BD + 3] = bd
+    for base, cycles in ((FP_HEAD, L_PID), (FP_TAIL, p.ts_cycles - L_PID)):
+        ad, bd = motor_matrices(p, cycles)
+        fp[base : base + 9] = ad.ravel()
+        fp[base + 9 : base + 12] = bd
     fp[FP_V_PER_PWM] = p.supply_v / p.pwm_max
     fp[FP_COUNTS_PER_RAD] = p.encoder_counts_per_motor_rev / (2.0 * math.pi)
     fp[FP_GEAR] = float(p.gear_ratio)
@@ -145,8 +158,10 @@ def pen_position(ps: NDArray[np.float64], fp: NDArray[np.float64]) -> tuple[floa
 
 
 @njit(cache=True)
-def plant_step(ps: NDArray[np.float64], fp: NDArray[np.float64], pwm1: float, pwm2: float) -> None:
-    """Advance the plant by one Ts with PWM duties ``pwm1``, ``pwm2`` (in PWM LSB) held."""
+def _advance(
+    ps: NDArray[np.float64], fp: NDArray[np.float64], m: int, pwm1: float, pwm2: float
+) -> None:
+    """Advance the plant by the step whose ZOH matrices start at ``fp[m]``, duties held."""
     dphi0 = 0.0
     dphi1 = 0.0
     for w in range(2):
@@ -155,9 +170,9 @@ def plant_step(ps: NDArray[np.float64], fp: NDArray[np.float64], pwm1: float, pw
         i = ps[k + PS_I]
         om = ps[k + PS_W]
         th = ps[k + PS_TH]
-        ps[k + PS_I] = fp[FP_AD + 0] * i + fp[FP_AD + 1] * om + fp[FP_BD + 0] * v
-        ps[k + PS_W] = fp[FP_AD + 3] * i + fp[FP_AD + 4] * om + fp[FP_BD + 1] * v
-        th_new = fp[FP_AD + 6] * i + fp[FP_AD + 7] * om + th + fp[FP_BD + 2] * v
+        ps[k + PS_I] = fp[m + 0] * i + fp[m + 1] * om + fp[m + 9] * v
+        ps[k + PS_W] = fp[m + 3] * i + fp[m + 4] * om + fp[m + 10] * v
+        th_new = fp[m + 6] * i + fp[m + 7] * om + th + fp[m + 11] * v
         ps[k + PS_TH] = th_new
         if w == 0:
             dphi0 = (th_new - th) / fp[FP_GEAR]
@@ -173,3 +188,23 @@ def plant_step(ps: NDArray[np.float64], fp: NDArray[np.float64], pwm1: float, pw
     ps[PS_XB] += chord * math.cos(heading)
     ps[PS_YB] += chord * math.sin(heading)
     ps[PS_YAW] += dyaw
+
+
+@njit(cache=True)
+def plant_step(ps: NDArray[np.float64], fp: NDArray[np.float64], pwm1: float, pwm2: float) -> None:
+    """Advance the plant by one Ts with PWM duties ``pwm1``, ``pwm2`` (in PWM LSB) held."""
+    _advance(ps, fp, FP_AD, pwm1, pwm2)
+
+
+@njit(cache=True)
+def plant_step_latched(
+    ps: NDArray[np.float64],
+    fp: NDArray[np.float64],
+    old1: float,
+    old2: float,
+    new1: float,
+    new2: float,
+) -> None:
+    """One Ts from a PID strobe: duties ``old`` for L_PID cycles, then ``new`` until the next."""
+    _advance(ps, fp, FP_HEAD, old1, old2)
+    _advance(ps, fp, FP_TAIL, new1, new2)

@@ -24,6 +24,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from firmware_model.latency import L_TRAJ
 from protocol.errors import ConfigError
 from protocol.tomlconfig import from_mapping, load_toml
 
@@ -188,6 +189,37 @@ def _validate(p: RobotProfile) -> None:
     need(
         p.motor_no_load_current_a * p.motor_resistance_ohm < p.supply_v, "no-load current too high"
     )
+    need(p.ts_cycles > L_TRAJ, f"Ts must exceed the trajectory latency L_TRAJ = {L_TRAJ} cycles")
+    law = law_step_bound_counts(p)
+    need(
+        law <= LAW_STEP_MAX_COUNTS,
+        f"the trajectory law's largest wheel step would be {law:.3g} counts per Tc "
+        f"(d_max, D, L, r and the encoder resolution); it must be <= 2^22 "
+        f"(lower d_max_mm or counts per revolution)",
+    )
+    need(
+        p.counts_per_wheel_rev / (2.0 * math.pi * p.r_mm * 1000.0) < 15.99,
+        "the encoder must give < 16 counts per µm of wheel travel (K_SC register, u36)",
+    )
+
+
+#: Largest eq. 13 wheel step a profile may produce, in counts per Tc: half the DCOUNT range,
+#: so ΔΘ never saturates (docs/FIXED_POINT.md, "Bounds").
+LAW_STEP_MAX_COUNTS = 1 << 22
+
+
+def law_step_bound_counts(p: RobotProfile) -> float:
+    """An upper bound on |ΔΘ1|, |ΔΘ2| of eq. 13 for any pen step the d_max rule lets through.
+
+    The step after the d_max rule has |Δx|, |Δy| <= d_max, so |Δ| <= √2 d_max; eq. 11 gives
+    sin ΔΩ <= √2 d_max / D and eq. 12 |ΔS| <= √2 d_max + D (1 - cos ΔΩ); eq. 13 turns
+    ΔS ± L ΔΩ into counts.  The margins (1e-3 rad on ΔΩ, 1 % and 1 µm on ΔS) cover the
+    arcsine table (<= 1e-4 rad) and the fixed-point rounding; tests/firmware/test_overflow.py
+    checks the bound against the fixed-point law at the worst pen steps.
+    """
+    dom = math.asin(min(1.0, math.sqrt(2) * p.d_max_mm / p.d_mm)) + 1e-3
+    ds = 1.01 * (math.sqrt(2) * p.d_max_mm + p.d_mm * (1.0 - math.cos(dom))) + 1e-3
+    return (ds + p.l_mm * dom) * p.counts_per_wheel_rev / (2.0 * math.pi * p.r_mm)
 
 
 #: The paper's robot.

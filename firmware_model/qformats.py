@@ -76,16 +76,16 @@ DPOS = QFormat("DPOS", True, 26, 8, "µm", "checked", "Δx, Δy (after d_max), �
 COUNT = QFormat("COUNT", True, 32, 0, "count", "wrap", "encoder counters, wheel set-points")
 DCOUNT = QFormat("DCOUNT", True, 24, 0, "count", "saturate", "ΔΘ, encoder deltas, PID error")
 PWM = QFormat("PWM", True, 12, 0, "1/pwm_max", "saturate", "PID output, clamped ±pwm_max")
-GAIN = QFormat("GAIN", False, 32, 16, "PWM/count", "constant", "kp, ki, kd (wire Q16.16)")
+GAIN = QFormat("GAIN", False, 24, 16, "PWM/count", "constant", "kp, ki, kd (wire Q16.16, < 256)")
 SPEED = QFormat("SPEED", True, 40, 16, "count/Ts", "checked", "PID measured speed (filtered)")
-PID_ACC = QFormat("PID_ACC", True, 52, 16, "PWM", "checked", "kp e + I - kd Δenc")
+PID_ACC = QFormat("PID_ACC", True, 50, 16, "PWM", "checked", "kp e + I - kd Δenc")
 INTEG = QFormat("INTEG", True, 32, 16, "PWM", "saturate", "PID integrator, clamped ±pwm_max")
-ACC = QFormat("ACC", True, 56, 28, "µm", "checked", "sums of DPOS x TRIG products")
+ACC = QFormat("ACC", True, 50, 28, "µm", "checked", "eq. 11, 12 sums of POS x TRIG products")
 K_DS = QFormat("K_DS", False, 32, 16, "POS/count", "constant", "eq. 14: r π / CPR")
 K_DT = QFormat("K_DT", False, 32, 16, "DANGLE/count", "constant", "eq. 14: r 2^32 / (2 L CPR)")
-K_SC = QFormat("K_SC", False, 40, 40, "count/POS", "constant", "eq. 13: CPR / (2 π r)")
+K_SC = QFormat("K_SC", False, 36, 40, "count/POS", "constant", "eq. 13: CPR / (2 π r)")
 K_WC = QFormat("K_WC", False, 32, 40, "count/DANGLE", "constant", "eq. 13: L CPR / (r 2^32)")
-INV_D = QFormat("INV_D", False, 32, 46, "1/POS", "constant", "eq. 11: 1 / D")
+INV_D = QFormat("INV_D", False, 29, 46, "1/POS", "constant", "eq. 11: 1 / D")
 
 #: Every format, in table order.
 FORMATS: tuple[QFormat, ...] = (
@@ -138,6 +138,219 @@ K_DT_FRAC = K_DT.frac
 K_SC_FRAC = K_SC.frac
 K_WC_FRAC = K_WC.frac
 INV_D_FRAC = INV_D.frac
+
+
+@dataclass(frozen=True)
+class Product:
+    """One multiplier of the datapath: operands with their largest magnitudes, result width.
+
+    ``a_max`` and ``b_max`` bound the operands' magnitudes over every validated profile (from
+    their formats, or from the profile ranges named in ``bound``); ``bits`` is the declared
+    signed width of the product register, which :func:`firmware_model.fixedpoint.mul_s`
+    wraps to.  ``a_max * b_max <= 2^(bits-1) - 1`` (a test checks it, and the operand bounds).
+    """
+
+    name: str
+    where: str
+    a: str
+    a_max: int
+    b: str
+    b_max: int
+    bits: int
+    bound: str
+
+    @property
+    def max_abs(self) -> int:
+        """Largest product magnitude the operand bounds allow."""
+        return self.a_max * self.b_max
+
+
+_D_MAX_POS = 30 * 1000 << 8  # d_max <= 30 mm (profile validation), in POS
+_D_POS = 1000 * 1000 << 8  # D <= 1000 mm
+_TRIG_ONE = 1 << 20  # |sin|, |cos| <= 1.0 in TRIG (ROM words and interpolation)
+_INV_D_MAX = ((1 << 46) + (1000 << 7)) // (1000 << 8)  # 1 / D at D = 1 mm, rounded half up
+
+PRODUCTS: tuple[Product, ...] = (
+    Product(
+        "POSE_D",
+        "eq. 3, set_pose: D cos θ, D sin θ",
+        "D (POS)",
+        _D_POS,
+        "TRIG",
+        _TRIG_ONE,
+        49,
+        "D <= 1000 mm",
+    ),
+    Product(
+        "ODO_DS",
+        "eq. 14: (d1 + d2) K_DS",
+        "d1 + d2 (s25)",
+        1 << 24,
+        "K_DS",
+        K_DS.max_int,
+        57,
+        "DCOUNT increments",
+    ),
+    Product(
+        "ODO_DT",
+        "eq. 14: (d1 - d2) K_DT",
+        "d1 - d2 (s25)",
+        1 << 24,
+        "K_DT",
+        K_DT.max_int,
+        57,
+        "DCOUNT increments",
+    ),
+    Product(
+        "ODO_STEP",
+        "eq. 15: Δs cos h, Δs sin h",
+        "Δs (DPOS)",
+        1 << 25,
+        "TRIG",
+        _TRIG_ONE,
+        47,
+        "formats",
+    ),
+    Product(
+        "DMAX_SCALE",
+        "d_max rule: Δx d_max, Δy d_max",
+        "Δx (DIFF)",
+        1 << 32,
+        "d_max (DPOS)",
+        _D_MAX_POS,
+        56,
+        "d_max <= 30 mm",
+    ),
+    Product(
+        "LAW_TRIG",
+        "eqs. 11, 12: Δx sin θ, Δy cos θ, Δx cos θ, Δy sin θ",
+        "Δx after d_max (DPOS)",
+        _D_MAX_POS,
+        "TRIG",
+        _TRIG_ONE,
+        44,
+        "abs(Δx) <= d_max",
+    ),
+    Product(
+        "LAW_INV_D",
+        "eq. 11: (num >> 16) INV_D",
+        "num >> 16",
+        2 * _D_MAX_POS * 16,
+        "INV_D",
+        _INV_D_MAX,
+        57,
+        "abs(num) <= 2 d_max 2^20; D >= 1 mm",
+    ),
+    Product("VERS_SQ", "eq. 12: sin²(ΔΩ/2)", "TRIG", _TRIG_ONE, "TRIG", _TRIG_ONE, 42, "formats"),
+    Product(
+        "VERS_D",
+        "eq. 12: D sin²(ΔΩ/2)",
+        "D (POS)",
+        _D_POS,
+        "vers (TRIG)",
+        _TRIG_ONE,
+        49,
+        "D <= 1000 mm",
+    ),
+    Product("EQ13_S", "eq. 13: ΔS K_SC", "ΔS (DPOS)", 1 << 25, "K_SC", K_SC.max_int, 62, "formats"),
+    Product(
+        "EQ13_W",
+        "eq. 13: ΔΩ K_WC",
+        "ΔΩ (DANGLE, asin <= 1/4 turn)",
+        1 << 30,
+        "K_WC",
+        K_WC.max_int,
+        63,
+        "arcsine range",
+    ),
+    Product(
+        "CLAMP_SCALE",
+        "ΔΘmax clamp: ΔΘ ΔΘmax",
+        "ΔΘ (DCOUNT)",
+        1 << 23,
+        "ΔΘmax",
+        (1 << 22) - 1,
+        46,
+        "ΔΘmax < 2^22 counts",
+    ),
+    Product("PID_KP", "PID: kp e", "kp (GAIN)", GAIN.max_int, "e (DCOUNT)", 1 << 23, 48, "formats"),
+    Product("PID_KI", "PID: ki e", "ki (GAIN)", GAIN.max_int, "e (DCOUNT)", 1 << 23, 48, "formats"),
+    Product(
+        "PID_KD",
+        "PID: kd y",
+        "kd (GAIN)",
+        GAIN.max_int,
+        "y (SPEED, Δenc << 16)",
+        1 << 39,
+        64,
+        "formats: 2^63 - 2^39 at most",
+    ),
+    Product(
+        "LUT_SIN",
+        "sine ROM interpolation: (b - a) f",
+        "adjacent word difference",
+        1 << 11,
+        "f (12 bits)",
+        (1 << 12) - 1,
+        24,
+        "ROM contents (test)",
+    ),
+    Product(
+        "LUT_ASIN",
+        "arcsine ROM interpolation: (b - a) f",
+        "adjacent word difference",
+        1 << 25,
+        "f (12 bits)",
+        (1 << 12) - 1,
+        38,
+        "ROM contents (test)",
+    ),
+)
+
+#: Eq. 13's sum ΔS K_SC ± ΔΩ K_WC (< 2^61 + 2^62) in its signed 64-bit adder.
+EQ13_SUM_BITS = 64
+
+PRODUCT_BITS = {p.name: p.bits for p in PRODUCTS}
+P_POSE_D = PRODUCT_BITS["POSE_D"]
+P_ODO_DS = PRODUCT_BITS["ODO_DS"]
+P_ODO_DT = PRODUCT_BITS["ODO_DT"]
+P_ODO_STEP = PRODUCT_BITS["ODO_STEP"]
+P_DMAX_SCALE = PRODUCT_BITS["DMAX_SCALE"]
+P_LAW_TRIG = PRODUCT_BITS["LAW_TRIG"]
+P_LAW_INV_D = PRODUCT_BITS["LAW_INV_D"]
+P_VERS_SQ = PRODUCT_BITS["VERS_SQ"]
+P_VERS_D = PRODUCT_BITS["VERS_D"]
+P_EQ13_S = PRODUCT_BITS["EQ13_S"]
+P_EQ13_W = PRODUCT_BITS["EQ13_W"]
+P_CLAMP_SCALE = PRODUCT_BITS["CLAMP_SCALE"]
+P_PID_KP = PRODUCT_BITS["PID_KP"]
+P_PID_KI = PRODUCT_BITS["PID_KI"]
+P_PID_KD = PRODUCT_BITS["PID_KD"]
+P_LUT_SIN = PRODUCT_BITS["LUT_SIN"]
+P_LUT_ASIN = PRODUCT_BITS["LUT_ASIN"]
+
+
+def markdown_products_table() -> str:
+    """The product-width table of docs/FIXED_POINT.md."""
+    rows = [
+        "| product | where | operand a (max abs) | operand b (max abs) | result | bound from |",
+        "| --- | --- | --- | --- | --- | --- |",
+    ]
+    for p in PRODUCTS:
+        rows.append(
+            f"| {p.name} | {p.where} | {p.a} ({_pow2(p.a_max)}) | {p.b} ({_pow2(p.b_max)}) "
+            f"| s{p.bits} | {p.bound} |"
+        )
+    return "\n".join(rows)
+
+
+def _pow2(v: int) -> str:
+    """``v`` as a power of two where it is one (or one less), else in decimal."""
+    if v & (v - 1) == 0:
+        return f"2^{v.bit_length() - 1}"
+    if (v + 1) & v == 0:
+        return f"2^{v.bit_length()} - 1"
+    return f"{v:,}"
 
 
 def markdown_table() -> str:

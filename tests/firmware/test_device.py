@@ -5,6 +5,7 @@ from __future__ import annotations
 import pytest
 
 from firmware_model.device import DeviceCore
+from firmware_model.latency import L_TRAJ
 from firmware_model.profile import DEFAULT_PROFILE
 from protocol.errors import ConfigError, DeviceStateError
 from protocol.messages import DeviceState, EventKind, FaultReason
@@ -69,9 +70,12 @@ def test_pen_settle_holds_motion() -> None:
     core.run_until(10 * TC - 1)  # held through ticks 2..8; tick 9 executes point 0 (no move)
     st = core.status()
     assert (st.setpoint1, st.setpoint2) == sp and st.executing_index == 0
-    core.run_until(10 * TC)  # tick 10: point 1
+    core.run_until(10 * TC)  # tick 10: point 1 ...
     st = core.status()
-    assert st.executing_index == 1 and (st.setpoint1, st.setpoint2) != sp
+    assert st.executing_index == 1 and (st.setpoint1, st.setpoint2) == sp
+    core.run_until(10 * TC + L_TRAJ)  # ... whose set-points commit L_TRAJ cycles later
+    st = core.status()
+    assert (st.setpoint1, st.setpoint2) != sp
 
 
 def test_underrun_event_holds_and_resumes() -> None:
@@ -94,7 +98,8 @@ def test_pause_holds_setpoints_and_resume_continues() -> None:
     core = make(pen_settle_ms=0)
     core.push_points(0, line(20), True)
     ticks(core, 3)
-    core.pause()
+    core.pause()  # the step of the strobe at 3 Tc is in flight: it still commits
+    core.run_until(core.cycle + L_TRAJ)
     st = core.status()
     ticks(core, 5)
     st2 = core.status()

@@ -5,11 +5,21 @@ from __future__ import annotations
 from fractions import Fraction
 from pathlib import Path
 
+import numpy as np
 from hypothesis import given
 from hypothesis import strategies as st
 
+from firmware_model import ctrl_layout, latency, luts
 from firmware_model import fixedpoint as fx
-from firmware_model.qformats import FORMATS, markdown_table
+from firmware_model.params import IP_D_POS, IP_DMAX, IP_INV_D, IP_KD, fixed_params
+from firmware_model.profile import RobotProfile
+from firmware_model.qformats import (
+    FORMATS,
+    GAIN,
+    PRODUCTS,
+    markdown_products_table,
+    markdown_table,
+)
 
 ROOT = Path(__file__).resolve().parents[2]
 I62 = st.integers(-(2**61), 2**61)
@@ -65,3 +75,41 @@ def test_format_ranges() -> None:
         assert f.fits(f.min_int) and f.fits(f.max_int)
         assert not f.fits(f.max_int + 1) and not f.fits(f.min_int - 1)
         assert f.max_int - f.min_int == 2**f.bits - 1
+
+
+def _doc_section(name: str) -> str:
+    doc = (ROOT / "docs" / "FIXED_POINT.md").read_text()
+    return doc.split(f"<!-- {name} table begin -->\n")[1].split(f"\n<!-- {name} table end -->")[0]
+
+
+def test_products_latencies_and_registers_are_documented() -> None:
+    assert _doc_section("products") == markdown_products_table()
+    assert _doc_section("latency") == latency.markdown_table()
+    assert _doc_section("registers") == ctrl_layout.markdown_table()
+    assert (latency.L_PID, latency.L_TRAJ) == (16, 1024)  # fixed decision of issue 12
+
+
+def test_every_product_fits_its_declared_width() -> None:
+    for p in PRODUCTS:
+        assert p.max_abs <= 2 ** (p.bits - 1) - 1, p.name
+        assert p.bits <= 64
+    # Operand bounds that come from ROM contents.
+    sin_rom, asin_rom = luts.SIN_ROM, luts.ASIN_ROM
+    sin_diff = np.abs(np.diff(np.append(sin_rom, sin_rom[0]))).max()
+    by_name = {p.name: p for p in PRODUCTS}
+    assert sin_diff <= by_name["LUT_SIN"].a_max and np.abs(sin_rom).max() <= 2**20
+    assert np.abs(np.diff(asin_rom)).max() <= by_name["LUT_ASIN"].a_max
+    # Parameter-bounded operands: the largest configuration constants of validated profiles.
+    edge = RobotProfile(d_mm=1000.0, d_max_mm=30.0, pid_kd=255.99998)
+    ip = fixed_params(edge)
+    assert ip[IP_DMAX] <= by_name["DMAX_SCALE"].b_max and ip[IP_D_POS] <= by_name["VERS_D"].a_max
+    assert (
+        fixed_params(RobotProfile(d_mm=1.0, d_max_mm=0.3))[IP_INV_D] == by_name["LAW_INV_D"].b_max
+    )
+    assert ip[IP_KD] == GAIN.max_int
+
+
+@given(st.integers(-(2**40), 2**40), st.integers(-(2**22), 2**22), st.integers(2, 64))
+def test_mul_s_keeps_the_low_bits_of_the_exact_product(a: int, b: int, bits: int) -> None:
+    p = fx.mul_s(a, b, bits)
+    assert (p - a * b) % 2**bits == 0 and -(2 ** (bits - 1)) <= p < 2 ** (bits - 1)

@@ -4,30 +4,47 @@ set-point steps; wrap and saturation behave as documented; the overflow check do
 from __future__ import annotations
 
 import math
+import subprocess
+import sys
+from fractions import Fraction
+from pathlib import Path
 
 import numpy as np
+import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
 from firmware_model import ctrl_fixed
 from firmware_model.ctrl_layout import (
     CS_DFILT,
+    CS_DOMEGA,
+    CS_DS,
+    CS_DT,
     CS_FLAGS,
     CS_INTEG,
     CS_PWM,
     CS_SIZE,
     CS_SP,
+    CS_TH,
     CS_XB,
     FLAG_POSE,
     FLAG_TARGET,
 )
 from firmware_model.device import DeviceCore
-from firmware_model.params import fixed_params
+from firmware_model.params import IP_K_SC, IP_K_WC, IP_WSTEP, fixed_params
 from firmware_model.plant import FP_COUNTS_PER_RAD, PS_TH, new_plant_state, plant_params
-from firmware_model.profile import DEFAULT_PROFILE
+from firmware_model.profile import (
+    DEFAULT_PROFILE,
+    LAW_STEP_MAX_COUNTS,
+    RobotProfile,
+    law_step_bound_counts,
+)
 from firmware_model.qformats import COUNT, INTEG, SPEED
 from firmware_model.reference import Reference
 from firmware_model.sim import simulate
+from protocol.errors import ConfigError
+
+ROOT = Path(__file__).resolve().parents[2]
 
 P = DEFAULT_PROFILE
 IP = fixed_params(P)
@@ -114,3 +131,81 @@ def test_overflow_check_fires_and_saturates() -> None:
     ctrl_fixed.traj_tick(cs, IP, ps, FP, 0, 0, 0)
     assert cs[CS_FLAGS] & FLAG_POSE
     assert cs[CS_XB] == (1 << 31) - 1
+
+
+# The profile of issue 12: with a point 1 m away at 45°, ΔS · K_SC used to wrap int64 in
+# traj_tick and ΔΘ came out as a full reverse with no flag set.
+ISSUE_PROFILE = {
+    "r_mm": 10.0,
+    "l_mm": 10.0,
+    "d_mm": 100.0,
+    "d_max_mm": 30.0,
+    "encoder_counts_per_motor_rev": 1_000_000,
+    "gear_ratio": 15,
+}
+
+
+def test_the_overflowing_profile_is_rejected_in_one_line(tmp_path: Path) -> None:
+    with pytest.raises(ConfigError) as err:
+        RobotProfile(**ISSUE_PROFILE)
+    assert "largest wheel step would be 1.36e+07 counts per Tc" in str(err.value)
+    toml = tmp_path / "robot.toml"
+    toml.write_text("".join(f"{k} = {v!r}\n" for k, v in ISSUE_PROFILE.items()))
+    proc = subprocess.run(
+        [sys.executable, "-m", "host", "sim", "line", "--profile", str(toml), "--json"],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+    )
+    assert proc.returncode != 0 and "Traceback" not in proc.stderr
+    assert len(proc.stderr.strip().splitlines()) == 1 and "wheel step" in proc.stderr
+
+
+def _eq13_oracle(cs: np.ndarray, ip: np.ndarray) -> tuple[int, tuple[int, int]]:
+    """Eq. 13 in Python integers (unbounded) from the law's ΔS, ΔΩ: the largest |ΔΘ| before
+    the ΔΘmax clamp, and both ΔΘ after it."""
+    a = int(cs[CS_DS]) * int(ip[IP_K_SC])
+    b = int(cs[CS_DOMEGA]) * int(ip[IP_K_WC])
+    t = [(a + b + 2**39) >> 40, (a - b + 2**39) >> 40]
+    m = max(abs(v) for v in t)
+    wmax = int(ip[IP_WSTEP])
+    if m > wmax:
+        t = [int(Fraction(v * wmax, m)) for v in t]
+    return m, (t[0], t[1])
+
+
+@given(
+    st.floats(5.0, 100.0),  # r
+    st.floats(5.0, 100.0),  # L
+    st.floats(20.0, 1000.0),  # D
+    st.floats(0.05, 1.0),  # d_max as a fraction of its limit D / (2 sqrt 2) (and 30 mm)
+    st.integers(0, 2**32 - 1),  # yaw
+    st.sampled_from([(1, 1), (1, -1), (-1, 1), (-1, -1), (1, 0), (0, -1)]),
+)
+def test_law_at_the_edge_of_the_step_rule_neither_wraps_nor_saturates(
+    r: float, l_mm: float, d: float, frac: float, yaw: int, sign: tuple[int, int]
+) -> None:
+    dmax = min(30.0, frac * d / (2 * math.sqrt(2)))
+    base = RobotProfile(
+        r_mm=r,
+        l_mm=l_mm,
+        d_mm=d,
+        d_max_mm=dmax,
+        gear_ratio=1,
+        encoder_counts_per_motor_rev=1000,
+        wheel_step_max_rad=7.0,
+    )
+    # The finest encoder the law step rule (and K_SC) still accepts, ΔΘmax at its limit.
+    per_count = law_step_bound_counts(base) / 1000
+    cpr = int(min(LAW_STEP_MAX_COUNTS / per_count, 15.9 * 2 * math.pi * r * 1e3))
+    wstep = 0.999 * LAW_STEP_MAX_COUNTS * 2 * math.pi / cpr
+    prof = base.replace(encoder_counts_per_motor_rev=cpr, wheel_step_max_rad=wstep)
+    ip = fixed_params(prof)
+    cs = np.zeros(CS_SIZE, dtype=np.int64)
+    cs[CS_TH] = yaw
+    far = 1_000_000 << 8  # 1 m away: the d_max rule engages, |Δx|, |Δy| = d_max
+    ctrl_fixed.traj_step(cs, ip, 0, 0, sign[0] * far, sign[1] * far, 1)
+    assert cs[CS_FLAGS] == 0
+    law_max, clamped = _eq13_oracle(cs, ip)
+    assert (int(cs[CS_DT]), int(cs[CS_DT + 1])) == clamped
+    assert law_max <= law_step_bound_counts(prof) <= LAW_STEP_MAX_COUNTS
