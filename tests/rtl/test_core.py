@@ -1,0 +1,111 @@
+"""The RTL controller core against the model, tick by tick (bounded co-simulation for CI).
+
+The long runs are ``python tools/rtl.py cosim --ticks 20000 --seed S --json``; here: the exact
+L_TRAJ commit cycle, hypothesis stimulus over a couple of Tc periods, and the closed loop with
+the plant on the paper's circle and square for a few law steps.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+pytest.importorskip("amaranth")
+
+from amaranth.sim import Simulator
+
+from firmware_model.ctrl_fixed import export
+from firmware_model.ctrl_layout import ARCH_REGISTERS, CS_SIZE, N_ARCH
+from firmware_model.datapath import COLUMN, run_counts
+from firmware_model.latency import L_TRAJ
+from firmware_model.params import IP_INTEG_MAX, IP_PWM_MAX, fixed_params
+from firmware_model.profile import DEFAULT_PROFILE
+from firmware_model.reference import circle, square
+from firmware_model.rtl import cosim
+from firmware_model.rtl.core import ControllerCore
+
+P = DEFAULT_PROFILE
+IP = fixed_params(P)
+TC_EVERY = P.tc_cycles // P.ts_cycles
+S32 = (-(2**31), 2**31 - 1)
+
+
+def test_trajectory_results_commit_exactly_l_traj_after_the_strobe() -> None:
+    stim = cosim.random_stimulus(IP, 1, seed=3, tc_every=1)  # one tick, a Tc strobe
+    model = run_counts(IP, stim.enc, stim.traj, stim.target, stim.cs0)[1][0]
+    core = ControllerCore()  # the design's L_TRAJ
+    start = np.zeros(N_ARCH, dtype=np.int64)
+    export(stim.cs0, start)
+    traj_regs = [r for r in ARCH_REGISTERS if r.name in ("setpoint1", "x_b", "theta", "n_dmax")]
+    seen: dict[str, tuple[list[int], list[int]]] = {}
+
+    async def bench(ctx: Any) -> None:
+        for name, value in cosim.param_inputs(IP).items():
+            ctx.set(core.params[name], value)
+        for r, v in zip(ARCH_REGISTERS, start.tolist(), strict=True):
+            ctx.set(core.load_regs[r.name], v)
+        ctx.set(core.load, 1)
+        await ctx.tick()
+        ctx.set(core.load, 0)
+        for w in range(2):
+            ctx.set(core.enc[w], int(stim.enc[0, w]))
+        for sig, v in ((core.tx, 0), (core.ty, 1), (core.control, 2)):
+            ctx.set(sig, int(stim.target[0, v]))
+        ctx.set(core.ts, 1)
+        ctx.set(core.tc, 1)
+        await ctx.tick()
+        ctx.set(core.ts, 0)
+        ctx.set(core.tc, 0)
+        await ctx.tick().repeat(L_TRAJ - 2)
+        before = [ctx.get(core.regs[r.name]) for r in traj_regs]
+        await ctx.tick()
+        after = [ctx.get(core.regs[r.name]) for r in traj_regs]
+        seen["v"] = (before, after)
+
+    sim = Simulator(core)
+    sim.add_clock(1 / 50e6)
+    sim.add_testbench(bench)
+    sim.run()
+    before, after = seen["v"]
+    assert before == [int(start[COLUMN[r.name]]) for r in traj_regs]  # cycle c + L_TRAJ - 1
+    assert after == [int(model[COLUMN[r.name]]) for r in traj_regs]  # cycle c + L_TRAJ
+    assert before != after
+
+
+@st.composite
+def stimuli(draw: st.DrawFn) -> cosim.Stimulus:
+    n = TC_EVERY + 2  # one Tc strobe, and the PID ticks before and after it
+    base = cosim.random_stimulus(IP, n, draw(st.integers(0, 2**32 - 1)), TC_EVERY)
+    cs = base.cs0.copy()
+    # Edges: counters at the wrap, integrators at the clamp, saturating set-point errors.
+    edge = draw(st.sampled_from([S32[1] - 50, S32[0] + 50, 0]))
+    imax, pmax = int(IP[IP_INTEG_MAX]), int(IP[IP_PWM_MAX])
+    enc = cosim._wrap32(base.enc - base.enc[0] + edge)
+    cs[2:4] = cosim._wrap32(enc[0] - draw(st.integers(-300, 300)))  # pid_prev
+    cs[8:10] = cs[21:23] = cosim._wrap32(enc[0] - draw(st.integers(-3000, 3000)))  # odometry
+    cs[0:2] = cosim._wrap32(enc[0] + draw(st.sampled_from([3, -3, 2**23, -(2**24), 2**31])))
+    cs[4:6] = draw(st.sampled_from([imax, -imax, imax - 1, 0]))
+    cs[6:8] = draw(st.integers(-pmax, pmax))
+    assert len(cs) == CS_SIZE
+    return cosim.Stimulus(cs, enc, base.traj, base.target)
+
+
+@settings(max_examples=3, deadline=None)  # ~7 s each under load; long runs in tools/
+@given(stimuli())
+def test_core_matches_the_model_on_hypothesis_stimulus(stim: cosim.Stimulus) -> None:
+    model = run_counts(IP, stim.enc, stim.traj, stim.target, stim.cs0)[1]
+    out = cosim.compare(model, cosim.run_rtl(stim, IP))
+    assert out.mismatches == 0, out.first
+
+
+@pytest.mark.parametrize("shape", ["circle", "square"])
+def test_core_matches_the_device_in_closed_loop(shape: str) -> None:
+    ref = circle(50.0, 50.0) if shape == "circle" else square(100.0, 50.0)
+    stim, model = cosim.closed_loop(P.replace(pen_settle_ms=0), ref, 3 * TC_EVERY, seed=2)
+    assert np.abs(model[:, COLUMN["dS"]]).max() > 0  # the law moved the robot
+    out = cosim.compare(model, cosim.run_rtl(stim, IP))
+    assert out.mismatches == 0, out.first
