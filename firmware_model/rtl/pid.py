@@ -85,6 +85,10 @@ class PidUnit(Elaboratable):
         self.pwm = [Signal(signed(PWM_BITS), name=f"pwm{w + 1}") for w in range(2)]
         self.flag = Signal()  # sticky: a checked PID register overflowed (FLAG_PID)
         self.busy = Signal()
+        # In cycle strobe + L_PID - 1: ``commit`` is high and ``pwm_next`` holds the duties
+        # that ``pwm`` shows from the next cycle (a PWM generator loads them at that edge).
+        self.commit = Signal()
+        self.pwm_next = [Signal(signed(PWM_BITS), name=f"pwm_next{w + 1}") for w in range(2)]
         # Verification load port.
         self.load = Signal()
         self.load_prev = [Signal(signed(COUNT_BITS), name=f"load_prev{w + 1}") for w in range(2)]
@@ -112,6 +116,8 @@ class PidUnit(Elaboratable):
             *self.pwm,
             self.flag,
             self.busy,
+            self.commit,
+            *self.pwm_next,
         ]
 
     def elaborate(self, platform: object) -> Module:
@@ -205,6 +211,8 @@ class PidUnit(Elaboratable):
             m.d.sync += hold.eq(0)
         with m.Elif(self.freeze & self.busy):
             m.d.sync += hold.eq(1)
+        m.d.comb += self.commit.eq(t == L_PID - 1)
+        m.d.comb += [self.pwm_next[w].eq(pwm_n[w]) for w in range(2)]
         with m.If(t == L_PID - 1):
             for w in range(2):
                 m.d.sync += self.pwm[w].eq(pwm_n[w])
