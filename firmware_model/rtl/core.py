@@ -6,9 +6,11 @@ strobes of the time base:
 
 * ``ts`` (cycle c): the PIDs latch the counters ``enc`` and the committed set-points; new
   duties and PID registers at c + L_PID (:mod:`firmware_model.latency`);
-* ``tc`` (always with ``ts``): the core latches the counters, the target (``tx``, ``ty``,
-  ``control``) and its registers, starts :class:`~firmware_model.rtl.traj.TrajUnit` one cycle
-  later and commits its results at c + ``commit_latency`` (L_TRAJ = 1024 in the design; the
+* ``tc`` (always with ``ts``): the core latches the counters and its registers; the target
+  (``tx``, ``ty``, ``control``) is latched when ``law_valid`` pulses (in the strobe cycle or up
+  to :data:`MAX_SELECT` cycles later: the job state machine selects the point), which starts
+  :class:`~firmware_model.rtl.traj.TrajUnit` one cycle later; its results commit at
+  c + ``commit_latency`` (L_TRAJ = 1024 in the design; the
   co-simulation may build the core with the smallest latency the unit allows, which changes
   no value, only when it lands: tests/rtl/test_core.py checks the L_TRAJ timing itself).
 
@@ -62,7 +64,9 @@ PID_REG = {
     "speed1": ("speed", 0),
     "speed2": ("speed", 1),
 }
-#: Smallest commit latency: input latch, the unit's cycles, the commit edge.
+#: Latest ``law_valid`` after the Tc strobe (rtl/jobfsm.py: SEL_LATENCY = 2).
+MAX_SELECT = 2
+#: Smallest commit latency with ``law_valid`` in the strobe cycle: latch, unit, commit edge.
 MIN_COMMIT_LATENCY = TOTAL_CYCLES + 2
 #: Configuration inputs: name -> (shape) (params.fixed_params entries).
 PARAMS = {
@@ -92,7 +96,7 @@ class ControllerCore(Elaboratable):
     """PIDs + trajectory unit + architectural registers; see the module docstring."""
 
     def __init__(self, commit_latency: int = L_TRAJ) -> None:
-        if commit_latency < MIN_COMMIT_LATENCY:
+        if commit_latency < MIN_COMMIT_LATENCY or L_TRAJ < MIN_COMMIT_LATENCY + MAX_SELECT:
             raise ValueError(f"commit latency must be >= {MIN_COMMIT_LATENCY} cycles")
         self.commit_latency = commit_latency
         self.ts = Signal()
@@ -102,6 +106,8 @@ class ControllerCore(Elaboratable):
         self.tx = Signal(signed(32))
         self.ty = Signal(signed(32))
         self.control = Signal()
+        self.law_valid = Signal()  # tx, ty, control valid: start the trajectory unit
+        self.reached_pulse = Signal()  # one cycle at the commit of a step that reached its point
         self.params = {name: Signal(shape, name=f"p_{name}") for name, shape in PARAMS.items()}
         self.load = Signal()
         self.load_regs = {
@@ -163,7 +169,7 @@ class ControllerCore(Elaboratable):
         held = {}
         for name, src in latch.items():
             held[name] = Signal(traj.inputs[name].shape(), name=f"held_{name}")
-            with m.If(self.tc):
+            with m.If(self.law_valid if name in ("tx", "ty") else self.tc):
                 m.d.sync += held[name].eq(src)
             m.d.comb += traj.inputs[name].eq(held[name])
         for name in ("k_ds", "k_dt", "k_sc", "k_wc", "inv_d", "d_pos", "dmax", "wstep"):
@@ -172,9 +178,11 @@ class ControllerCore(Elaboratable):
         enc_held = [Signal(signed(COUNT_BITS), name=f"enc_held{w + 1}") for w in range(2)]
         flags_held = Signal(4)
         start = Signal()
-        m.d.sync += start.eq(self.tc)
+        m.d.sync += start.eq(self.law_valid)
+        with m.If(self.law_valid):
+            m.d.sync += control.eq(self.control)
         with m.If(self.tc):
-            m.d.sync += [control.eq(self.control), flags_held.eq(self._traj_flags)]
+            m.d.sync += flags_held.eq(self._traj_flags)
             m.d.sync += [enc_held[w].eq(self.enc[w]) for w in range(2)]
         m.d.comb += [
             traj.start.eq(start),
@@ -192,6 +200,7 @@ class ControllerCore(Elaboratable):
             m.d.sync += [cnt.eq(1), self.pending.eq(1)]
         with m.Elif(self.pending):
             m.d.sync += cnt.eq(cnt + 1)
+        m.d.comb += self.reached_pulse.eq(commit & traj.law & traj.reached)
         with m.If(commit):
             m.d.sync += self.pending.eq(0)
             for name, res in TRAJ_RESULT.items():

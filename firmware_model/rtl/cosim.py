@@ -216,6 +216,7 @@ def run_rtl(
             ctx.set(core.enc[1], int(stim.enc[k, 1]))
             ctx.set(core.ts, 1)
             ctx.set(core.tc, tc)
+            ctx.set(core.law_valid, tc)
             if tc:
                 ctx.set(core.tx, int(stim.target[k, 0]))
                 ctx.set(core.ty, int(stim.target[k, 1]))
@@ -223,6 +224,7 @@ def run_rtl(
             await ctx.tick()
             ctx.set(core.ts, 0)
             ctx.set(core.tc, 0)
+            ctx.set(core.law_valid, 0)
             await ctx.tick().repeat((commit_latency if tc else L_PID) - 1)
             rows[k] = [ctx.get(s) for s in regs]
 

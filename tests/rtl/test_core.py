@@ -60,7 +60,11 @@ def test_trajectory_results_commit_exactly_l_traj_after_the_strobe() -> None:
         await ctx.tick()
         ctx.set(core.ts, 0)
         ctx.set(core.tc, 0)
-        await ctx.tick().repeat(L_TRAJ - 2)
+        await ctx.tick()
+        ctx.set(core.law_valid, 1)  # the point selected two cycles later, as rtl/jobfsm.py does
+        await ctx.tick()
+        ctx.set(core.law_valid, 0)
+        await ctx.tick().repeat(L_TRAJ - 4)
         before = [ctx.get(core.regs[r.name]) for r in traj_regs]
         await ctx.tick()
         after = [ctx.get(core.regs[r.name]) for r in traj_regs]
@@ -94,7 +98,7 @@ def stimuli(draw: st.DrawFn) -> cosim.Stimulus:
     return cosim.Stimulus(cs, enc, base.traj, base.target)
 
 
-@settings(max_examples=3, deadline=None)  # ~7 s each under load; long runs in tools/
+@settings(max_examples=2, deadline=None)  # ~7 s each under load; long runs in tools/
 @given(stimuli())
 def test_core_matches_the_model_on_hypothesis_stimulus(stim: cosim.Stimulus) -> None:
     model = run_counts(IP, stim.enc, stim.traj, stim.target, stim.cs0)[1]
