@@ -46,9 +46,22 @@ def plan(plan_file: Path) -> Any:
     return load_plan(plan_file)
 
 
+#: Options that pin the emulator's plant for tests whose margins were measured on it (today
+#: the only, ideal plant; once the emulator defaults to the realistic plant this becomes
+#: ("--plant", "ideal")).
+EMU_PLANT_ARGS: tuple[str, ...] = ()
+#: Regression margin for e(k) of an emulated drawing (ideal plant): the clean small-picture
+#: run measures 0.0060 mm, the README's house 0.0100 mm.  On a real robot the acceptance target
+#: (0.5 mm) applies instead.
+EMU_TRACKING_MM = 0.02
+ACCEPTANCE_MM = 0.5
+
+
 def port_args(port: str) -> list[str]:
     """``omnipen draw`` options for the device under test."""
-    return ["--port", "emu", "--speed", "max"] if port == "emu" else ["--port", port]
+    if port == "emu":
+        return ["--port", "emu", "--speed", "max", *EMU_PLANT_ARGS]
+    return ["--port", port]
 
 
 @dataclass(frozen=True)
