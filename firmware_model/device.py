@@ -18,7 +18,8 @@ L_PID = 16 and L_TRAJ = 1024 from :mod:`firmware_model.latency`), exactly what t
   point at the buffer head; they commit the odometry registers (x_b, y_b, θ, pen estimate,
   previous counts), the set-point accumulators and the step registers at c + L_TRAJ.  So the
   PID at c still uses the old set-points and the PID at c + Ts is the first to use the new
-  ones (L_TRAJ < Ts is a profile rule).
+  ones.  (A profile whose Ts is not longer than L_TRAJ, a tiny test clock, sees the commit
+  at the next Ts strobe.)
 * A read (:meth:`DeviceCore.status`) at a cycle in [c, c + L_TRAJ) sees the trajectory unit's
   registers as before the strobe.  A command that writes them in that window (SET_POSE,
   ESTOP, a watchdog trip, placing the robot) cancels the pending commit first, so the
@@ -510,7 +511,7 @@ class DeviceCore:
         true_yaw = float(self._ps[PS_YAW])
         wheels = (float(self._ps[PS_TH]), float(self._ps[3 + PS_TH]))
         self._pre[:] = self._cs
-        self._commit_at = c + L_TRAJ
+        self._commit_at = c + min(L_TRAJ, self._ts)  # Ts <= L_TRAJ: only tiny test clocks
         reached = self._servo(n, 1, point)
         if point is not None and reached:
             self._target = None

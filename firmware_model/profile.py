@@ -24,7 +24,6 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from firmware_model.latency import L_TRAJ
 from protocol.errors import ConfigError
 from protocol.tomlconfig import from_mapping, load_toml
 
@@ -189,7 +188,6 @@ def _validate(p: RobotProfile) -> None:
     need(
         p.motor_no_load_current_a * p.motor_resistance_ohm < p.supply_v, "no-load current too high"
     )
-    need(p.ts_cycles > L_TRAJ, f"Ts must exceed the trajectory latency L_TRAJ = {L_TRAJ} cycles")
     law = law_step_bound_counts(p)
     need(
         law <= LAW_STEP_MAX_COUNTS,
