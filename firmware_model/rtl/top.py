@@ -36,6 +36,19 @@ from firmware_model.rtl.servo import PenServo
 from firmware_model.rtl.timebase import TimeBase
 from firmware_model.rtl.uart import UartRx, UartTx
 
+#: The blocks this top contains (tools/rtl.py reports them).
+BLOCKS = (
+    "TimeBase",
+    "QuadratureCounter x2",
+    "ControllerCore (PidUnit, TrajUnit)",
+    "JobControl (TrajectoryBuffer, Watchdog)",
+    "PwmGenerator x2",
+    "PenServo",
+    "UartRx",
+    "FrameChecker",
+    "UartTx",
+)
+
 
 class Top(Elaboratable):
     """The whole controller for ``profile`` (clock, Ts, Tc, baud, PWM period, buffer depth)."""
