@@ -74,9 +74,13 @@ from firmware_model.params import (
     IP_INTEG_MAX,
     IP_INV_D,
     IP_K_DS,
+    IP_K_DS2,
     IP_K_DT,
+    IP_K_DT2,
     IP_K_SC,
+    IP_K_SC2,
     IP_K_WC,
+    IP_K_WC2,
     IP_KD,
     IP_KI,
     IP_KP,
@@ -200,9 +204,11 @@ def traj_step(
     cs[CS_ODO_PREV + 1] = e2
     cs[CS_ENC] = e1
     cs[CS_ENC + 1] = e2
-    ds = rshift_round(mul_s(d1 + d2, ip[IP_K_DS], P_ODO_DS), K_DS_FRAC)
-    ds = _checked(cs, ds, DPOS_BITS, FLAG_ODOMETRY)
-    dth = wrap_s(rshift_round(mul_s(d1 - d2, ip[IP_K_DT], P_ODO_DT), K_DT_FRAC), DANGLE_BITS)
+    # Per-wheel radii: d1 K1 ± d2 K2 (= (d1 ± d2) K exactly when the radii are equal).
+    ds = mul_s(d1, ip[IP_K_DS], P_ODO_DS) + mul_s(d2, ip[IP_K_DS2], P_ODO_DS)
+    ds = _checked(cs, rshift_round(ds, K_DS_FRAC), DPOS_BITS, FLAG_ODOMETRY)
+    dth = mul_s(d1, ip[IP_K_DT], P_ODO_DT) - mul_s(d2, ip[IP_K_DT2], P_ODO_DT)
+    dth = wrap_s(rshift_round(dth, K_DT_FRAC), DANGLE_BITS)
     # Eq. (15) at θ(k-1) (paper) or at the mid-step heading θ(k-1) + Δθ/2.
     th = cs[CS_TH]
     heading = wrap_u(th + (dth >> 1), ANGLE_BITS) if ip[IP_MIDPOINT] else th
@@ -252,8 +258,10 @@ def traj_step(
     # Eq. (13) in encoder counts: ΔΘ = ΔS · CPR/(2πr) ± ΔΩ · L CPR/(r 2^32).
     a = mul_s(dbig, ip[IP_K_SC], P_EQ13_S)
     b = mul_s(domega, ip[IP_K_WC], P_EQ13_W)
+    a2 = mul_s(dbig, ip[IP_K_SC2], P_EQ13_S)
+    b2 = mul_s(domega, ip[IP_K_WC2], P_EQ13_W)
     t1 = rshift_round(wrap_s(a + b, EQ13_SUM_BITS), K_SC_FRAC)
-    t2 = rshift_round(wrap_s(a - b, EQ13_SUM_BITS), K_SC_FRAC)
+    t2 = rshift_round(wrap_s(a2 - b2, EQ13_SUM_BITS), K_SC_FRAC)
     t1 = _checked(cs, t1, DCOUNT_BITS, FLAG_LAW)
     t2 = _checked(cs, t2, DCOUNT_BITS, FLAG_LAW)
     # ΔΘmax: scale both increments by the same factor (keeps the step's direction).

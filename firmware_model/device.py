@@ -79,14 +79,16 @@ from firmware_model.ink import Ink
 from firmware_model.latency import L_TRAJ
 from firmware_model.params import fixed_params, float_params, pos_to_um
 from firmware_model.plant import (
-    PS_TH,
+    PS_CONTACT,
     PS_YAW,
     encoder,
     new_plant_state,
     pen_position,
     place,
     plant_params,
+    wheel_angle,
 )
+from firmware_model.plant_profile import IDEAL_PLANT, PlantProfile
 from firmware_model.profile import DEFAULT_PROFILE, RobotProfile
 from firmware_model.qformats import POS
 from protocol.errors import DeviceStateError
@@ -153,8 +155,10 @@ class _Point(NamedTuple):
 class DeviceCore:
     """The cycle-accurate device: controller (fixed point or float reference) plus plant.
 
-    ``seed`` sets the encoders' initial phase within a count.  ``fixed=False`` runs the float64
-    reference controller on the same plant.  ``record=True`` keeps one row per Tc tick
+    ``seed`` sets the encoders' initial phase within a count and draws the unit's
+    manufacturing spread from ``plant`` (the physical world; default: the ideal plant).
+    ``fixed=False`` runs the float64 reference controller on the same plant.
+    ``record=True`` keeps one row per Tc tick
     (:data:`TICK_FIELDS`) and the whole 1 ms true path, for :mod:`firmware_model.sim`;
     ``record_registers=True`` (fixed model) keeps :meth:`register_trace`.
     """
@@ -167,11 +171,13 @@ class DeviceCore:
         fixed: bool = True,
         record: bool = False,
         record_registers: bool = False,
+        plant: PlantProfile = IDEAL_PLANT,
     ) -> None:
         self.plant_profile = profile
+        self.plant = plant
         self.fixed = fixed
         self.record = record
-        self._fp = plant_params(profile)
+        self._fp = plant_params(profile, plant, seed)
         self._ps = new_plant_state(seed)
         self._k: ModuleType = ctrl_fixed if fixed else ctrl_float
         self._cs: NDArray[Any] = np.zeros(CS_SIZE, dtype=np.int64 if fixed else np.float64)
@@ -248,10 +254,17 @@ class DeviceCore:
         ki_q16: int,
         kd_q16: int,
         watchdog_ms: int,
+        geometry_nm: tuple[int, int, int, int] | None = None,
     ) -> RobotProfile:
         """CONFIGURE in wire units (protocol.messages.Configure): d_max in µm, ΔΘmax in counts
-        per Tc, PID gains in unsigned Q16.16 (exactly the GAIN registers), watchdog in ms."""
+        per Tc, PID gains in unsigned Q16.16 (exactly the GAIN registers), watchdog in ms;
+        protocol 1.1's geometry ``(r1, r2, L, D)`` in nm if given (None keeps it)."""
+        geometry: dict[str, float] = {}
+        if geometry_nm is not None:
+            r1, r2, ll, d = (v / 1e6 for v in geometry_nm)
+            geometry = {"r1_mm": r1, "r2_mm": r2, "l_mm": ll, "d_mm": d}
         return self.configure(
+            **geometry,
             d_max_mm=d_max_um / 1000.0,
             wheel_step_max_rad=wheel_step_max * 2.0 * math.pi / self.profile.counts_per_wheel_rev,
             pid_kp=kp_q16 / 65536.0,
@@ -458,6 +471,7 @@ class DeviceCore:
             tx, ty, control = point.x, point.y, 1
         regs = self._regs
         cs0 = self._cs.copy() if self.record_registers and not self._reg_ticks else None
+        self._ps[PS_CONTACT] = 1.0 if self._contact else 0.0
         reached = int(
             self._k.tick_run(
                 n,
@@ -509,7 +523,10 @@ class DeviceCore:
             self._err_ref = None
         true_x, true_y = pen_position(self._ps, self._fp)
         true_yaw = float(self._ps[PS_YAW])
-        wheels = (float(self._ps[PS_TH]), float(self._ps[3 + PS_TH]))
+        wheels = (
+            float(wheel_angle(self._ps, self._fp, 0)),
+            float(wheel_angle(self._ps, self._fp, 1)),
+        )
         self._pre[:] = self._cs
         self._commit_at = c + min(L_TRAJ, self._ts)  # Ts <= L_TRAJ: only tiny test clocks
         reached = self._servo(n, 1, point)
@@ -576,7 +593,6 @@ class DeviceCore:
         cs = self._cs
         ex, ey, eth = self._est()
         scale = _POS_PER_MM if self.fixed else 1.0
-        g = self._fp_gear()
         self._rows.append(
             (
                 c,
@@ -600,15 +616,12 @@ class DeviceCore:
                 float(cs[CS_SP + 1]),
                 float(cs[CS_DT]) if point is not None else 0.0,
                 float(cs[CS_DT + 1]) if point is not None else 0.0,
-                wheels[0] / g,
-                wheels[1] / g,
+                wheels[0],
+                wheels[1],
                 int(self._pen_cmd),
                 int(self._contact),
             )
         )
-
-    def _fp_gear(self) -> float:
-        return float(self.plant_profile.gear_ratio)
 
     @property
     def free_slots(self) -> int:

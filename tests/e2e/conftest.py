@@ -46,10 +46,9 @@ def plan(plan_file: Path) -> Any:
     return load_plan(plan_file)
 
 
-#: Options that pin the emulator's plant for tests whose margins were measured on it (today
-#: the only, ideal plant; once the emulator defaults to the realistic plant this becomes
-#: ("--plant", "ideal")).
-EMU_PLANT_ARGS: tuple[str, ...] = ()
+#: Options that pin the emulator's plant for tests whose margins were measured on it (the
+#: emulator defaults to the realistic plant).
+EMU_PLANT_ARGS: tuple[str, ...] = ("--plant", "ideal")
 #: Regression margin for e(k) of an emulated drawing (ideal plant): the clean small-picture
 #: run measures 0.0060 mm, the README's house 0.0100 mm.  On a real robot the acceptance target
 #: (0.5 mm) applies instead.
@@ -100,5 +99,5 @@ def device_port(port_option: str) -> Iterator[str]:
         return
     from firmware_model.emulator.spawn import spawn
 
-    with spawn(speed="max") as emu:
+    with spawn(speed="max", plant="ideal") as emu:
         yield emu.port
