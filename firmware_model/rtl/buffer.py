@@ -13,7 +13,8 @@ power of two; 256 in the paper profile).  Operations, at most one of each per cy
 * ``pop``: takes the head if not ``empty``; one cycle later ``pop_ok`` pulses with
   ``pop_index`` and the point (the RAM's read latency).
 * ``clear`` (new job: empty, ``next_index`` 0, no end mark) and ``flush`` (ESTOP: empty,
-  indices kept) win over everything else.
+  indices kept) win over pushes and marks of their cycle; a pop of their cycle still
+  delivers the head (it acts first, as the model's tick before a command).
 
 ``job_complete`` is the model's: the end mark is set and the FIFO is empty (the mark always
 names an index below ``next_index``).  ``next_index`` and the indices are u32, as the wire's.
@@ -87,7 +88,7 @@ class TrajectoryBuffer(Elaboratable):
             wr.en.eq(self.push_taken & ~self.clear & ~self.flush),
             rd.addr.eq(head),
         ]
-        m.d.sync += self.pop_ok.eq(popping & ~self.clear & ~self.flush)
+        m.d.sync += self.pop_ok.eq(popping)  # a pop acts before a clear or flush
         m.d.comb += [
             self.pop_x.eq(rd.data[: POS.bits]),
             self.pop_y.eq(rd.data[POS.bits : 2 * POS.bits]),

@@ -23,9 +23,9 @@ to the encoder counts), flush the buffer and stop.  Events: ``tick_event`` (DONE
 and ``fault_event`` (FAULT/ESTOP, WATCHDOG) with kind, reason and the executing index; both
 can fire in one cycle.
 
-Known difference: when a watchdog trip falls on a Tc strobe that pops a point, the model runs
-that one law step before freezing; here ``law_control`` is 0 for it (the freeze overrides the
-set-points either way) and the popped index becomes the executing index, as in the model.
+A watchdog trip on a Tc strobe that pops a point follows the model's order too: the point
+still becomes the executing index and, if its pen flag needs no settle hold, the law runs one
+step with it (``law_control``) before the freeze; it is not kept as the target.
 """
 
 from __future__ import annotations
@@ -111,6 +111,7 @@ class JobControl(Elaboratable):
         halted = (st == S.ESTOP) | (st == S.FAULT)
         pending = Signal()  # a pop is in flight (the cycle after the strobe)
         pop_tripped = Signal()  # ... and a trip came with it
+        pen_before = Signal()  # the pen command before that trip
         delay = Signal(SEL_LATENCY)
         m.d.sync += delay.eq((delay << 1) | self.tc)
         m.d.comb += [self.law_valid.eq(delay[-1]), self.busy.eq(self.tc | pending)]
@@ -189,19 +190,20 @@ class JobControl(Elaboratable):
                 self.underrun.eq(0),
                 self.executing.eq(buf.pop_index),
                 self.exec_valid.eq(1),
-                self.target_valid.eq(1),
                 self.target_x.eq(buf.pop_x),
                 self.target_y.eq(buf.pop_y),
                 self.target_pen.eq(buf.pop_pen),
             ]
-            with m.If(buf.pop_pen != self.pen_cmd):
-                command_pen(buf.pop_pen, late=True)
-                m.d.sync += self.law_control.eq(self.settle == 0)
+            with m.If(pop_tripped):  # one law step with the point, then the freeze
+                m.d.sync += self.law_control.eq((buf.pop_pen == pen_before) | (self.settle == 0))
             with m.Else():
-                m.d.sync += self.law_control.eq(1)
-        with m.If(pending & pop_tripped):
-            m.d.sync += [self.executing.eq(buf.pop_index), self.exec_valid.eq(1)]
-        m.d.sync += pop_tripped.eq(popping & trip)
+                m.d.sync += self.target_valid.eq(1)
+                with m.If(buf.pop_pen != self.pen_cmd):
+                    command_pen(buf.pop_pen, late=True)
+                    m.d.sync += self.law_control.eq(self.settle == 0)
+                with m.Else():
+                    m.d.sync += self.law_control.eq(1)
+        m.d.sync += [pop_tripped.eq(popping & trip), pen_before.eq(self.pen_cmd)]
         with m.If(self.reached):
             m.d.sync += self.target_valid.eq(0)
 
@@ -233,7 +235,6 @@ class JobControl(Elaboratable):
                 self.settle_active.eq(0),
                 self.target_valid.eq(0),
                 self.law_control.eq(0),
-                pending.eq(0),
                 st.eq(Mux(self.estop, S.ESTOP, S.FAULT)),
                 self.fault.eq(reason),
                 self.fault_event.eq(1),

@@ -51,7 +51,7 @@ def test_buffer_random_ops_every_cycle() -> None:
             ):
                 ctx.set(sig, v)
             # the model: the pop (a tick) first, then the command
-            popped = model.pop() if pop and not (clear or flush) else None
+            popped = model.pop() if pop else None
             taken = ctx.get(dut.push_taken)
             if clear:
                 model.clear()
@@ -94,4 +94,4 @@ def test_buffer_random_ops_every_cycle() -> None:
     simulate(dut, bench)
     assert mismatches == []
     # seed 5: every case occurs often enough to matter
-    assert counts == {"taken": 403, "refused": 348, "popped": 307, "marks": 141, "complete": 226}
+    assert counts == {"taken": 403, "refused": 348, "popped": 320, "marks": 141, "complete": 226}
