@@ -135,11 +135,13 @@ def test_space_pauses_and_resumes_with_the_same_ink(
 
 @pytest.fixture
 def emulator(tmp_path: Path) -> Iterator[Path]:
-    """A separately started emulator (6x real time, a long hold grace for a slow new client)."""
+    """A separately started emulator: 6x real time, holding virtual time long before its
+    watchdog and for up to 60 s of wall time, for a slow new client on a loaded machine."""
     link = tmp_path / "omnipen0"
     proc = subprocess.Popen(
         [sys.executable, "-m", "host", "emulator", "--link", str(link), "--speed", "6",
-         "--hold-grace", "60", "--quiet", *EMU_PLANT_ARGS], cwd=REPO,
+         "--hold-grace", "60", "--hold-watchdog-margin-ms", "2000", "--quiet",
+         *EMU_PLANT_ARGS], cwd=REPO,
     )  # fmt: skip
     deadline = time.monotonic() + 120
     while not link.exists():
