@@ -34,7 +34,8 @@ from protocol.errors import (
     PayloadError,
     VersionError,
 )
-from protocol.schema import BODY, HEADER, HEADER_SIZE
+from protocol.fastcodec import decode_payload, encode_payload
+from protocol.schema import BODY, HEADER_SIZE
 
 CRC_SIZE = 4
 #: Largest frame body (header + payload + CRC) before COBS.
@@ -48,14 +49,20 @@ MIN_BODY = HEADER_SIZE + CRC_SIZE
 DELIMITER = b"\x00"
 #: Bytes a frame adds around its payload: header, CRC, COBS code byte, delimiter.
 FRAME_OVERHEAD = HEADER_SIZE + CRC_SIZE + 1 + 1
-_LANE_BITS = m.Flag.SEQ | m.Flag.PRIO
+# Flag arithmetic on plain ints (IntFlag operators cost microseconds each).
+_SEQ, _PRIO = int(m.Flag.SEQ), int(m.Flag.PRIO)
+_LANE_BITS = _SEQ | _PRIO
+_KEEP_BITS = int(~(m.Flag.SEQ | m.Flag.PRIO))  # the other *defined* bits: RETX
+_FLAGS = [m.Flag(v) for v in range(256)]  # m.Flag(v), precomputed
+_VERSION_REJECT = int(m.MsgType.VERSION_REJECT)
 
 
 def _crc32(data: bytes) -> int:
     return zlib.crc32(data)
 
 
-#: The CRC trailer, checked before the header is trusted.
+#: The CRC trailer, checked before the header is trusted (:func:`encode` and
+#: :func:`decode_frame` implement it with zlib directly; the tests check them against it).
 SEALED = Struct(
     "body" / Bytes(this._params.body_len),
     "crc" / Checksum(Int32ul, _crc32, this.body),
@@ -79,9 +86,9 @@ class Frame:
 
 def lane_of_flags(flags: int) -> m.Lane:
     """The lane named by the SEQ and PRIO bits; SEQ clear means CONTROL."""
-    if not flags & m.Flag.SEQ:
+    if not flags & _SEQ:
         return m.Lane.CONTROL
-    return m.Lane.PRIO if flags & m.Flag.PRIO else m.Lane.BULK
+    return m.Lane.PRIO if flags & _PRIO else m.Lane.BULK
 
 
 def lane_flags(lane: m.Lane) -> m.Flag:
@@ -91,6 +98,10 @@ def lane_flags(lane: m.Lane) -> m.Flag:
     if lane is m.Lane.BULK:
         return m.Flag.SEQ
     return m.Flag.SEQ | m.Flag.PRIO
+
+
+_LANE_FLAGS = {lane: int(lane_flags(lane)) for lane in m.Lane}
+_CLASSES = {int(t): cls for t, cls in m.MESSAGE_CLASSES.items()}
 
 
 def encode(
@@ -109,7 +120,7 @@ def encode(
     of range or a wrong lane.
     """
     if lane is None:
-        lane = lane_of_flags(flags) if flags & m.Flag.SEQ else m.default_lane(message)
+        lane = lane_of_flags(flags) if flags & _SEQ else m.default_lane(message)
     if lane not in type(message).LANES:
         raise EncodeError(f"{type(message).__name__} cannot travel on the {lane.value} lane")
     if flags & _LANE_BITS and lane_of_flags(flags) is not lane:
@@ -119,20 +130,25 @@ def encode(
     if not 0 <= flags <= 255:
         raise EncodeError(f"flags {flags} do not fit a byte")
     major, minor = version
-    header = {
-        "version": {"major": major, "minor": minor},
-        "type": int(message.TYPE),
-        "seq": seq,
-        "flags": (flags & ~_LANE_BITS) | lane_flags(lane),
-    }
-    try:
-        body = BODY.build({"header": header, "payload": message, "rest": b""})
-    except (ConstructError, TypeError, ValueError, OverflowError) as err:
-        raise EncodeError(f"cannot encode {message!r}: {err}") from err
+    code = int(message.TYPE)
+    flags = (flags & _KEEP_BITS) | _LANE_FLAGS[lane]
+    payload = encode_payload(message) if 0 <= major <= 15 and 0 <= minor <= 15 else None
+    if payload is not None:  # the same bytes as HEADER and BODY build (fastcodec)
+        body = bytes((major << 4 | minor, code, seq, flags)) + payload
+    else:
+        header = {
+            "version": {"major": major, "minor": minor},
+            "type": code,
+            "seq": seq,
+            "flags": flags,
+        }
+        try:
+            body = BODY.build({"header": header, "payload": message, "rest": b""})
+        except (ConstructError, TypeError, ValueError, OverflowError) as err:
+            raise EncodeError(f"cannot encode {message!r}: {err}") from err
     if len(body) - HEADER_SIZE > MAX_PAYLOAD:
         raise EncodeError(f"payload of {len(body) - HEADER_SIZE} bytes exceeds {MAX_PAYLOAD}")
-    sealed = SEALED.build({"body": body, "crc": None}, body_len=len(body))
-    return bytes(cobs.encode(sealed)) + DELIMITER
+    return bytes(cobs.encode(body + zlib.crc32(body).to_bytes(CRC_SIZE, "little"))) + DELIMITER
 
 
 DecodeResult = Frame | FrameError | VersionError
@@ -158,10 +174,9 @@ def decode_frame(
     computed = zlib.crc32(inner)  # the same check as SEALED's Checksum, without construct
     if computed != trailer:
         return CrcError(f"CRC-32 mismatch: frame says 0x{trailer:08x}, computed 0x{computed:08x}")
-    header = HEADER.parse(inner)
-    major, minor = header.version.major, header.version.minor
-    code, seq, flags = header.type, header.seq, header.flags
-    if major != version[0] and code != m.MsgType.VERSION_REJECT:
+    # HEADER's fields, read directly: version nibbles, type, seq, flags.
+    major, minor, code, seq, flags = inner[0] >> 4, inner[0] & 0xF, inner[1], inner[2], inner[3]
+    if major != version[0] and code != _VERSION_REJECT:
         foreign = VersionError(
             f"frame of protocol {major}.{minor}, this side speaks {version[0]}.x"
         )
@@ -185,27 +200,28 @@ def _decode_payload(
     flags: int,
     version: tuple[int, int],
 ) -> DecodeResult:
-    if flags & _LANE_BITS == m.Flag.PRIO:
+    if flags & _LANE_BITS == _PRIO:
         return _payload_error(f"flags 0x{flags:02x}: PRIO without SEQ", code, seq, flags)
-    try:
-        mtype = m.MsgType(code)
-    except ValueError:
+    cls = _CLASSES.get(code)
+    if cls is None:
         return _payload_error(f"unknown message type 0x{code:02x}", code, seq, flags)
-    cls = m.MESSAGE_CLASSES[mtype]
     lane = lane_of_flags(flags)
     if lane not in cls.LANES:
         return _payload_error(f"{cls.__name__} on the {lane.value} lane", code, seq, flags)
-    try:
-        parsed = BODY.parse(inner)
-    except (ConstructError, UnicodeDecodeError) as err:
-        text = str(err).splitlines()[-1]
-        return _payload_error(f"{cls.__name__} payload: {text}", code, seq, flags)
+    fast = decode_payload(code, inner[HEADER_SIZE:])
+    if fast is not None:  # what BODY.parse gives, when it parses (fastcodec)
+        message, rest = fast
+    else:
+        try:
+            parsed = BODY.parse(inner)
+        except (ConstructError, UnicodeDecodeError) as err:
+            text = str(err).splitlines()[-1]
+            return _payload_error(f"{cls.__name__} payload: {text}", code, seq, flags)
+        message, rest = parsed.payload, len(parsed.rest)
     # A newer minor may append fields; the same or an older one must not.
-    if parsed.rest and (major, minor) <= (version[0], version[1]):
-        return _payload_error(
-            f"{cls.__name__} payload has {len(parsed.rest)} trailing bytes", code, seq, flags
-        )
-    return Frame(parsed.payload, seq, m.Flag(flags), major, minor)
+    if rest and (major, minor) <= (version[0], version[1]):
+        return _payload_error(f"{cls.__name__} payload has {rest} trailing bytes", code, seq, flags)
+    return Frame(message, seq, _FLAGS[flags], major, minor)
 
 
 def decode(wire: bytes, version: tuple[int, int] = (m.PROTO_MAJOR, m.PROTO_MINOR)) -> Frame:

@@ -1,0 +1,120 @@
+"""The struct fast paths (protocol.fastcodec) give exactly what the construct layouts give.
+
+The oracle is construct itself: :data:`protocol.schema.PAYLOADS`, ``BODY``, ``HEADER`` and
+``framing.SEALED`` build and parse every message here, and the fast path must produce the
+same bytes, the same message, the same trailing-byte count, or step aside (None) wherever
+construct refuses.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import Any
+
+import pytest
+from cobs import cobs
+from construct import ConstructError
+from hypothesis import given
+from hypothesis import strategies as st
+from proto_strategies import MESSAGES, framed
+
+from protocol import fastcodec, framing
+from protocol import messages as m
+from protocol.schema import BODY, HEADER, PAYLOADS
+
+FAST = sorted((t for t in m.MsgType if m.MESSAGE_CLASSES[t] in fastcodec.RECORDS), key=int)
+
+
+def test_hot_messages_have_a_fast_path() -> None:
+    # Every frame of a drawing is one of these; HELLO_REPLY's Pascal string keeps construct.
+    hot = {m.MsgType.TRAJECTORY_BATCH, m.MsgType.ACK, m.MsgType.STATUS, m.MsgType.EVENT}
+    assert hot <= set(FAST)
+    assert set(m.MsgType) - set(FAST) == {m.MsgType.HELLO_REPLY}
+
+
+def _construct_build(message: m.Message) -> bytes | None:
+    try:
+        return bytes(PAYLOADS[message.TYPE].build(message))
+    except (ConstructError, TypeError, ValueError, OverflowError):
+        return None
+
+
+@pytest.mark.parametrize("mtype", FAST, ids=lambda t: t.name)
+@given(data=st.data())
+def test_encode_matches_construct(mtype: m.MsgType, data: st.DataObject) -> None:
+    message = data.draw(MESSAGES[mtype])
+    assert fastcodec.encode_payload(message) == _construct_build(message)
+
+
+def _bad_values() -> st.SearchStrategy[Any]:
+    return st.one_of(
+        st.integers(-(2**40), 2**40),
+        st.sampled_from([-1, 256, 65536, 2**31, 2**32, -(2**31) - 1, True, False, 1.0, None]),
+        st.binary(max_size=40),
+    )
+
+
+@given(data=st.data())
+def test_encode_steps_aside_where_construct_refuses(data: st.DataObject) -> None:
+    message = data.draw(MESSAGES[data.draw(st.sampled_from(FAST))])
+    fields = dataclasses.fields(message)
+    if not fields:
+        return
+    name = data.draw(st.sampled_from([f.name for f in fields]))
+    bad = dataclasses.replace(message, **{name: data.draw(_bad_values())})
+    fast = fastcodec.encode_payload(bad)
+    # None defers to construct (which, e.g., builds an int into Bytes(32) as its digits).
+    assert fast is None or fast == _construct_build(bad)
+
+
+def _construct_parse(code: int, payload: bytes) -> tuple[m.Message, int] | None:
+    try:
+        parsed = BODY.parse(bytes((0x10, code, 0, 0)) + payload)
+    except (ConstructError, UnicodeDecodeError):
+        return None
+    return parsed.payload, len(parsed.rest)
+
+
+@pytest.mark.parametrize("mtype", FAST, ids=lambda t: t.name)
+@given(data=st.data())
+def test_decode_matches_construct(mtype: m.MsgType, data: st.DataObject) -> None:
+    payload = bytes(PAYLOADS[mtype].build(data.draw(MESSAGES[mtype])))
+    # Valid payloads, with trailing bytes (a newer minor's fields) or cut short.
+    cut = data.draw(st.integers(0, len(payload)))
+    for raw in (payload, payload + data.draw(st.binary(max_size=20)), payload[:cut]):
+        fast = fastcodec.decode_payload(int(mtype), raw)
+        want = _construct_parse(int(mtype), raw)
+        if raw is payload:
+            assert fast is not None
+        assert fast is None or fast == want
+        if fast is not None:
+            assert type(fast[0]) is type(want[0])  # type: ignore[index]
+
+
+@given(mtype=st.sampled_from(FAST), raw=st.binary(max_size=200))
+def test_decode_of_random_bytes(mtype: m.MsgType, raw: bytes) -> None:
+    fast = fastcodec.decode_payload(int(mtype), raw)
+    assert fast is None or fast == _construct_parse(int(mtype), raw)
+
+
+@given(item=framed(), major=st.integers(0, 15), minor=st.integers(0, 15))
+def test_frames_match_the_construct_framing(
+    item: tuple[m.Message, int, int, m.Lane], major: int, minor: int
+) -> None:
+    message, seq, flags, lane = item
+    header_flags = flags | int(framing.lane_flags(lane))
+    header = {
+        "version": {"major": major, "minor": minor},
+        "type": int(message.TYPE),
+        "seq": seq,
+        "flags": header_flags,
+    }
+    body = BODY.build({"header": header, "payload": message, "rest": b""})
+    sealed = framing.SEALED.build({"body": body, "crc": None}, body_len=len(body))
+    wire = framing.encode(message, seq, flags, lane=lane, version=(major, minor))
+    assert wire == bytes(cobs.encode(sealed)) + framing.DELIMITER
+    frame = framing.decode_frame(wire[:-1], (major, minor))
+    assert isinstance(frame, framing.Frame)
+    assert frame == framing.Frame(message, seq, m.Flag(header_flags), major, minor)
+    parsed = HEADER.parse(body)
+    assert (frame.major, frame.minor) == (parsed.version.major, parsed.version.minor)
