@@ -520,6 +520,26 @@ class DeviceCore:
         return self._buffer.free_slots
 
     @property
+    def buffer_level(self) -> int:
+        """Points buffered (as STATUS reports it, without building a whole status)."""
+        return self._buffer.level
+
+    @property
+    def executing_index(self) -> int:
+        """Index of the point being executed, -1 if none (as STATUS reports it)."""
+        return self._executing
+
+    @property
+    def next_index(self) -> int:
+        """The point index the buffer expects next (as STATUS reports it)."""
+        return self._buffer.next_index
+
+    @property
+    def end_of_job_buffered(self) -> bool:
+        """The job's last point has been received."""
+        return self._buffer.end_index is not None
+
+    @property
     def state(self) -> DeviceState:
         """The run state (IDLE, RUNNING, PAUSED, DONE, ESTOP, FAULT; see :meth:`status_state`)."""
         return self._state

@@ -158,6 +158,10 @@ class Link:
         self._executing_index = executing_index
         self._free_slots = free_slots
 
+    def credit_due_at(self) -> int:
+        """Device: the ``free_slots`` at which :meth:`set_credit` makes a credit ACK due."""
+        return self._advertised_free + self.config.credit_step
+
     def receive(self, data: bytes, now_us: int) -> list[LinkEvent]:
         """Feed bytes read from the port."""
         self._now = now_us

@@ -65,6 +65,7 @@ class CoreLike(Protocol):
     def sim_report(self) -> m.SimReport: ...
     def ink_digest(self) -> bytes: ...
     def host_deadlines(self, now: int) -> tuple[int | None, int | None]: ...
+    def quiet_until(self, now: int) -> int | None: ...
     def busy(self) -> bool: ...
     def ink_strokes(self) -> list[NDArray[np.float64]]: ...
     def trace(self) -> dict[str, NDArray[np.float64]]: ...
@@ -88,7 +89,7 @@ class CoreBridge:
 
     @property
     def executing_index(self) -> int:
-        return self.core.status().executing_index
+        return self.core.executing_index
 
     @property
     def free_slots(self) -> int:
@@ -97,7 +98,7 @@ class CoreBridge:
     @property
     def points_executed(self) -> int:
         """Points of this job taken up for execution (indices run 0, 1, 2, ...)."""
-        return self.core.status().executing_index + 1
+        return self.core.executing_index + 1
 
     # ----------------------------------------------------------------- time
 
@@ -116,7 +117,7 @@ class CoreBridge:
         if before is not S.RUNNING and self.core.state is S.RUNNING:
             self._last_kick = self.core.cycle  # a new job restarts the watchdog
             self.job_points = []
-        after = self.core.status().next_index
+        after = self.core.next_index
         if taken:
             first = after - taken - batch.first_index
             self.job_points.extend(pts[first : first + taken])
@@ -223,12 +224,23 @@ class CoreBridge:
         core = self.core
         if core.state is not S.RUNNING:
             return None, None
-        underrun = None
-        if core._buffer.end_index is None:  # private: DeviceCore has no end-of-job read-out
-            tc = core.profile.tc_cycles
-            underrun = (now // tc + 1) * tc + core.status().buffer_level * tc
+        underrun = None if core.end_of_job_buffered else self._buffer_runs_dry(now)
         wd = core.profile.cycles(core.profile.watchdog_ms)
         return underrun, (self._last_kick + wd if wd else None)
+
+    def _buffer_runs_dry(self, now: int) -> int:
+        """The first Tc tick that could find the buffer empty: the core takes at most one
+        point per tick, so not before the next tick plus the buffer level."""
+        tc = self.core.profile.tc_cycles
+        return (now // tc + 1) * tc + self.core.buffer_level * tc
+
+    def quiet_until(self, now: int) -> int | None:
+        """While running: up to that tick the core raises no event (DONE and UNDERRUN need an
+        empty buffer; the watchdog is the device's own step boundary) and frees at most one
+        slot per Tc tick.  None when no tick can do either (not running)."""
+        if self.core.state is not S.RUNNING:
+            return None
+        return self._buffer_runs_dry(now)
 
     def busy(self) -> bool:
         return self.core.state is S.RUNNING

@@ -102,5 +102,5 @@ def cosimulate(
         if cut_pending is not None and device.now >= cut_pending:
             endpoint.cut(device, cut_seconds)
             cut_pending = None
-        runner.step()
+        runner.step(until=limit)
     return CosimResult(host, device, runner, endpoint.t, host.done)

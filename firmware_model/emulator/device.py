@@ -12,14 +12,17 @@ directly::
     reply = dev.host_read()              # what has reached the host by dev.now
 
 Scheduling.  :meth:`run_until` advances in steps that end at the earliest of: the target,
-the next trajectory tick (every ``Tc`` cycles, where the firmware may consume a point,
-emit an event or free credit), the PID tick at which the watchdog would trip, the arrival
-of the next frame delimiter (a frame completes,
-so the link core decodes it and the adapter acts on it at that exact cycle), the link
-core's next timer (retransmission, keepalive ACK) and the next telemetry STATUS.  Bytes
-that are not delimiters have no effect before their frame completes, so they are handed
-to the decoder in runs.  Everything the device sends is put on the device-to-host line at
-the cycle it was produced; its bytes reach the host at the cycles the line computes.
+the first trajectory tick (every ``Tc`` cycles) at which the firmware could emit an event
+or free enough slots for a credit ACK, the PID tick at which the watchdog would trip, the
+arrival of the next frame delimiter (a frame completes, so the link core decodes it and
+the adapter acts on it at that exact cycle), the link core's next timer (retransmission,
+keepalive ACK) and the next telemetry STATUS.  A trajectory tick frees at most one slot
+and an event needs an empty buffer, so a running device with a full buffer is stepped
+several ticks at a time (one kernel run), and an idle one up to the next timer; with
+``per_tick=True`` every Tc tick ends a step, as a reference.  Bytes that are not
+delimiters have no effect before their frame completes, so they are handed to the decoder
+in runs.  Everything the device sends is put on the device-to-host line at the cycle it
+was produced; its bytes reach the host at the cycles the line computes.
 
 Determinism.  Nothing here reads a clock: the same host bytes at the same cycles, with the
 same configuration and fault seed, give the same output bytes at the same cycles and the
@@ -56,6 +59,7 @@ from protocol.events import (
 from protocol.link import Link, LinkState, Role
 
 FIRMWARE_ID = "omnipen-emulator/0.1"
+_FOREVER = 1 << 62
 
 
 @dataclass(frozen=True)
@@ -123,8 +127,12 @@ class EmulatedDevice:
         recorder: Recorder | None = None,
         trace: bool = False,
         core: CoreLike | None = None,
+        per_tick: bool = False,
     ) -> None:
         self.config = config or DeviceConfig()
+        #: Step at every Tc tick (the reference schedule) instead of to the next cycle at
+        #: which the device can send something; both give the same bytes at the same cycles.
+        self.per_tick = per_tick
         p = self.config.profile
         self.timing = Timing.of(p)
         self.core: CoreLike = (
@@ -162,6 +170,7 @@ class EmulatedDevice:
         self.recorder = recorder
         self.counters = DeviceCounters()
         self.now = 0
+        self.steps = 0  # run steps taken (each a stretch the core runs on its own)
         self.event_log: list[dict[str, Any]] = []
         self._digest = hashlib.sha256()
         self._status_period = (
@@ -188,7 +197,7 @@ class EmulatedDevice:
         """Bytes that have reached the host by ``cycle`` (default: now); with ``early``,
         every byte already on the line (the hold rule hands them over ahead of time)."""
         if early:
-            return self.tx.pop_until(1 << 62)[1]
+            return self.tx.pop_until(_FOREVER)[1]
         return self.tx.pop_until(self.now if cycle is None else cycle)[1]
 
     def next_host_byte(self) -> int | None:
@@ -201,11 +210,19 @@ class EmulatedDevice:
 
     # ----------------------------------------------------------------- time
 
-    def run_until(self, target: int) -> None:
-        """Advance virtual time to ``target`` (inclusive), handling everything due on the way."""
+    def run_until(self, target: int, *, until_output: bool = False) -> None:
+        """Advance virtual time to ``target`` (inclusive), handling everything due on the way.
+
+        With ``until_output``, return early at the end of the first step that put bytes on
+        the line to the host (a front-end then runs on to their arrival and hands them over).
+        """
         t = self.timing
+        tc = t.tc_cycles
         while self.now < target:
-            step = min(target, (self.now // t.tc_cycles + 1) * t.tc_cycles)
+            step = (self.now // tc + 1) * tc
+            if not self.per_tick:
+                step = self._quiet_until(step)
+            step = min(target, step)
             delim = self.rx.next_arrival_of(0)
             if delim is not None:
                 step = min(step, max(delim, self.now + 1))
@@ -221,9 +238,26 @@ class EmulatedDevice:
                 trip = -(-watchdog // t.ts_cycles) * t.ts_cycles
                 if trip > self.now:
                     step = min(step, trip)
+            sent = self.counters.bytes_sent
             self._step(step)
+            if until_output and self.counters.bytes_sent != sent:
+                return
+
+    def _quiet_until(self, next_tick: int) -> int:
+        """The last Tc tick, from ``next_tick`` on, before which no tick can make the device
+        send anything: the core raises no event (:meth:`CoreLike.quiet_until`) and frees at
+        most one slot per tick, so the credit ACK is not due before enough ticks have passed.
+        Stepping there at once sends the same bytes at the same cycles as stepping tick by
+        tick (``per_tick=True``; tests/emulator/test_emu_schedule.py checks it)."""
+        quiet = self.core.quiet_until(self.now)
+        if quiet is None:
+            return _FOREVER
+        tc = self.timing.tc_cycles
+        need = self.link.credit_due_at() - self.core.free_slots
+        return max(next_tick, min(quiet, next_tick + (need - 1) * tc))
 
     def _step(self, cycle: int) -> None:
+        self.steps += 1
         self.core.run_until(cycle)
         self.now = cycle
         now_us = self.timing.us(cycle)
@@ -239,9 +273,9 @@ class EmulatedDevice:
             if self.link.last_rx_us != self._last_rx_us:
                 self._last_rx_us = self.link.last_rx_us
                 self.core.feed_watchdog(cycle)
-        deadline = self.link.next_deadline()
-        if deadline is not None and deadline <= now_us:
-            self.link.tick(now_us)
+        # Timers due now fire; the link's clock is brought to now in any case, so a credit
+        # ACK written below is stamped with this cycle whatever the steps before were.
+        self.link.tick(now_us)
         if self._next_status is not None and cycle >= self._next_status:
             self._next_status += self._status_period
             # Unsolicited STATUS never takes the last free window slot: an EVENT must still

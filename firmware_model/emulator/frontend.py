@@ -174,7 +174,7 @@ class Frontend:
                     self.device.drop_link()
                     if o.link is None and not o.quiet:
                         print(f"omnipen emulator: link dropped, now {self.port.path}", flush=True)
-                self.runner.step()
+                self.runner.step(until=end_cycle)
                 self._check_done()
                 if end_cycle is not None and self.device.now >= end_cycle:
                     break

@@ -47,13 +47,15 @@ class Recorder:
             self._data.append(bytes(data))
             self.count += len(data)
 
+    def arrays(self) -> tuple[NDArray[np.int64], bytes]:
+        """Every byte recorded so far with its arrival cycle."""
+        cyc = np.concatenate(self._cycles) if self._cycles else np.zeros(0, np.int64)
+        return cyc, b"".join(self._data)
+
     def save(self, path: str | Path, meta: dict[str, Any], result: dict[str, Any]) -> Path:
-        cyc = (
-            np.concatenate(self._cycles).astype(np.uint64)
-            if self._cycles
-            else np.zeros(0, np.uint64)
-        )
-        data = np.frombuffer(b"".join(self._data), dtype=np.uint8)
+        cycles, raw = self.arrays()
+        cyc = cycles.astype(np.uint64)
+        data = np.frombuffer(raw, dtype=np.uint8)
         p = Path(path)
         with p.open("wb") as fh:
             np.savez_compressed(

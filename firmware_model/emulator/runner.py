@@ -38,8 +38,9 @@ from firmware_model.emulator.pacing import Pacer
 
 #: Longest wall-clock wait per step while virtual time is paced (bounds output latency).
 WAIT_QUANTUM_S = 0.002
-#: Virtual cycles computed per step at --speed max before looking at the host again.
-MAX_SLICE_TICKS = 1
+#: Longest run at --speed max without looking at the host, in Tc ticks (a run also ends
+#: when device bytes reach the host).
+MAX_SLICE_TICKS = 50
 #: Host bytes read only while fewer than this many wait on the virtual line (back-pressure:
 #: a host writing faster than the baud rate blocks, as on a real port, instead of queueing
 #: seconds of line time).
@@ -113,8 +114,9 @@ class Runner:
     def mode(self) -> Mode | None:
         return self._mode
 
-    def step(self) -> None:
-        """One iteration of the loop (see the module docstring)."""
+    def step(self, until: int | None = None) -> None:
+        """One iteration of the loop (see the module docstring); virtual time does not pass
+        cycle ``until`` if given (a front-end's ``--duration``, a test's end)."""
         dev = self.device
         ep = self.endpoint
         self.stats.steps += 1
@@ -136,21 +138,27 @@ class Runner:
         if self.speed is None and (dev.busy() or host_bytes_in_flight):
             self._set_mode(Mode.FREE)
             limit = dev.now + self._slice
-            pacer = None
-        else:
-            self._set_mode(Mode.PACED)
-            pacer = self.pacer if self.speed is not None else self.idle_pacer
-            target = pacer.target(dev.now)
-            assert target is not None
-            limit = target
+            if until is not None:
+                limit = min(limit, until)
+            if gate.limit is not None:
+                limit = min(limit, gate.limit)
+            if gate.held:  # bytes to the host are handed over at once: stop at the first
+                dev.run_until(limit, until_output=True)
+            else:
+                self._run_free(limit)
+            self._flush(early=gate.held)
+            ep.wait(0.0)
+            return
+        self._set_mode(Mode.PACED)
+        pacer = self.pacer if self.speed is not None else self.idle_pacer
+        target = pacer.target(dev.now)
+        assert target is not None
+        limit = target if until is None else min(target, until)
         if gate.limit is not None:
             limit = min(limit, gate.limit)
         if limit > dev.now:
             dev.run_until(limit)
         self._flush(early=gate.held)
-        if pacer is None:
-            ep.wait(0.0)
-            return
         timeout = WAIT_QUANTUM_S
         nxt = dev.next_host_byte()
         if nxt is not None:
@@ -159,6 +167,19 @@ class Runner:
             timeout = min(timeout, 0.0)
         self.stats.wall_waits += 1
         ep.wait(max(0.0, timeout))
+
+    def _run_free(self, limit: int) -> None:
+        """Run towards ``limit`` but no further than the arrival at the host of the device
+        bytes on the line: the first bytes it sends end the run once they have arrived."""
+        dev = self.device
+        while dev.now < limit:
+            arrival = dev.tx.last_arrival()
+            if arrival is not None and arrival > dev.now:
+                dev.run_until(min(limit, arrival))
+            elif arrival is not None:
+                return  # delivered by the flush that follows
+            else:
+                dev.run_until(limit, until_output=True)
 
     def _flush(self, *, early: bool = False) -> None:
         out = self.device.host_read(early=early)

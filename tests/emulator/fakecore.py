@@ -189,6 +189,10 @@ class FakeCore:
         wd = self.last_feed + self.watchdog_cycles if self.watchdog_cycles else None
         return underrun, wd
 
+    def quiet_until(self, now: int) -> int | None:
+        """No promise beyond the next tick (its watchdog and DONE fall on any tick)."""
+        return (now // self.tc + 1) * self.tc if self.busy() else None
+
     def busy(self) -> bool:
         return self._state in (S.RUNNING, S.UNDERRUN) or (self._state is S.IDLE and bool(self.buf))
 
