@@ -1,9 +1,15 @@
-"""Benchmark the emulator's time base through a real pty (prints figures; not a test).
+"""Benchmark the emulator's time base against the headless model (prints figures; not a test).
 
-1. ``--speed max``: a drawing of about 60 s of robot time is streamed over the pty by the
-   scripted link-core host; prints virtual seconds, wall seconds and their ratio (the
-   realtime factor), measured by the host from HELLO to DONE, and the emulator's own
-   figures (holds, hold wall time).
+1. ``--speed max``, side by side in one run, each with its realtime factor (virtual or robot
+   seconds per wall second) and its ratio to the headless firmware model on the same drawing:
+
+   * the headless model (:func:`firmware_model.sim.simulate`, median of 3 after a warm-up);
+   * the emulator over its pty: a drawing of about 60 s of robot time streamed by the
+     scripted link-core host, timed by the host from HELLO to DONE;
+   * a whole ``omnipen draw PICTURE --speed max`` (a child process) of ``examples/house.png``
+     and of a 315 x 213 px photo (``tools/make_test_pictures.py``'s natural scene), timed as
+     the command reports it (streaming, from the job set-up to DONE) and as a process.
+
 2. ``--speed 1``: the device's tick count (from STATUS) against the host's wall clock over
    ``--wall`` seconds (default 10), idle and while drawing.
 
@@ -14,17 +20,29 @@ The machine's other load (2 shared cores) makes these figures pessimistic.
 from __future__ import annotations
 
 import argparse
+import json
+import statistics
+import subprocess
+import sys
+import tempfile
 import time
+from pathlib import Path
 
+import cv2
 import numpy as np
 import serial
 
 from firmware_model.emulator import spawn
 from firmware_model.emulator.scripted_host import ScriptedHost
+from firmware_model.reference import Reference
+from firmware_model.sim import simulate
+from host.planner import load_plan
+from host.planner.samples import natural_scene
 from protocol import messages as m
 from protocol.events import Connected
 from protocol.link import Link, Role
 
+ROOT = Path(__file__).resolve().parents[1]
 TC_S = 0.02
 
 
@@ -45,8 +63,8 @@ def drawing(seconds: float, speed_mm_s: float = 20.0) -> list[m.Point]:
     return pts
 
 
-def speed_max(seconds: float) -> None:
-    pts = drawing(seconds)
+def over_pty(pts: list[m.Point]) -> tuple[float, float]:
+    """(virtual s, wall s) of ``pts`` streamed over the emulator's pty at --speed max."""
     with spawn(speed="max") as emu:
         port = serial.Serial(emu.port, timeout=0.005)
         host = ScriptedHost(pts)
@@ -57,15 +75,85 @@ def speed_max(seconds: float) -> None:
         s = emu.stop()
     done = [e for e in host.log.events if e.kind is m.EventKind.DONE]
     virtual = done[0].tick * TC_S if done else float("nan")
-    print(f"speed max: {len(pts)} points ({len(pts) * TC_S:.1f} s of drawing), done={ok}")
-    print(f"  host: HELLO..DONE {virtual:.2f} s virtual in {wall:.2f} s wall")
-    print(f"  realtime factor {virtual / wall:.1f}x")
     print(
         f"  emulator: {s['virtual_s']:.2f} s virtual in {s['wall_s']:.2f} s wall "
-        f"({s['realtime_factor']:.1f}x incl. idle pacing), holds {s['hold']['holds']}, "
+        f"({s['realtime_factor']:.1f}x incl. idle pacing), done={ok}, holds {s['hold']['holds']}, "
         f"held {s['hold']['hold_wall_s']:.2f} s wall, underrun/watchdog events "
         f"{sum(e['kind'] in ('underrun', 'watchdog') for e in s['events'])}"
     )
+    return virtual, wall
+
+
+def headless(pts: list[m.Point], runs: int = 3) -> tuple[float, float]:
+    """(simulated s, median wall s) of the headless model on the same points."""
+    xy = np.array([(p.x_um, p.y_um) for p in pts], dtype=np.float64) / 1000.0
+    ref = Reference(xy[:, 0], xy[:, 1], np.array([p.pen_down for p in pts]))
+    first = simulate(ref)
+    walls = []
+    for _ in range(runs):
+        t0 = time.perf_counter()
+        simulate(ref)
+        walls.append(time.perf_counter() - t0)
+    return float(first.t_s[-1]), statistics.median(walls)
+
+
+def whole_draw(picture: Path, work: Path) -> tuple[list[m.Point], float, float, float]:
+    """``omnipen draw PICTURE --speed max`` as a child process: (plan points, robot s,
+    reported wall s, process wall s).  The plan is also written, for the headless run."""
+    py = [sys.executable, "-m", "host"]
+    plan_file = work / f"{picture.stem}.plan.json"
+    subprocess.run(
+        [*py, "plan", str(picture), "-o", str(plan_file)], check=True, cwd=ROOT, capture_output=True
+    )
+    plan = load_plan(plan_file)
+    pts = [
+        m.Point(round(x * 1000), round(y * 1000), bool(pen))
+        for (x, y), pen in zip(plan.points_mm, plan.pen_down, strict=True)
+    ]
+    out = work / picture.stem
+    t0 = time.monotonic()
+    subprocess.run(
+        [*py, "draw", str(picture), "--speed", "max", "--out", str(out), "--no-progress"],
+        check=True,
+        cwd=ROOT,
+        capture_output=True,
+    )
+    total = time.monotonic() - t0
+    rep = json.loads((out / "report.json").read_text(encoding="utf-8"))
+    return pts, float(rep["duration_s"]), float(rep["wall_s"]), total
+
+
+def speed_max(seconds: float) -> None:
+    rows: list[tuple[str, float, float, float]] = []  # what, virtual s, wall s, headless x
+
+    def row(what: str, virtual: float, wall: float, base: float) -> None:
+        rows.append((what, virtual, wall, base))
+
+    zig = drawing(seconds)
+    h_virtual, h_wall = headless(zig)
+    base = h_virtual / h_wall
+    row(f"headless model, zigzag {len(zig)} points", h_virtual, h_wall, base)
+    virtual, wall = over_pty(zig)
+    row("emulator over its pty, same zigzag", virtual, wall, base)
+    with tempfile.TemporaryDirectory(prefix="omnipen-rt-") as tmp:
+        work = Path(tmp)
+        photo = work / "photo_315x213.png"
+        cv2.imwrite(str(photo), natural_scene(315, 213))
+        for picture in (ROOT / "examples" / "house.png", photo):
+            pts, robot_s, wall_s, total = whole_draw(picture, work)
+            h_virtual, h_wall = headless(pts)
+            base = h_virtual / h_wall
+            row(f"headless model, {picture.name} plan ({len(pts)} points)", h_virtual, h_wall, base)
+            row(f"omnipen draw {picture.name} --speed max", robot_s, wall_s, base)
+            print(
+                f"  omnipen draw {picture.name}: {total:.2f} s as a process (start-up, planning, "
+                "outputs included)"
+            )
+    print("speed max, side by side (realtime factor = virtual s / wall s):")
+    print(f"  {'what':58s} {'virtual s':>9s} {'wall s':>7s} {'factor':>8s} {'/headless':>9s}")
+    for what, virtual, wall, b in rows:
+        f = virtual / wall
+        print(f"  {what:58s} {virtual:9.2f} {wall:7.3f} {f:7.0f}x {f / b:9.2f}")
 
 
 def _status(link: Link, port: serial.Serial) -> tuple[int, float]:

@@ -38,8 +38,10 @@ from firmware_model.emulator.pacing import Pacer
 
 #: Longest wall-clock wait per step while virtual time is paced (bounds output latency).
 WAIT_QUANTUM_S = 0.002
-#: Longest run at --speed max without looking at the host, in Tc ticks (a run also ends
-#: when device bytes reach the host).
+#: Longest run at --speed max without looking at the host, in Tc ticks.  A run also ends
+#: when the device's first bytes of the run reach the host: the host hears them at their
+#: arrival cycle, so its answers (ACKs that free the device's send window for the next
+#: STATUS) are not delayed in virtual time by the speed-up.
 MAX_SLICE_TICKS = 50
 #: Host bytes read only while fewer than this many wait on the virtual line (back-pressure:
 #: a host writing faster than the baud rate blocks, as on a real port, instead of queueing
@@ -135,9 +137,11 @@ class Runner:
             ep.wait(min(self.gate.remaining(), 0.05))
             return
         host_bytes_in_flight = rx_end is not None and rx_end > dev.now
-        if self.speed is None and (dev.busy() or host_bytes_in_flight):
+        busy = dev.busy()
+        if self.speed is None and (busy or host_bytes_in_flight):
             self._set_mode(Mode.FREE)
-            limit = dev.now + self._slice
+            # Idle, only the host's bytes are waited for: no further than their arrival.
+            limit = dev.now + self._slice if busy or rx_end is None else rx_end
             if until is not None:
                 limit = min(limit, until)
             if gate.limit is not None:
@@ -169,17 +173,17 @@ class Runner:
         ep.wait(max(0.0, timeout))
 
     def _run_free(self, limit: int) -> None:
-        """Run towards ``limit`` but no further than the arrival at the host of the device
-        bytes on the line: the first bytes it sends end the run once they have arrived."""
+        """Run towards ``limit``, ending when the first bytes the device sends on the way
+        have reached the host (and further bytes sent meanwhile with them)."""
         dev = self.device
         while dev.now < limit:
             arrival = dev.tx.last_arrival()
-            if arrival is not None and arrival > dev.now:
-                dev.run_until(min(limit, arrival))
-            elif arrival is not None:
-                return  # delivered by the flush that follows
-            else:
+            if arrival is None:
                 dev.run_until(limit, until_output=True)
+            elif arrival > dev.now:
+                dev.run_until(min(limit, arrival))
+            else:
+                return  # arrived: the flush that follows hands them over
 
     def _flush(self, *, early: bool = False) -> None:
         out = self.device.host_read(early=early)
