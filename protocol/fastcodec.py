@@ -6,8 +6,9 @@ on a fast host.  At import this module walks each layout of :data:`protocol.sche
 and, where it consists only of fixed-size fields (integers, ``IntEnum``/``IntFlag``
 adapters, bit-0 booleans, fixed ``Bytes``, nested fixed records) optionally followed by one
 count-prefixed array of fixed records (a batch's points), compiles it into one
-:class:`struct.Struct`.  A layout it does not recognise (HELLO_REPLY's Pascal string, a new
-construct a later minor adds) simply gets no fast path.
+:class:`struct.Struct`.  A layout it does not recognise (HELLO_REPLY's Pascal string, the
+``Optional`` fields protocol 1.1 appends to CONFIGURE and SIM_REPORT, anything a later
+minor adds) simply gets no fast path; those are once-a-session messages.
 
 :func:`encode_payload` and :func:`decode_payload` return ``None`` whenever they cannot
 reproduce construct's result exactly (an out-of-range value, a wrong type, a short payload,

@@ -5,9 +5,9 @@ of a wandering Lissajous curve at up to ~70 mm/s, with pen lifts (and their 150 
 settles) between strokes, about the size and pace of the paper's building picture (section 6:
 2702 points, ~90 s).  Each run is a full :func:`firmware_model.sim.simulate` (fixed-point
 device, plant, recording and digests).  Prints the median of 5 runs after one warm-up run
-(JIT compile or cache load, timed separately), for the fixed-point device and the float
-reference.  Wall time depends on machine load: on a shared 2-core machine the figures are
-pessimistic.
+(JIT compile or cache load, timed separately), for the fixed-point device on the ideal and
+the realistic plant (firmware_model/plants) and for the float reference.  Wall time depends
+on machine load: on a shared 2-core machine the figures are pessimistic.
 
 Usage: ``python tools/bench_firmware.py [--runs N]``.
 """
@@ -17,9 +17,11 @@ from __future__ import annotations
 import argparse
 import statistics
 import time
+from typing import Any
 
 import numpy as np
 
+from firmware_model.plant_profile import load_plant
 from firmware_model.reference import Reference
 from firmware_model.sim import simulate
 
@@ -34,29 +36,35 @@ def drawing(n: int = 4500, strokes: int = 30) -> Reference:
     return Reference(x, y, pen)
 
 
+def bench(ref: Reference, runs: int, label: str, **kw: Any) -> None:
+    """Print the median realtime factor of ``runs`` simulations after a warm-up."""
+    t0 = time.perf_counter()
+    first = simulate(ref, **kw)
+    warm = time.perf_counter() - t0
+    sim_s = float(first.t_s[-1])
+    walls = []
+    for _ in range(runs):
+        t0 = time.perf_counter()
+        res = simulate(ref, **kw)
+        walls.append(time.perf_counter() - t0)
+        assert res.trace_digest == first.trace_digest
+    wall = statistics.median(walls)
+    print(
+        f"{label}: {len(ref)} points, {sim_s:.2f} s simulated (done={first.done}), "
+        f"warm-up {warm:.2f} s, median of {runs} runs {wall:.3f} s wall "
+        f"-> {sim_s / wall:.0f}x real time"
+    )
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--runs", type=int, default=5, help="timed runs (default 5)")
     args = ap.parse_args()
     ref = drawing()
-    for fixed in (True, False):
-        label = "fixed-point device" if fixed else "float reference"
-        t0 = time.perf_counter()
-        first = simulate(ref, fixed=fixed)
-        warm = time.perf_counter() - t0
-        sim_s = float(first.t_s[-1])
-        walls = []
-        for _ in range(args.runs):
-            t0 = time.perf_counter()
-            res = simulate(ref, fixed=fixed)
-            walls.append(time.perf_counter() - t0)
-            assert res.trace_digest == first.trace_digest
-        wall = statistics.median(walls)
-        print(
-            f"{label}: {len(ref)} points, {sim_s:.2f} s simulated (done={first.done}), "
-            f"warm-up {warm:.2f} s, median of {args.runs} runs {wall:.3f} s wall "
-            f"-> {sim_s / wall:.0f}x real time"
-        )
+    for name in ("ideal", "realistic"):
+        plant = load_plant(name)
+        bench(ref, args.runs, f"fixed-point device, {name} plant", plant=plant)
+    bench(ref, args.runs, "float reference, ideal plant", fixed=False)
     return 0
 
 

@@ -13,7 +13,9 @@
 2. ``--speed 1``: the device's tick count (from STATUS) against the host's wall clock over
    ``--wall`` seconds (default 10), idle and while drawing.
 
-Usage: ``python tools/emulator_realtime.py [--drawing-s 60] [--wall 10] [--skip-speed1]``.
+Usage: ``python tools/emulator_realtime.py [--drawing-s 60] [--wall 10] [--skip-speed1]
+[--plant ideal|realistic]`` (default realistic, as ``omnipen draw``; the headless model
+runs the same plant).
 The machine's other load (2 shared cores) makes these figures pessimistic.
 """
 
@@ -34,6 +36,7 @@ import serial
 
 from firmware_model.emulator import spawn
 from firmware_model.emulator.scripted_host import ScriptedHost
+from firmware_model.plant_profile import load_plant
 from firmware_model.reference import Reference
 from firmware_model.sim import simulate
 from host.planner import load_plan
@@ -63,9 +66,9 @@ def drawing(seconds: float, speed_mm_s: float = 20.0) -> list[m.Point]:
     return pts
 
 
-def over_pty(pts: list[m.Point]) -> tuple[float, float]:
+def over_pty(pts: list[m.Point], plant: str) -> tuple[float, float]:
     """(virtual s, wall s) of ``pts`` streamed over the emulator's pty at --speed max."""
-    with spawn(speed="max") as emu:
+    with spawn(speed="max", plant=plant) as emu:
         port = serial.Serial(emu.port, timeout=0.005)
         host = ScriptedHost(pts)
         t0 = time.monotonic()
@@ -84,20 +87,21 @@ def over_pty(pts: list[m.Point]) -> tuple[float, float]:
     return virtual, wall
 
 
-def headless(pts: list[m.Point], runs: int = 3) -> tuple[float, float]:
+def headless(pts: list[m.Point], plant: str, runs: int = 3) -> tuple[float, float]:
     """(simulated s, median wall s) of the headless model on the same points."""
     xy = np.array([(p.x_um, p.y_um) for p in pts], dtype=np.float64) / 1000.0
     ref = Reference(xy[:, 0], xy[:, 1], np.array([p.pen_down for p in pts]))
-    first = simulate(ref)
+    robot = load_plant(plant)
+    first = simulate(ref, plant=robot)
     walls = []
     for _ in range(runs):
         t0 = time.perf_counter()
-        simulate(ref)
+        simulate(ref, plant=robot)
         walls.append(time.perf_counter() - t0)
     return float(first.t_s[-1]), statistics.median(walls)
 
 
-def whole_draw(picture: Path, work: Path) -> tuple[list[m.Point], float, float, float]:
+def whole_draw(picture: Path, work: Path, plant: str) -> tuple[list[m.Point], float, float, float]:
     """``omnipen draw PICTURE --speed max`` as a child process: (plan points, robot s,
     reported wall s, process wall s).  The plan is also written, for the headless run."""
     py = [sys.executable, "-m", "host"]
@@ -113,7 +117,15 @@ def whole_draw(picture: Path, work: Path) -> tuple[list[m.Point], float, float, 
     out = work / picture.stem
     t0 = time.monotonic()
     subprocess.run(
-        [*py, "draw", str(picture), "--speed", "max", "--out", str(out), "--no-progress"],
+        [
+            *py,
+            "draw",
+            str(picture),
+            "--speed=max",
+            f"--plant={plant}",
+            "--no-progress",
+            f"--out={out}",
+        ],
         check=True,
         cwd=ROOT,
         capture_output=True,
@@ -123,25 +135,25 @@ def whole_draw(picture: Path, work: Path) -> tuple[list[m.Point], float, float, 
     return pts, float(rep["duration_s"]), float(rep["wall_s"]), total
 
 
-def speed_max(seconds: float) -> None:
+def speed_max(seconds: float, plant: str) -> None:
     rows: list[tuple[str, float, float, float]] = []  # what, virtual s, wall s, headless x
 
     def row(what: str, virtual: float, wall: float, base: float) -> None:
         rows.append((what, virtual, wall, base))
 
     zig = drawing(seconds)
-    h_virtual, h_wall = headless(zig)
+    h_virtual, h_wall = headless(zig, plant)
     base = h_virtual / h_wall
     row(f"headless model, zigzag {len(zig)} points", h_virtual, h_wall, base)
-    virtual, wall = over_pty(zig)
+    virtual, wall = over_pty(zig, plant)
     row("emulator over its pty, same zigzag", virtual, wall, base)
     with tempfile.TemporaryDirectory(prefix="omnipen-rt-") as tmp:
         work = Path(tmp)
         photo = work / "photo_315x213.png"
         cv2.imwrite(str(photo), natural_scene(315, 213))
         for picture in (ROOT / "examples" / "house.png", photo):
-            pts, robot_s, wall_s, total = whole_draw(picture, work)
-            h_virtual, h_wall = headless(pts)
+            pts, robot_s, wall_s, total = whole_draw(picture, work, plant)
+            h_virtual, h_wall = headless(pts, plant)
             base = h_virtual / h_wall
             row(f"headless model, {picture.name} plan ({len(pts)} points)", h_virtual, h_wall, base)
             row(f"omnipen draw {picture.name} --speed max", robot_s, wall_s, base)
@@ -149,7 +161,7 @@ def speed_max(seconds: float) -> None:
                 f"  omnipen draw {picture.name}: {total:.2f} s as a process (start-up, planning, "
                 "outputs included)"
             )
-    print("speed max, side by side (realtime factor = virtual s / wall s):")
+    print(f"speed max, {plant} plant, side by side (realtime factor = virtual s / wall s):")
     print(f"  {'what':58s} {'virtual s':>9s} {'wall s':>7s} {'factor':>8s} {'/headless':>9s}")
     for what, virtual, wall, b in rows:
         f = virtual / wall
@@ -218,8 +230,9 @@ def main() -> None:
     ap.add_argument("--drawing-s", type=float, default=60.0)
     ap.add_argument("--wall", type=float, default=10.0)
     ap.add_argument("--skip-speed1", action="store_true")
+    ap.add_argument("--plant", default="realistic", help="ideal or realistic (default, as draw)")
     args = ap.parse_args()
-    speed_max(args.drawing_s)
+    speed_max(args.drawing_s, args.plant)
     if not args.skip_speed1:
         speed_one(args.wall)
 

@@ -26,10 +26,12 @@ FAST = sorted((t for t in m.MsgType if m.MESSAGE_CLASSES[t] in fastcodec.RECORDS
 
 
 def test_hot_messages_have_a_fast_path() -> None:
-    # Every frame of a drawing is one of these; HELLO_REPLY's Pascal string keeps construct.
+    # Nearly every frame of a drawing is one of these.  Once-a-session messages with layouts
+    # fastcodec does not compile (HELLO_REPLY's Pascal string, the Optional 1.1 tails of
+    # CONFIGURE and SIM_REPORT) keep construct.
     hot = {m.MsgType.TRAJECTORY_BATCH, m.MsgType.ACK, m.MsgType.STATUS, m.MsgType.EVENT}
     assert hot <= set(FAST)
-    assert set(m.MsgType) - set(FAST) == {m.MsgType.HELLO_REPLY}
+    assert m.MsgType.HELLO_REPLY not in FAST
 
 
 def _construct_build(message: m.Message) -> bytes | None:
