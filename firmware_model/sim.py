@@ -169,18 +169,36 @@ def simulate(
     sent = core.push_points(0, pts[: core.free_slots], end_of_job=n <= core.free_slots)
     done = False
     tc = profile.tc_cycles
-    for _ in range(limit):
-        core.run_until(core.next_traj_tick_cycle() + tc - 1)
-        core.kick_watchdog()  # the in-process host is always alive
+    ticks = 0
+    while ticks < limit:
+        # Several ticks per call while nothing can differ from going tick by tick: DONE needs
+        # an empty buffer (a tick takes at most one point, so not within `buffer_level`
+        # ticks), the refill below keeps the buffer from running dry, and the watchdog
+        # (kicked after each call, the in-process host being always alive) cannot expire.
+        k = max(1, min(_TICKS_PER_CALL, core.buffer_level, limit - ticks, _watchdog_ticks(core)))
+        core.run_until(core.next_traj_tick_cycle() + k * tc - 1)
+        ticks += k
+        core.kick_watchdog()
         if core.state in (DeviceState.ESTOP, DeviceState.FAULT):
             break
         if sent < n and core.free_slots:
-            k = core.free_slots
-            sent += core.push_points(sent, pts[sent : sent + k], end_of_job=sent + k >= n)
+            room = core.free_slots
+            sent += core.push_points(sent, pts[sent : sent + room], end_of_job=sent + room >= n)
         if any(ev.kind is EventKind.DONE for ev in core.pop_events()):
             done = True
             break
     return _result(core, reference, profile, fixed, seed, cycle0, done)
+
+
+#: Most Tc ticks per DeviceCore.run_until call in :func:`simulate` (the buffer is refilled
+#: between calls, so it never holds fewer than its capacity minus this).
+_TICKS_PER_CALL = 16
+
+
+def _watchdog_ticks(core: DeviceCore) -> int:
+    """Whole ticks that may pass between two kicks without the watchdog expiring."""
+    wd = core.profile.cycles(core.profile.watchdog_ms)
+    return (wd - 1) // core.profile.tc_cycles if wd else _TICKS_PER_CALL
 
 
 def _result(
