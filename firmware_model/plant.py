@@ -10,8 +10,11 @@ with ``Kt = Ke`` (SI).  Constants come from the profile (see :mod:`firmware_mode
 4290 rpm with the stated no-load current; ``b = Kt i_nl / ω_nl`` absorbs that current as
 viscous friction; ``J = τm Kt Ke / R`` gives the stated mechanical time constant.  The PWM
 duty is averaged (a 24 kHz PWM is far faster than τe = La/R): ``V = supply · pwm / pwm_max``,
-held for each Ts; the linear system is integrated *exactly* over Ts by its matrix exponential
-(zero-order hold, :func:`motor_matrices`).
+piecewise constant; the linear system is integrated *exactly* by its matrix exponential
+(zero-order hold, :func:`motor_matrices`).  :func:`plant_step` holds one pair of duties over a
+whole Ts; :func:`plant_step_latched` is the device's Ts: the previous duties for the first
+``L_PID`` cycles (the PID's latency, :mod:`firmware_model.latency`), the new ones for the rest,
+each part an exact ZOH step (a non-ideal plant averages the two over its first sub-step).
 
 Encoders count ``floor(θm · counts_per_rev / 2π + φ)``, with a per-wheel phase ``φ ∈ [0, 1)``
 drawn from the seed (where in its first count the shaft starts).  Counts wrap as the 32-bit
@@ -59,6 +62,7 @@ from numpy.typing import NDArray
 from scipy.linalg import expm
 
 from firmware_model.fixedpoint import wrap_s
+from firmware_model.latency import L_PID
 from firmware_model.plant_profile import IDEAL_PLANT, PlantProfile
 from firmware_model.profile import RobotProfile
 from firmware_model.qformats import COUNT_BITS
@@ -104,7 +108,10 @@ FP_T_STATIC = 33
 FP_AMAX = 34  # traction-limited contact acceleration per wheel, mm/s² (34..35; inf: none)
 FP_F_PEN = 36  # pen drag force while down, N
 FP_F_CASTER = 37  # caster rolling resistance, N
-FP_SIZE = 38
+FP_HEAD = 38  # ideal plant: ZOH matrices (9 state, 3 input) over the first L_PID cycles of a Ts
+FP_TAIL = 50  # ... and over the remaining Ts - L_PID cycles
+FP_HEAD_W = 62  # non-ideal plant: share of its first sub-step under the previous duties
+FP_SIZE = 63
 
 #: Sub-steps per Ts of a non-ideal plant (0.1 ms at Ts = 1 ms; τe = 0.5 ms).
 N_SUB = 10
@@ -123,8 +130,11 @@ def motor_constants(p: RobotProfile) -> dict[str, float]:
     return {"ke": ke, "kt": ke, "r": r, "la": p.motor_inductance_mh * 1e-3, "b": b, "j": j}
 
 
-def motor_matrices(p: RobotProfile) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """Exact zero-order-hold discretisation ``(Ad, Bd)`` of one motor over Ts."""
+def motor_matrices(
+    p: RobotProfile, cycles: int | None = None
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Exact zero-order-hold discretisation ``(Ad, Bd)`` of one motor over ``cycles`` clock
+    cycles (default: Ts)."""
     c = motor_constants(p)
     a = np.array(
         [
@@ -135,7 +145,7 @@ def motor_matrices(p: RobotProfile) -> tuple[NDArray[np.float64], NDArray[np.flo
     )
     bvec = np.array([1.0 / c["la"], 0.0, 0.0])
     m = np.zeros((4, 4))
-    ts = p.ts_ms * 1e-3
+    ts = (p.ts_cycles if cycles is None else cycles) / p.clock_hz
     m[:3, :3] = a * ts
     m[:3, 3] = bvec * ts
     e = expm(m)
@@ -159,6 +169,11 @@ def plant_params(
     fp[FP_R] = p.r_mm
     fp[FP_L] = p.l_mm
     fp[FP_D] = p.d_mm
+    for base, cycles in ((FP_HEAD, L_PID), (FP_TAIL, p.ts_cycles - L_PID)):
+        ad, bd = motor_matrices(p, cycles)
+        fp[base : base + 9] = ad.ravel()
+        fp[base + 9 : base + 12] = bd
+    fp[FP_HEAD_W] = min(1.0, L_PID * N_SUB / p.ts_cycles)
     if plant.is_ideal:
         return fp
     unit = plant.unit(seed)
@@ -266,22 +281,21 @@ def _arc(ps: NDArray[np.float64], ds: float, dyaw: float) -> None:
 
 
 @njit(cache=True)
-def plant_step(ps: NDArray[np.float64], fp: NDArray[np.float64], pwm1: float, pwm2: float) -> None:
-    """Advance the plant by one Ts with PWM duties ``pwm1``, ``pwm2`` (in PWM LSB) held."""
-    if fp[FP_REAL] != 0.0:
-        _real_step(ps, fp, pwm1, pwm2)
-        return
+def _advance(
+    ps: NDArray[np.float64], fp: NDArray[np.float64], m: int, p1: float, p2: float
+) -> None:
+    """Ideal plant: advance by the step whose ZOH matrices start at ``fp[m]``, duties held."""
     dphi0 = 0.0
     dphi1 = 0.0
     for w in range(2):
-        v = (pwm1 if w == 0 else pwm2) * fp[FP_V_PER_PWM]
+        v = (p1 if w == 0 else p2) * fp[FP_V_PER_PWM]
         k = 3 * w
         i = ps[k + PS_I]
         om = ps[k + PS_W]
         th = ps[k + PS_TH]
-        ps[k + PS_I] = fp[FP_AD + 0] * i + fp[FP_AD + 1] * om + fp[FP_BD + 0] * v
-        ps[k + PS_W] = fp[FP_AD + 3] * i + fp[FP_AD + 4] * om + fp[FP_BD + 1] * v
-        th_new = fp[FP_AD + 6] * i + fp[FP_AD + 7] * om + th + fp[FP_BD + 2] * v
+        ps[k + PS_I] = fp[m + 0] * i + fp[m + 1] * om + fp[m + 9] * v
+        ps[k + PS_W] = fp[m + 3] * i + fp[m + 4] * om + fp[m + 10] * v
+        th_new = fp[m + 6] * i + fp[m + 7] * om + th + fp[m + 11] * v
         ps[k + PS_TH] = th_new
         if w == 0:
             dphi0 = (th_new - th) / fp[FP_GEAR]
@@ -292,13 +306,48 @@ def plant_step(ps: NDArray[np.float64], fp: NDArray[np.float64], pwm1: float, pw
 
 
 @njit(cache=True)
+def plant_step(ps: NDArray[np.float64], fp: NDArray[np.float64], pwm1: float, pwm2: float) -> None:
+    """Advance the plant by one Ts with PWM duties ``pwm1``, ``pwm2`` (in PWM LSB) held."""
+    if fp[FP_REAL] != 0.0:
+        _real_step(ps, fp, pwm1, pwm2, pwm1, pwm2)
+        return
+    _advance(ps, fp, FP_AD, pwm1, pwm2)
+
+
+@njit(cache=True)
+def plant_step_latched(
+    ps: NDArray[np.float64],
+    fp: NDArray[np.float64],
+    old1: float,
+    old2: float,
+    new1: float,
+    new2: float,
+) -> None:
+    """One Ts from a PID strobe: duties ``old`` for L_PID cycles, then ``new`` until the next."""
+    if fp[FP_REAL] != 0.0:
+        w = fp[FP_HEAD_W]
+        _real_step(ps, fp, new1, new2, w * old1 + (1.0 - w) * new1, w * old2 + (1.0 - w) * new2)
+        return
+    _advance(ps, fp, FP_HEAD, old1, old2)
+    _advance(ps, fp, FP_TAIL, new1, new2)
+
+
+@njit(cache=True)
 def _sign(x: float) -> float:
     return 1.0 if x > 0.0 else (-1.0 if x < 0.0 else 0.0)
 
 
 @njit(cache=True)
-def _real_step(ps: NDArray[np.float64], fp: NDArray[np.float64], pwm1: float, pwm2: float) -> None:
-    """One Ts of a non-ideal plant in ``N_SUB`` sub-steps (module docstring)."""
+def _real_step(
+    ps: NDArray[np.float64],
+    fp: NDArray[np.float64],
+    pwm1: float,
+    pwm2: float,
+    first1: float,
+    first2: float,
+) -> None:
+    """One Ts of a non-ideal plant in ``N_SUB`` sub-steps (module docstring); the first
+    sub-step's duties are ``first1``, ``first2`` (the PWM latency's mean duty)."""
     h = fp[FP_H]
     lt = fp[FP_LT]
     d = fp[FP_D]
@@ -313,7 +362,7 @@ def _real_step(ps: NDArray[np.float64], fp: NDArray[np.float64], pwm1: float, pw
     s0 = 0.0
     s1 = 0.0
     net = np.zeros(2)
-    for _ in range(N_SUB):
+    for j in range(N_SUB):
         # Drag on the body from the contact speeds (mm/s): the pen tip, at -D along the
         # heading, moves at v along it and -D Ω across it; the caster resists v.
         u0 = ps[PS_U]
@@ -328,7 +377,10 @@ def _real_step(ps: NDArray[np.float64], fp: NDArray[np.float64], pwm1: float, pw
         f_w1 = 0.5 * f_long - torque / (2.0 * lt * 1e-3)
         for w in range(2):
             k = 3 * w
-            volts = (pwm1 if w == 0 else pwm2) * fp[FP_V_PER_PWM]
+            if j == 0:
+                volts = (first1 if w == 0 else first2) * fp[FP_V_PER_PWM]
+            else:
+                volts = (pwm1 if w == 0 else pwm2) * fp[FP_V_PER_PWM]
             om = ps[k + PS_W]
             i_inf = (volts - ke * om) / fp[FP_RES]
             i = i_inf + (ps[k + PS_I] - i_inf) * fp[FP_EI]

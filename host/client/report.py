@@ -41,6 +41,8 @@ class Report:
     ek_max_error_mm: float | None = None  # the paper's e(k)
     rms_error_mm: float | None = None  # e(k)
     error_source: str = "odometry"  # "sim" (true pen path) or "odometry"
+    coverage: float | None = None  # of the picture's edge pixels by the ink (plan with picture)
+    excess: float | None = None  # ink farther than 1.5 px from every edge pixel
     frames_sent: int = 0
     frames_retransmitted: int = 0
     frames_received: int = 0

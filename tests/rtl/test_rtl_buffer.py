@@ -31,7 +31,11 @@ def test_buffer_random_ops_every_cycle() -> None:
             clear = 0.6 <= op < 0.62
             flush = 0.62 <= op < 0.64
             index = model.next_index + rng.choice((-2, -1, 0, 0, 0, 0, 1))
-            point = (rng.randrange(-(2**31), 2**31), rng.randrange(-(2**31), 2**31), rng.random() < 0.5)
+            point = (
+                rng.randrange(-(2**31), 2**31),
+                rng.randrange(-(2**31), 2**31),
+                rng.random() < 0.5,
+            )
             mark_index = model.next_index + rng.choice((-2, -1, -1, 0))
             for sig, v in (
                 (dut.pop, pop),
@@ -47,7 +51,7 @@ def test_buffer_random_ops_every_cycle() -> None:
             ):
                 ctx.set(sig, v)
             # the model: the pop (a tick) first, then the command
-            popped = model.pop() if pop and not (clear or flush) else None
+            popped = model.pop() if pop else None
             taken = ctx.get(dut.push_taken)
             if clear:
                 model.clear()
@@ -90,4 +94,4 @@ def test_buffer_random_ops_every_cycle() -> None:
     simulate(dut, bench)
     assert mismatches == []
     # seed 5: every case occurs often enough to matter
-    assert counts == {"taken": 403, "refused": 348, "popped": 307, "marks": 141, "complete": 226}
+    assert counts == {"taken": 403, "refused": 348, "popped": 320, "marks": 141, "complete": 226}
