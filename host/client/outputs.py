@@ -121,6 +121,18 @@ def build_report(
     return rep
 
 
+def add_fidelity(report: Report, plan: Any, ink: list[NDArray[np.float64]]) -> None:
+    """``coverage`` and ``excess`` of the drawn ``ink`` against the plan's picture edges
+    (host/planner/fidelity.py); left None for a plan without a picture."""
+    centres = plan.edge_centres_mm() if hasattr(plan, "edge_centres_mm") else np.zeros((0, 2))
+    if not len(centres):
+        return
+    from host.planner.fidelity import ink_fidelity
+
+    fid = ink_fidelity(ink, centres, plan.placement.scale)
+    report.coverage, report.excess = fid.coverage, fid.excess
+
+
 def set_two_sided(
     report: Report, ink: list[NDArray[np.float64]], points_mm: Any, pen_down: Any
 ) -> None:
@@ -175,6 +187,7 @@ def write_outputs(
         ink, label = trace_ink(trace), "drawn (emulator: true pen path)"
     else:
         ink, label = odo_ink, "drawn (odometry)"
+    add_fidelity(report, plan, ink)
     set_two_sided(report, ink, plan.points_mm, plan.pen_down)
     write_report(report, paths["report"])
     err_text = f"max error {report.max_error_mm:.3f} mm" if report.max_error_mm is not None else ""

@@ -1,9 +1,10 @@
 """Draw a picture with the robot: the emulator by default, or a real robot over a serial port.
 
-INPUT is a picture (PNG, JPEG, ...; planned with the options below, as `omnipen plan` does) or
-a plan file written by `omnipen plan -o`.  Before drawing, the plan statistics and the
-estimated drawing time are printed; while drawing, a progress bar shows the points the robot
-has executed, the mm of ink drawn, the ETA and the retransmitted frames.
+INPUT is a picture (PNG, JPEG, ...), an SVG, a video file or camera:N (planned with the options
+below, as `omnipen plan` does; see `omnipen plan --help`) or a plan file from `omnipen plan
+-o`.  Before drawing, the plan statistics and the estimated drawing time are printed; while
+drawing, a progress bar shows the points the robot has executed, the mm of ink drawn, the ETA
+and the retransmitted frames.
 
 --port emu (the default) starts the emulator on a pseudo-terminal in a child process and stops
 it afterwards (--speed, --faults, --seed, --plant and --plant-seed are passed to it; the
@@ -19,16 +20,31 @@ Outputs in --out DIR (default omnipen-out/<INPUT name>):
   report.json   duration_s (robot time), wall_s, points, ink/travel length, max/RMS error,
                 frames sent/retransmitted, CRC errors, underruns, ink_trace_sha256 (emulator)
   trace.npz     (emulator only) the emulator's per-tick trace
+  job.json      the job journal (for --resume)
 
 If the link drops (port hang-up, Bluetooth out of range) the client reconnects with backoff;
 if the device kept its state (same boot epoch) the drawing resumes where the device is, with
 no stroke drawn twice or skipped.  If it rebooted, the client stops (or, with --restart,
 starts the drawing over).  Ctrl-C sends an emergency stop (pen up) and exits.
 
+Keys (when stdin is a terminal): space or p pauses (PAUSE on the priority lane: the robot
+holds its set-points, the pen stays as it is) and the same key resumes; the progress bar
+shows the state the device reports; q stops like Ctrl-C.
+
+The client keeps a job journal, job.json in DIR (plan digest, device boot epoch, last point
+the device acknowledged).  If the client itself dies mid-drawing (crash, kill, closed
+terminal), run `omnipen draw PLAN --port P --out DIR --resume` before the device's watchdog
+stops the job: it reconnects, checks the boot epoch and the plan, asks the device where it is
+and continues with no point drawn twice or skipped.  A rebooted device or another plan is a
+one-line error.
+
 Examples:
   omnipen draw examples/house.png --speed 10
   omnipen draw photo.jpg --width-mm 200 --height-mm 150 --port /dev/rfcomm0
   omnipen draw house.plan.json --port emu --speed max --faults flip=0.01,drop=0.005
+  omnipen draw art.svg --fit --layer Outline
+  omnipen draw clip.mp4 --sharpest --speed max
+  omnipen draw house.plan.json --port /dev/rfcomm0 --out run1 --resume
 """
 
 from __future__ import annotations
@@ -41,7 +57,7 @@ from typing import Any
 
 from firmware_model.plant_profile import DEFAULT_PLANT, add_plant_arguments
 from host.commands.argtypes import number
-from host.commands.plan import add_plan_options, plan_config, plan_options_given
+from host.commands.plan import add_plan_options, input_options, plan_config, plan_options_given
 from protocol.errors import ConfigError
 
 EMU = "emu"
@@ -60,7 +76,12 @@ def speed_value(text: str) -> str:
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("input", type=Path, metavar="INPUT", help="picture or plan file (.json)")
+    parser.add_argument(
+        "input",
+        type=Path,
+        metavar="INPUT",
+        help="picture, SVG, video, camera:N or plan file (.json)",
+    )
     parser.add_argument(
         "--port",
         default=EMU,
@@ -81,6 +102,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--restart",
         action="store_true",
         help="if the device reboots mid-drawing, start the drawing over instead of stopping",
+    )
+    parser.add_argument(
+        "--resume",
+        action="store_true",
+        help="continue the job a crashed client left on --port (job.json in --out)",
     )
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     parser.add_argument(
@@ -115,11 +141,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def load_input(args: argparse.Namespace) -> Any:
-    """The Plan: read from a plan file, or planned from a picture."""
+    """The Plan: read from a plan file, or planned from a picture, SVG, video or camera."""
     from host.planner import load_plan
-    from host.planner.pipeline import plan_image
+    from host.planner.inputs import check_wire_range, is_camera, plan_input
 
     path: Path = args.input
+    if is_camera(path):
+        return plan_input(str(path), plan_config(args), input_options(args))
     if not path.exists():
         raise ConfigError(f"{path}: no such file")
     if path.suffix.lower() in PLAN_SUFFIXES:
@@ -127,13 +155,15 @@ def load_input(args: argparse.Namespace) -> Any:
         if given:
             flags = ", ".join(given)
             raise ConfigError(f"{flags}: planning options apply to a picture, not a plan file")
-        return load_plan(path)
-    return plan_image(path, plan_config(args))
+        return check_wire_range(load_plan(path), str(path))
+    config = plan_config(args)
+    return plan_input(path, config, input_options(args))
 
 
-def _print_plan(plan: Any, args: argparse.Namespace) -> None:
+def print_plan(plan: Any, port: str, speed: str) -> None:
+    """The plan's figures and estimated drawing time, before drawing."""
     s = plan.stats
-    speed = args.speed if args.port == EMU else "1"
+    speed = speed if port == EMU else "1"
     at = ""
     if speed == "max":
         at = " (emulator at --speed max: as fast as it can compute)"
@@ -149,17 +179,24 @@ def _print_plan(plan: Any, args: argparse.Namespace) -> None:
     )
 
 
-def run(args: argparse.Namespace) -> int:
-    from host.client.drawing import DrawRequest, draw
-    from host.client.robot import load_robot_settings
-
-    emulator_only = args.faults or args.speed != "1" or args.plant != DEFAULT_PLANT
-    if args.port != EMU and (emulator_only or args.plant_seed):
+def check_port_options(
+    port: str, speed: str, faults: str, plant: str = DEFAULT_PLANT, plant_seed: int = 0
+) -> None:
+    """--speed, --faults and the plant only make sense for the emulator we start."""
+    emulator_only = faults or speed != "1" or plant != DEFAULT_PLANT
+    if port != EMU and (emulator_only or plant_seed):
         raise ConfigError(
             "--speed, --faults, --plant and --plant-seed apply to the emulator only (--port emu)"
         )
+
+
+def run(args: argparse.Namespace) -> int:
+    from host.client.drawing import DrawRequest
+    from host.client.robot import load_robot_settings
+
+    check_port_options(args.port, args.speed, args.faults, args.plant, args.plant_seed)
     plan = load_input(args)
-    _print_plan(plan, args)
+    print_plan(plan, args.port, args.speed)
     out = args.out or Path("omnipen-out") / args.input.stem
     request = DrawRequest(
         plan=plan,
@@ -175,11 +212,20 @@ def run(args: argparse.Namespace) -> int:
         restart_on_reboot=args.restart,
         progress=not args.no_progress,
         robot=load_robot_settings(args.robot) if args.robot else None,
+        keyboard=True,
+        resume=args.resume,
     )
     if args.rto_ms is not None:
         from protocol.events import LinkConfig
 
         request = dataclasses.replace(request, link=LinkConfig(rto_us=round(args.rto_ms * 1000)))
+    return execute(request)
+
+
+def execute(request: Any, command: str = "omnipen draw") -> int:
+    """Draw ``request`` (a DrawRequest), print the outcome; the exit code (130: stopped)."""
+    from host.client.drawing import draw
+
     outcome = draw(request)
     rep = outcome.report
     err = "n/a" if rep.max_error_mm is None else f"{rep.max_error_mm:.3f}"
@@ -195,6 +241,6 @@ def run(args: argparse.Namespace) -> int:
         print(f"ink trace sha256 {rep.ink_trace_sha256}")
     print("wrote " + ", ".join(str(p) for p in outcome.paths.values()))
     if not rep.completed:
-        print(f"omnipen draw: stopped: {rep.stopped_by}", file=sys.stderr)
+        print(f"{command}: stopped: {rep.stopped_by}", file=sys.stderr)
         return 130
     return 0
