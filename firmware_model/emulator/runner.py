@@ -38,8 +38,11 @@ from firmware_model.emulator.pacing import Pacer
 
 #: Longest wall-clock wait per step while virtual time is paced (bounds output latency).
 WAIT_QUANTUM_S = 0.002
-#: Virtual cycles computed per step at --speed max before looking at the host again.
-MAX_SLICE_TICKS = 1
+#: Longest run at --speed max without looking at the host, in Tc ticks.  A run also ends
+#: when the device's first bytes of the run reach the host: the host hears them at their
+#: arrival cycle, so its answers (ACKs that free the device's send window for the next
+#: STATUS) are not delayed in virtual time by the speed-up.
+MAX_SLICE_TICKS = 50
 #: Host bytes read only while fewer than this many wait on the virtual line (back-pressure:
 #: a host writing faster than the baud rate blocks, as on a real port, instead of queueing
 #: seconds of line time).
@@ -113,8 +116,9 @@ class Runner:
     def mode(self) -> Mode | None:
         return self._mode
 
-    def step(self) -> None:
-        """One iteration of the loop (see the module docstring)."""
+    def step(self, until: int | None = None) -> None:
+        """One iteration of the loop (see the module docstring); virtual time does not pass
+        cycle ``until`` if given (a front-end's ``--duration``, a test's end)."""
         dev = self.device
         ep = self.endpoint
         self.stats.steps += 1
@@ -133,24 +137,32 @@ class Runner:
             ep.wait(min(self.gate.remaining(), 0.05))
             return
         host_bytes_in_flight = rx_end is not None and rx_end > dev.now
-        if self.speed is None and (dev.busy() or host_bytes_in_flight):
+        busy = dev.busy()
+        if self.speed is None and (busy or host_bytes_in_flight):
             self._set_mode(Mode.FREE)
-            limit = dev.now + self._slice
-            pacer = None
-        else:
-            self._set_mode(Mode.PACED)
-            pacer = self.pacer if self.speed is not None else self.idle_pacer
-            target = pacer.target(dev.now)
-            assert target is not None
-            limit = target
+            # Idle, only the host's bytes are waited for: no further than their arrival.
+            limit = dev.now + self._slice if busy or rx_end is None else rx_end
+            if until is not None:
+                limit = min(limit, until)
+            if gate.limit is not None:
+                limit = min(limit, gate.limit)
+            if gate.held:  # bytes to the host are handed over at once: stop at the first
+                dev.run_until(limit, until_output=True)
+            else:
+                self._run_free(limit)
+            self._flush(early=gate.held)
+            ep.wait(0.0)
+            return
+        self._set_mode(Mode.PACED)
+        pacer = self.pacer if self.speed is not None else self.idle_pacer
+        target = pacer.target(dev.now)
+        assert target is not None
+        limit = target if until is None else min(target, until)
         if gate.limit is not None:
             limit = min(limit, gate.limit)
         if limit > dev.now:
             dev.run_until(limit)
         self._flush(early=gate.held)
-        if pacer is None:
-            ep.wait(0.0)
-            return
         timeout = WAIT_QUANTUM_S
         nxt = dev.next_host_byte()
         if nxt is not None:
@@ -159,6 +171,19 @@ class Runner:
             timeout = min(timeout, 0.0)
         self.stats.wall_waits += 1
         ep.wait(max(0.0, timeout))
+
+    def _run_free(self, limit: int) -> None:
+        """Run towards ``limit``, ending when the first bytes the device sends on the way
+        have reached the host (and further bytes sent meanwhile with them)."""
+        dev = self.device
+        while dev.now < limit:
+            arrival = dev.tx.last_arrival()
+            if arrival is None:
+                dev.run_until(limit, until_output=True)
+            elif arrival > dev.now:
+                dev.run_until(min(limit, arrival))
+            else:
+                return  # arrived: the flush that follows hands them over
 
     def _flush(self, *, early: bool = False) -> None:
         out = self.device.host_read(early=early)

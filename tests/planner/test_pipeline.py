@@ -54,7 +54,7 @@ def test_unrefined_fit_error_is_the_papers_least_squares_figure() -> None:
 
 
 def test_without_refinement_the_paper_knots_are_used_as_they_are() -> None:
-    st = plan_stages(portrait(280, 210), PlanConfig(fit_tolerance_px=0.0))
+    st = plan_stages(portrait(280, 210), PlanConfig(fit_tolerance_px=0.0, merge="off"))
     assert st.plan.stats.knots_added == 0
     assert np.array_equal(st.knots, st.dp_knots)
     assert st.plan.stats.control_points == st.plan.stats.knots + 2 * st.plan.stats.curves
