@@ -50,7 +50,7 @@ def test_calibration_cuts_umbmark_and_the_circle_error() -> None:
     )
     # Measured: E_max,syst 7.750 -> 0.971 mm on these 40 mm squares (the backlash's share is
     # larger on small squares; the command's 100 mm default gives 20.3 -> 0.91 mm on the
-    # emulator), circle 2.356 -> 0.431 mm, D within 0.001 mm.
+    # emulator), circle 2.36 -> 0.43 mm (before L_PID/L_TRAJ), D within 0.001 mm.
     assert after <= before / 6
     assert fixed * 4 <= raw
     assert abs(cal.corrected.d_mm - true_d) < 0.01

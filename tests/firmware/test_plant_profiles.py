@@ -63,12 +63,13 @@ def test_a_value_outside_its_range_is_a_one_line_error(tmp_path) -> None:  # typ
 def test_the_ideal_plant_is_todays_plant_bit_for_bit() -> None:
     assert load_plant("ideal").is_ideal and IDEAL_PLANT.is_ideal
     res = _run("circle", load_plant("ideal"))
-    # The ink digest of `omnipen sim circle --D 50 --speed-mm-s 50` before plant profiles
-    # existed (main at 41c81a8).
-    assert res.ink_digest == "4aca4d2087569539755da7ae2e2faa86e0a8c368ca0c3fb702bc63476d4154f6"
+    # The ink digest of `omnipen sim circle --D 50 --speed-mm-s 50` on main without plant
+    # profiles (41c81a8) was 4aca4d20...; rtlmodel12's latencies (L_PID, L_TRAJ) since gave
+    # this one, which the ideal plant reproduces (checked against main at fb11e28).
+    assert res.ink_digest == "3290a101d7c2d7c56a90a783c37995ff0dcba37619ec14c7edb393fdc211f834"
 
 
-@pytest.mark.parametrize(("path", "measured"), [("circle", 2.356), ("square", 2.537)])
+@pytest.mark.parametrize(("path", "measured"), [("circle", 2.362), ("square", 2.543)])
 def test_the_realistic_plant_errs_like_the_papers_robot(path: str, measured: float) -> None:
     a = _run(path, REALISTIC)
     b = _run(path, REALISTIC)
