@@ -66,11 +66,11 @@ profiles = st.builds(
         d_max_mm=min(dmax, d / (2 * math.sqrt(2))),
         wheel_step_max_rad=step,
     ),
-    st.floats(10, 100),
+    st.floats(20, 100),  # r and gear within the K_SC register (< 16 counts per µm)
     st.floats(5, 60),
     st.floats(8, 120),
     st.floats(300, 6000),
-    st.integers(5, 60),
+    st.integers(5, 30),
     st.floats(5, 60),
     st.floats(0.3, 4.0),
     st.floats(0.02, 0.4),
