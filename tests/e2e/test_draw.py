@@ -112,7 +112,7 @@ def test_separately_started_emulator_draws_the_same_ink(
     from firmware_model.emulator.spawn import spawn
 
     link = tmp_path / "rfcomm0"  # stands in for /dev/rfcomm0
-    with spawn(speed="max", link=link if how != "pts" else None) as emu:
+    with spawn(speed="max", plant="ideal", link=link if how != "pts" else None) as emu:
         port = emu.pty if how == "pts" else str(link)
         run = draw_cli(plan_file, tmp_path / "out", "--port", port)
     assert run.code == 0 and run.report["port"] == port
@@ -191,12 +191,12 @@ def test_device_reboot_mid_drawing_is_detected(
     from protocol.errors import DeviceRebootedError
 
     link = tmp_path / "rfcomm0"
-    emus = [spawn(speed="max", link=link, boot_epoch=1)]
+    emus = [spawn(speed="max", plant="ideal", link=link, boot_epoch=1)]
 
     def reboot_once(executed: int) -> None:
         if len(emus) == 1 and executed >= len(plan.points_mm) // 3:
             emus[0].stop()
-            emus.append(spawn(speed="max", link=link, boot_epoch=2))
+            emus.append(spawn(speed="max", plant="ideal", link=link, boot_epoch=2))
 
     request = DrawRequest(plan=plan, port=str(link), out_dir=tmp_path / "out", progress=False,
                           on_progress=reboot_once, restart_on_reboot=restart)  # fmt: skip
