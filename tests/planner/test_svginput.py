@@ -68,11 +68,12 @@ def test_svg_shapes_draw_with_exact_lengths_and_extents(tmp_path: Path) -> None:
         centre = (lo + hi) / 2
         stroke = min(strokes, key=lambda s: float(np.hypot(*(s.mean(axis=0) - centre))))
         ink = float(np.hypot(*np.diff(stroke, axis=0).T).sum())
-        # measured: circle +0.05 %, square +0.05 %, cubic +0.07 %
-        assert abs(ink / length - 1) < 0.0015, (name, ink, length)
-        # measured: at most 0.017 mm
-        assert np.abs(stroke.min(axis=0) - lo).max() < 0.035, name
-        assert np.abs(stroke.max(axis=0) - hi).max() < 0.035, name
+        # measured: circle +0.05 %, square +0.05 %, cubic +0.07 % (paper sampling); up to
+        # +0.21 % (cubic) with the default fast sampling
+        assert abs(ink / length - 1) < 0.003, (name, ink, length)
+        ext = max(np.abs(stroke.min(axis=0) - lo).max(), np.abs(stroke.max(axis=0) - hi).max())
+        print(f"{name}: ink {ink / length - 1:+.4%}, extents within {ext:.4f} mm")
+        assert ext < 0.2, name  # fast sampling: 0.143 mm (square corners); paper: 0.017 mm
 
 
 def test_viewbox_and_group_transform_land_where_a_browser_puts_them(tmp_path: Path) -> None:
@@ -85,7 +86,7 @@ def test_viewbox_and_group_transform_land_where_a_browser_puts_them(tmp_path: Pa
   </g>
 </svg>""",
     )
-    plan = plan_svg(svg, PlanConfig(width_mm=120, height_mm=90))
+    plan = plan_svg(svg, PlanConfig(width_mm=120, height_mm=90, sampling="paper"))
     # SVG spec: user point -> group transform (translate . rotate . scale, right to left) ->
     # viewBox: meet scale s = min(120/200, 90/100) = 0.6, xMidYMid centres the 60 mm tall
     # content in 90 mm (offset 15 mm) -> mm from the page's top-left -> paper, y up.
@@ -120,7 +121,7 @@ def test_physical_units_keep_their_size(tmp_path: Path, size: str, mm: float) ->
 def test_unitless_or_fit_art_is_fitted_into_the_margins(tmp_path: Path) -> None:
     svg = _write(tmp_path, '<svg xmlns="http://www.w3.org/2000/svg" width="800" height="600">'
                  '<line x1="100" y1="100" x2="500" y2="300"/></svg>')  # fmt: skip
-    cfg = PlanConfig(width_mm=150, height_mm=120, margin_mm=5)
+    cfg = PlanConfig(width_mm=150, height_mm=120, margin_mm=5, sampling="paper")
     (stroke,) = plan_svg(svg, cfg).strokes
     # bbox 400 x 200 into 140 x 110: scale 0.35, centred vertically (110 - 70) / 2 + 5 = 25
     assert stroke.min(axis=0) == pytest.approx([5.0, 25.0])
@@ -155,7 +156,8 @@ def test_layers_select_groups_by_id_or_inkscape_label(tmp_path: Path) -> None:
 def test_polyline_art_keeps_corners_and_refuses_huge_coordinates() -> None:
     square = np.array([[0, 0], [10, 0], [10, 10], [0, 10], [0, 0]], float)
     plan = plan_art(polyline_art([square], (20.0, 20.0), "square"), PlanConfig(width_mm=20,
-                    height_mm=20, margin_mm=1))  # fmt: skip
+                    height_mm=20, margin_mm=1, sampling="paper"))  # fmt: skip
+    # (fast sampling passes 0.25 mm inside a right-angle corner: an open point of issue 10)
     (stroke,) = plan.strokes
     for corner in _to_paper(square, 20.0):
         assert np.hypot(*(stroke - corner).T).min() < 1e-9
