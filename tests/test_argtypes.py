@@ -75,15 +75,20 @@ PLAN_ARGV = [
     "--blur", "5", "--canny", "10", "40", "--min-curve", "4", "--order", "greedy",
     "--epsilon", "1.5", "--degree", "1", "--fit-tolerance", "0", "--sampling", "arclength",
     "--tc-ms", "10", "--accel", "80", "--travel-speed", "40", "--d-max", "1.5",
-    "--settle-ms", "120",
+    "--settle-ms", "120", "--merge", "on", "--bridge-mm", "3", "--jump-mm", "4",
+    "--min-stroke-mm", "0.5", "--robot-profile", "robot.toml",
 ]  # fmt: skip
+#: PlanConfig fields that only a --config TOML sets (fast sampling's fine tuning)
+CONFIG_ONLY = {"merge_gap_px", "jump_budget", "start_theta_deg", "fast_speed_mm_s",
+               "fast_travel_speed_mm_s", "fast_accel_mm_s2", "chord_tolerance_px"}  # fmt: skip
 EXPECTED = dataclasses.replace(
     PlanConfig(),
     width_mm=90.0, height_mm=70.0, margin_mm=2.0, start_x_mm=1.0, start_y_mm=-2.0,
     blur_ksize=5, canny_low=10.0, canny_high=40.0, min_curve_px=4, order="greedy",
     epsilon_px=1.5, degree=1, fit_tolerance_px=0.0, sampling="arclength", tc_s=0.010,
     max_speed_mm_s=7.0, accel_mm_s2=80.0, travel_speed_mm_s=40.0, d_max_mm=1.5,
-    pen_settle_s=0.120,
+    pen_settle_s=0.120, merge="on", bridge_mm=3.0, jump_mm=4.0, min_stroke_mm=0.5,
+    robot_profile="robot.toml",
 )  # fmt: skip
 
 
@@ -93,7 +98,7 @@ def _parse(*argv: str) -> argparse.Namespace:
 
 def test_every_planning_option_reaches_the_plan_config() -> None:
     assert all(getattr(EXPECTED, f.name) != f.default for f in dataclasses.fields(PlanConfig)
-               if f.name != "canny_sigma")  # fmt: skip
+               if f.name != "canny_sigma" and f.name not in CONFIG_ONLY)  # fmt: skip
     plan_args = _parse("plan", "in.png", *PLAN_ARGV, "--speed", "7")
     draw_args = _parse("draw", "in.png", *PLAN_ARGV, "--pen-speed", "7", "--speed", "3")
     assert plan_config(plan_args) == EXPECTED

@@ -13,7 +13,7 @@ import subprocess
 import sys
 from pathlib import Path
 
-from tests.e2e.conftest import EMU_PLANT_ARGS, EMU_TRACKING_MM
+from tests.e2e.conftest import EMU_PLANT_ARGS
 from tests.figure_checks import drawn_png_figures, svg_strokes
 
 REPO = Path(__file__).resolve().parents[2]
@@ -61,6 +61,7 @@ def test_readme_first_command_draws_the_example(tmp_path: Path) -> None:
     assert svg_strokes(out / "plan.svg") > 0 and (out / "error.png").is_file()
     assert shape == (768, 960, 3) and covered >= 0.97  # measured 0.993 of 6299 plan px
     assert report["completed"] and report["underruns"] == 0
-    # measured: estimate 55.2 s for 57.72 s of robot time; e(k) 0.0100 mm (ideal plant)
-    assert abs(float(estimate.group(1)) - report["duration_s"]) <= 0.1 * report["duration_s"]
-    assert report["ek_max_error_mm"] <= EMU_TRACKING_MM
+    # measured (fast sampling, the default since issue 10): estimate 15.0 s for 15.06 s of robot
+    # time; e(k) 0.140 mm on the ideal plant (0.0100 mm with the paper's sampling)
+    assert abs(float(estimate.group(1)) - report["duration_s"]) <= 0.02 * report["duration_s"]
+    assert report["ek_max_error_mm"] <= 0.25

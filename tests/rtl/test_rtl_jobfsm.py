@@ -252,11 +252,12 @@ SMALL = RobotProfile(
 def test_lockstep_with_device_core() -> None:
     stats = run_lockstep(SMALL, seed=3, ticks=40, rate=1 / 300)
     # seed 3: every event kind, a refused command, law steps through pen-settle holds
-    assert stats == {"compared": 870, "law_steps": 13, "cmd_errors": 1,
+    # (871 compared / 12 law steps since the model's latencies: a trip on a Tc strobe comes first)
+    assert stats == {"compared": 871, "law_steps": 12, "cmd_errors": 1,
                      "DONE": 2, "UNDERRUN": 4, "WATCHDOG": 2, "FAULT": 3}  # fmt: skip
 
 
 def test_lockstep_without_settle() -> None:
     stats = run_lockstep(SMALL.replace(pen_settle_ms=0), seed=3, ticks=25, rate=1 / 100)
-    assert stats == {"compared": 577, "law_steps": 14, "cmd_errors": 0,
-                     "DONE": 1, "UNDERRUN": 2, "WATCHDOG": 0, "FAULT": 5}  # fmt: skip
+    assert stats == {"compared": 577, "law_steps": 13, "cmd_errors": 0,
+                     "DONE": 1, "UNDERRUN": 3, "WATCHDOG": 0, "FAULT": 5}  # fmt: skip
