@@ -29,13 +29,13 @@ import concurrent.futures
 import dataclasses
 import json
 import os
+import random
 import shutil
 import subprocess
 import sys
 import tempfile
 import time
 import tomllib
-from collections.abc import Iterator
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parent.parent
@@ -85,6 +85,14 @@ MODULES: dict[str, tuple[str, ...]] = {
 #: Helpers whose call can be replaced by one argument: name -> index of the passed-through
 #: argument.  ``sat*``/``wrap*``/``_checked`` remove a clamp or a wrap; ``rshift_round`` is
 #: handled apart (round half up -> floor).
+#: Default per-module sample size (a seeded random sample, ``--seed``), for modules too big to
+#: run in full in a session on 2 shared cores; the others run every mutant.  ``--sample 0``
+#: runs all.  The score is over the mutants run, and the JSON says which were.
+DEFAULT_SAMPLE: dict[str, int] = {}
+
+#: Niceness of every pytest run (the machine is shared).
+NICE = 15
+
 PASSTHROUGH = {"sat_s": 0, "sat_sym": 0, "wrap_s": 0, "wrap_u": 0, "_checked": 1}
 
 _BINOP_SWAP: dict[type[ast.operator], type[ast.operator]] = {
@@ -322,8 +330,66 @@ def _copy_repo(dest: Path) -> Path:
     return root
 
 
-def _pytest(root: Path, tests: tuple[str, ...], timeout: float, cache: Path) -> tuple[str, float]:
-    """Run the tests in a fresh interpreter in the copy at ``root``; (verdict, seconds).
+def _module_name(path: Path, root: Path) -> str:
+    rel = path.relative_to(root).with_suffix("")
+    parts = rel.parts[:-1] if rel.name == "__init__" else rel.parts
+    return ".".join(parts)
+
+
+def _imports(path: Path, package: str) -> set[str]:
+    """Modules ``path`` imports (absolute names; ``from pkg import mod`` counts as ``pkg.mod``)."""
+    out: set[str] = set()
+    for node in ast.walk(ast.parse(path.read_bytes())):
+        if isinstance(node, ast.Import):
+            out.update(a.name for a in node.names)
+        elif isinstance(node, ast.ImportFrom):
+            base = node.module or ""
+            if node.level:
+                up = package.split(".")[: len(package.split(".")) - node.level + 1]
+                base = ".".join([*up, base] if base else up)
+            out.add(base)
+            out.update(f"{base}.{a.name}" for a in node.names)
+    return out
+
+
+def dependents(module: str, root: Path = REPO) -> set[Path]:
+    """Source files under ``root`` that import ``module`` directly or transitively, and the
+    module itself: the files whose cached numba kernels may have inlined mutated code."""
+    sources = [
+        p for top in ("firmware_model", "host", "protocol") for p in (root / top).rglob("*.py")
+    ]
+    names = {_module_name(p, root): p for p in sources}
+    graph = {}
+    for name, path in names.items():
+        package = name if path.name == "__init__.py" else name.rpartition(".")[0]
+        graph[name] = {i for i in _imports(path, package) if i in names}
+    target = _module_name(root / module, root)
+    hit = {target}
+    while True:
+        more = {n for n, deps in graph.items() if n not in hit and deps & hit}
+        if not more:
+            return {names[n] for n in hit}
+        hit |= more
+
+
+def _warm_cache(base: Path, dest: Path, stale: set[Path]) -> None:
+    """Copy the unmutated run's numba cache to ``dest`` without the kernels of ``stale`` files.
+
+    numba's user cache directory holds ``<dir name>_<hash>/<file stem>.<function>-<line>...``;
+    a kernel is dropped if its directory name and file stem match a stale source file (matching
+    on names only can drop a few more than needed, never fewer)."""
+    keys = {(p.parent.name, p.stem) for p in stale}
+    shutil.copytree(base, dest, dirs_exist_ok=True) if base.exists() else dest.mkdir()
+    for entry in dest.glob("*/*.nb[ic]"):
+        if (entry.parent.name.rpartition("_")[0], entry.name.split(".")[0]) in keys:
+            entry.unlink()
+
+
+def _pytest(
+    root: Path, tests: tuple[str, ...], timeout: float, cache: Path, keep: bool = False
+) -> tuple[str, float]:
+    """Run the tests in a fresh interpreter in the copy at ``root``, at ``nice 15``; (verdict,
+    seconds).  ``cache`` is the numba cache directory, deleted afterwards unless ``keep``.
 
     (A fork of a preloaded parent was tried and gave wrong verdicts: some state leaked
     between consecutive mutants, so every run is a new process.)"""
@@ -335,8 +401,8 @@ def _pytest(root: Path, tests: tuple[str, ...], timeout: float, cache: Path) -> 
         HYPOTHESIS_PROFILE="ci",
         HYPOTHESIS_SEED="0",
     )
-    cmd = [sys.executable, "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider", "-o",
-           "addopts=", "--no-header", *tests]  # fmt: skip
+    cmd = ["nice", "-n", str(NICE), sys.executable, "-m", "pytest", "-x", "-q",
+           "-p", "no:cacheprovider", "-o", "addopts=", "--no-header", *tests]  # fmt: skip
     t0 = time.monotonic()
     log = os.environ.get("MUTATION_LOG")
     try:
@@ -347,7 +413,8 @@ def _pytest(root: Path, tests: tuple[str, ...], timeout: float, cache: Path) -> 
     except subprocess.TimeoutExpired:
         return "timeout", time.monotonic() - t0
     finally:
-        shutil.rmtree(cache, ignore_errors=True)
+        if not keep:
+            shutil.rmtree(cache, ignore_errors=True)
     elapsed = time.monotonic() - t0
     code = proc.returncode
     if code == 0:
@@ -361,10 +428,14 @@ def _pytest(root: Path, tests: tuple[str, ...], timeout: float, cache: Path) -> 
 class ModuleResult:
     module: str
     baseline_s: float
+    mutants: int = 0  # in the module
+    selected: int = 0  # of which run or matched as equivalent
+    selection: str = "all"
     killed: int = 0
     survived: int = 0
     timeout: int = 0
     equivalent: int = 0
+    mutant_s: float = 0.0  # wall seconds spent running mutants
     survivors: list[dict[str, object]] = dataclasses.field(default_factory=list)
     timeouts: list[dict[str, object]] = dataclasses.field(default_factory=list)
     equivalents: list[dict[str, object]] = dataclasses.field(default_factory=list)
@@ -393,12 +464,14 @@ def run_module(module: str, selected: list[Mutant], jobs: int, progress: bool) -
     with tempfile.TemporaryDirectory(prefix="omnipen-mut-") as tmp:
         base = Path(tmp)
         roots = [_copy_repo(base / f"w{k}") for k in range(jobs)]
-        verdict, baseline = _pytest(roots[0], tests, 1800.0, base / "cache-base")
+        warm = base / "cache-base"
+        verdict, baseline = _pytest(roots[0], tests, 1800.0, warm, keep=True)
         if verdict != "survived":
             raise SystemExit(f"{module}: the unmutated tests do not pass ({verdict})")
         result = ModuleResult(module, round(baseline, 1))
         timeout = 3.0 * baseline + 30.0
         original = (REPO / module).read_bytes()
+        stale = {roots[0] / p.relative_to(REPO) for p in dependents(module)}
         to_run: list[Mutant] = []
         for m in selected:
             reason = equivalent_reason(m, table)
@@ -409,22 +482,25 @@ def run_module(module: str, selected: list[Mutant], jobs: int, progress: bool) -
                 result.equivalents.append({**_describe(m), "reason": reason})
         free = list(range(jobs))
 
-        def one(m: Mutant) -> tuple[Mutant, str]:
+        def one(m: Mutant) -> tuple[Mutant, str, float]:
             slot = free.pop()
             root = roots[slot]
             try:
                 (root / module).write_bytes(apply(m, original))
-                verdict, _ = _pytest(root, tests, timeout, base / f"cache-{slot}-{m.index}")
+                cache = base / f"cache-{slot}-{m.index}"
+                _warm_cache(warm, cache, stale)
+                verdict, seconds = _pytest(root, tests, timeout, cache)
             finally:
                 (root / module).write_bytes(original)
                 free.append(slot)
-            return m, verdict
+            return m, verdict, seconds
 
         done = 0
         with concurrent.futures.ThreadPoolExecutor(max_workers=jobs) as pool:
             verdicts = map(one, to_run) if jobs == 1 else pool.map(one, to_run)
-            for m, verdict in verdicts:
+            for m, verdict, seconds in verdicts:
                 done += 1
+                result.mutant_s = round(result.mutant_s + seconds, 1)
                 if verdict == "killed":
                     result.killed += 1
                 elif verdict == "survived":
@@ -436,7 +512,8 @@ def run_module(module: str, selected: list[Mutant], jobs: int, progress: bool) -
                 if progress:
                     print(
                         f"\r{module}: {done}/{len(to_run)} killed {result.killed} "
-                        f"survived {result.survived} timeout {result.timeout}",
+                        f"survived {result.survived} timeout {result.timeout} "
+                        f"({result.mutant_s / done:.0f} s/mutant)",
                         end="",
                         file=sys.stderr,
                         flush=True,
@@ -447,13 +524,23 @@ def run_module(module: str, selected: list[Mutant], jobs: int, progress: bool) -
 
 
 def _select(
-    module: str, ids: list[int] | None, max_mutants: int | None, sample: int = 1
-) -> Iterator[Mutant]:
+    module: str, ids: list[int] | None, max_mutants: int | None, sample: int | None, seed: int
+) -> list[Mutant]:
+    """The mutants to run: ``ids``, else a seeded random ``sample`` of that many (in index
+    order), else all; then at most ``max_mutants``."""
     all_m = mutants(module)
     if ids is not None:
-        yield from (all_m[i] for i in ids)
-        return
-    yield from all_m[::sample][:max_mutants]
+        return [all_m[i] for i in ids]
+    if sample is not None and sample < len(all_m):
+        picked = sorted(random.Random(f"{seed}:{module}").sample(range(len(all_m)), sample))
+        all_m = [all_m[i] for i in picked]
+    return all_m[:max_mutants]
+
+
+def _sample_for(module: str, sample: int | None) -> int | None:
+    if sample is None:
+        return DEFAULT_SAMPLE.get(module)
+    return sample or None  # --sample 0: every mutant
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -462,7 +549,14 @@ def main(argv: list[str] | None = None) -> int:
         "--module", action="append", choices=sorted(MODULES), help="module(s) (default: all)"
     )
     ap.add_argument("--max-mutants", type=int, default=None, help="first N mutants per module")
-    ap.add_argument("--sample", type=int, default=1, help="every K-th mutant only (default 1: all)")
+    ap.add_argument(
+        "--sample",
+        type=int,
+        default=None,
+        help="a seeded random sample of K mutants per module (default: DEFAULT_SAMPLE in the "
+        "tool, all for small modules; 0: all)",
+    )
+    ap.add_argument("--seed", type=int, default=14, help="seed of the sample (default 14)")
     ap.add_argument("--ids", default=None, help="comma-separated mutant indices (one module)")
     ap.add_argument("--jobs", type=int, default=1, help="parallel pytest runs (default 1)")
     ap.add_argument("--list", action="store_true", help="list the mutants and exit")
@@ -476,19 +570,32 @@ def main(argv: list[str] | None = None) -> int:
     if args.list:
         table = load_equivalents()
         for module in modules:
-            for m in _select(module, ids, args.max_mutants, args.sample):
+            sample = _sample_for(module, args.sample)
+            for m in _select(module, ids, args.max_mutants, sample, args.seed):
                 eq = " [equivalent]" if equivalent_reason(m, table) else ""
                 print(f"{module}:{m.index} line {m.line} {m.scope} {m.operator}: "
                       f"{_squash(m.original)!r} -> {_squash(m.replacement)!r}{eq}")  # fmt: skip
         return 0
     progress = sys.stderr.isatty() or args.progress
-    results = [
-        run_module(mod, list(_select(mod, ids, args.max_mutants, args.sample)), args.jobs, progress)
-        for mod in modules
-    ]
+    results = []
+    for mod in modules:
+        sample = _sample_for(mod, args.sample) if ids is None else None
+        selected = _select(mod, ids, args.max_mutants, sample, args.seed)
+        result = run_module(mod, selected, args.jobs, progress)
+        result.mutants = len(mutants(mod))
+        result.selected = len(selected)
+        if ids is not None:
+            result.selection = f"ids {args.ids}"
+        elif sample is not None and sample < result.mutants:
+            result.selection = f"random sample of {sample}, seed {args.seed}"
+        else:
+            result.selection = "all"
+        if args.max_mutants is not None:
+            result.selection += f", first {args.max_mutants}"
+        results.append(result)
     killed = sum(r.killed for r in results)
     survived = sum(r.survived for r in results)
-    total = {
+    total: dict[str, object] = {
         "killed": killed,
         "survived": survived,
         "timeout": sum(r.timeout for r in results),
@@ -499,18 +606,25 @@ def main(argv: list[str] | None = None) -> int:
         out = {"modules": [{**dataclasses.asdict(r), "score": r.score} for r in results]}
         print(json.dumps({**out, "total": total}, indent=2))
         return 0
-    rows = [(r.module, r.killed, r.survived, r.timeout, r.equivalent, r.score) for r in results]
-    rows.append(("total", killed, survived, total["timeout"], total["equivalent"], total["score"]))
-    print(f"{'module':32} {'killed':>6} {'survived':>8} {'timeout':>7} {'equiv':>5} {'score':>6}")
-    for name, k, s, t, e, score in rows:
+    rows = [
+        (r.module, f"{r.selected}/{r.mutants}", r.killed, r.survived, r.timeout, r.equivalent,
+         r.score, r.selection)
+        for r in results
+    ]  # fmt: skip
+    rows.append(("total", "", killed, survived, sum(r.timeout for r in results),
+                 sum(r.equivalent for r in results), killed / (killed + survived)
+                 if killed + survived else None, ""))  # fmt: skip
+    print(f"{'module':30} {'run':>7} {'killed':>6} {'survived':>8} {'timeout':>7} {'equiv':>5} "
+          f"{'score':>6}  selection")  # fmt: skip
+    for name, run, k, n, t, e, score, how in rows:
         shown = f"{score:.3f}" if score is not None else "-"
-        print(f"{name:32} {k:6} {s:8} {t:7} {e:5} {shown:>6}")
+        print(f"{name:30} {run:>7} {k:6} {n:8} {t:7} {e:5} {shown:>6}  {how}")
     for r in results:
-        for s in r.survivors:
-            print(f"survived {r.module}:{s['index']} line {s['line']} {s['scope']} "
-                  f"{s['operator']}: {s['original']!r} -> {s['replacement']!r}")  # fmt: skip
-        for s in r.timeouts:
-            print(f"timeout  {r.module}:{s['index']} line {s['line']} {s['operator']}")
+        for d in r.survivors:
+            print(f"survived {r.module}:{d['index']} line {d['line']} {d['scope']} "
+                  f"{d['operator']}: {d['original']!r} -> {d['replacement']!r}")  # fmt: skip
+        for d in r.timeouts:
+            print(f"timeout  {r.module}:{d['index']} line {d['line']} {d['operator']}")
     return 0
 
 
