@@ -27,6 +27,7 @@ import argparse
 import ast
 import concurrent.futures
 import dataclasses
+import functools
 import json
 import os
 import random
@@ -48,6 +49,7 @@ MODULES: dict[str, tuple[str, ...]] = {
         "tests/protocol/test_proto_link.py",
     ),
     "protocol/framing.py": (
+        "tests/protocol/test_proto_frame_edges.py",
         "tests/protocol/test_proto_golden_hex.py",
         "tests/protocol/test_proto_roundtrip.py",
         "tests/protocol/test_proto_fuzz.py",
@@ -88,7 +90,14 @@ MODULES: dict[str, tuple[str, ...]] = {
 #: Default per-module sample size (a seeded random sample, ``--seed``), for modules too big to
 #: run in full in a session on 2 shared cores; the others run every mutant.  ``--sample 0``
 #: runs all.  The score is over the mutants run, and the JSON says which were.
-DEFAULT_SAMPLE: dict[str, int] = {}
+DEFAULT_SAMPLE: dict[str, int] = {
+    "protocol/framing.py": 30,
+    "protocol/link.py": 20,
+    "firmware_model/ctrl_fixed.py": 20,
+    "firmware_model/luts.py": 20,
+    "firmware_model/fixedpoint.py": 20,
+    "host/planner/bspline.py": 20,
+}
 
 #: Niceness of every pytest run (the machine is shared).
 NICE = 15
@@ -295,7 +304,10 @@ def load_equivalents(path: Path = EQUIVALENTS) -> list[dict[str, str]]:
 
 def equivalent_reason(mutant: Mutant, table: list[dict[str, str]]) -> str | None:
     """The table's reason if ``mutant`` is listed as equivalent (matched on scope and code, not
-    on line numbers, so the table survives edits elsewhere in the module)."""
+    on line numbers, so the table survives edits elsewhere in the module).  A row's optional
+    ``context`` must then also occur in the mutant's source line (for a constant or comparison
+    that occurs more than once in the same function)."""
+    line = _squash(_source_line(mutant.module, mutant.line))
     for row in table:
         if (
             row["module"] == mutant.module
@@ -303,9 +315,19 @@ def equivalent_reason(mutant: Mutant, table: list[dict[str, str]]) -> str | None
             and row["operator"] == mutant.operator
             and _squash(row["original"]) == _squash(mutant.original)
             and _squash(row["replacement"]) == _squash(mutant.replacement)
+            and _squash(row.get("context", "")) in line
         ):
             return row["reason"]
     return None
+
+
+@functools.cache
+def _source_lines(module: str) -> list[str]:
+    return (REPO / module).read_text().splitlines()
+
+
+def _source_line(module: str, line: int) -> str:
+    return _source_lines(module)[line - 1]
 
 
 _IGNORE = shutil.ignore_patterns(
@@ -506,6 +528,11 @@ def run_module(module: str, selected: list[Mutant], jobs: int, progress: bool) -
                 elif verdict == "survived":
                     result.survived += 1
                     result.survivors.append(_describe(m))
+                    if progress:
+                        d = _describe(m)
+                        print(f"\nsurvived {module}:{m.index} line {m.line} {m.scope} "
+                              f"{m.operator}: {d['original']!r} -> {d['replacement']!r}",
+                              file=sys.stderr)  # fmt: skip
                 else:
                     result.timeout += 1
                     result.timeouts.append(_describe(m))

@@ -1,0 +1,105 @@
+"""Framing at its edges, with frames built by the reference CRC-32 and COBS of proto_reference:
+the size limits of docs/PROTOCOL.md, trailing bytes by version, oversize runs in the stream
+decoder, and the wording of a payload error (mutants that survived the other tests)."""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+import pytest
+from proto_reference import ref_cobs, ref_cobs_decode, ref_crc32
+
+from protocol import framing
+from protocol import messages as m
+from protocol.errors import EncodeError, FrameSizeError, PayloadError
+
+DOC = (Path(__file__).resolve().parents[2] / "docs" / "PROTOCOL.md").read_text()
+HELLO = bytes([m.MsgType.HELLO])
+NONCE = b"\x01\x02\x03\x04"  # Hello.host_nonce = 0x04030201
+
+
+def chunk(version: int, body: bytes) -> bytes:
+    """A COBS chunk (no delimiter) of header byte ``version`` + ``body`` + its CRC."""
+    inner = bytes([version]) + body
+    return ref_cobs(inner + ref_crc32(inner).to_bytes(4, "little"))
+
+
+def limits_table() -> dict[str, int]:
+    """The framing limits table of docs/PROTOCOL.md: quantity -> first number in its row."""
+    section = DOC.split("| quantity | bytes |", 1)[1].split("\n\n", 1)[0]
+    rows = (line.split("|")[1:3] for line in section.splitlines()[2:])
+    return {name.strip(): int(re.findall(r"\d+", value)[0]) for name, value in rows}
+
+
+def test_size_constants_are_the_documented_ones() -> None:
+    table = limits_table()
+    assert table["largest payload"] == framing.MAX_PAYLOAD
+    assert table["largest body (header + payload + CRC)"] == framing.MAX_BODY
+    assert table["largest COBS frame, without delimiter"] == framing.MAX_ENCODED
+    wire = "largest frame on the wire, delimiter included (`MAX_WIRE_FRAME`)"
+    assert table[wire] == framing.MAX_WIRE_FRAME
+    assert table["smallest body"] == framing.MIN_BODY
+    overhead = "framing overhead per frame (header + CRC + COBS code byte + delimiter)"
+    assert table[overhead] == framing.FRAME_OVERHEAD
+
+
+def test_the_documented_limits_add_up_under_the_reference_cobs() -> None:
+    table = limits_table()
+    largest_body = bytes(range(1, 255))  # no zero byte: COBS's worst case
+    assert len(largest_body) == table["largest body (header + payload + CRC)"]
+    assert len(ref_cobs(largest_body)) == table["largest COBS frame, without delimiter"]
+    assert len(ref_cobs(largest_body)) + 1 == framing.MAX_WIRE_FRAME
+
+
+def test_trailing_bytes_are_refused_from_the_same_minor_and_accepted_from_a_newer_one() -> None:
+    own = m.PROTO_MAJOR << 4 | m.PROTO_MINOR
+    extra = HELLO + b"\x00\x00" + NONCE + b"\x05"
+    same = framing.decode_frame(chunk(own, extra))
+    assert isinstance(same, PayloadError) and "1 trailing bytes" in str(same)
+    newer = framing.decode_frame(chunk(own + 1, extra))  # minor + 1 may append fields
+    assert isinstance(newer, framing.Frame) and newer.message == m.Hello(0x04030201)
+    assert (newer.major, newer.minor) == (m.PROTO_MAJOR, m.PROTO_MINOR + 1)
+    exact = framing.decode_frame(chunk(own, HELLO + b"\x00\x00" + NONCE))
+    assert isinstance(exact, framing.Frame) and exact.message == m.Hello(0x04030201)
+
+
+def test_a_short_payload_error_is_one_line_that_names_the_shortfall() -> None:
+    err = framing.decode_frame(chunk(m.PROTO_MAJOR << 4, HELLO + b"\x00\x00" + NONCE[:2]))
+    assert isinstance(err, PayloadError)
+    text = str(err)
+    assert "\n" not in text and text.startswith("Hello payload: ")
+    assert text.endswith("expected 4, found 2")  # construct's last line: what was missing
+
+
+def test_an_oversized_run_is_reported_once_and_the_next_frame_decodes() -> None:
+    good = framing.encode(m.Hello(7))
+    decoder = framing.FrameDecoder()
+    assert decoder.feed(b"\x01" * 300) == []
+    assert decoder.pending == 300  # held or skipped, all counted
+    [too_long] = decoder.feed(b"\x00")
+    assert isinstance(too_long, FrameSizeError) and "300 encoded bytes" in str(too_long)
+    assert decoder.pending == 0
+    [frame] = decoder.feed(good)
+    assert isinstance(frame, framing.Frame) and frame.message == m.Hello(7)
+
+
+def test_a_run_of_exactly_the_largest_frame_is_decoded_not_refused_for_size() -> None:
+    decoder = framing.FrameDecoder()
+    longest = b"\x01" * framing.MAX_ENCODED
+    [result] = decoder.feed(longest + b"\x00")
+    assert not isinstance(result, FrameSizeError)  # COBS-invalid, but not too long
+    [result] = decoder.feed(longest + b"\x01\x00")
+    assert isinstance(result, FrameSizeError)
+
+
+@pytest.mark.parametrize("version", [(16, 0), (1, 16), (-1, 0), (1, -1), (16, 16)])
+def test_a_version_beyond_a_nibble_is_an_encode_error(version: tuple[int, int]) -> None:
+    with pytest.raises(EncodeError):
+        framing.encode(m.Hello(1), version=version)
+
+
+def test_the_nibble_edges_encode_into_the_header_byte() -> None:
+    for major, minor in [(0, 0), (0, 15), (15, 0), (15, 15)]:
+        wire = framing.encode(m.Hello(1), version=(major, minor))
+        assert ref_cobs_decode(wire[:-1])[0] == major * 16 + minor
