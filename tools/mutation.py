@@ -3,22 +3,30 @@
 For each listed module the tool enumerates mutants from the module's AST (an operator swapped,
 a comparison's edge moved, a constant off by one, a clamp or round-half-up removed, a state
 write deleted), applies each one to a temporary copy of the repo (never to the working tree)
-and runs only that module's test files there with ``pytest -x``.  A mutant is *killed* if a test
-fails, *survived* if all pass, *timeout* if the run exceeds its limit.  Mutants listed in
-tools/mutation_equivalents.toml (equivalent: no test can tell them apart, with the reason) are
-counted as *equivalent* and not run.
+and runs only that module's test files there (``MODULES``) with ``pytest -x`` at ``nice 15``.
+A mutant is *killed* if a test fails, *survived* if all pass, *timeout* if the run exceeds its
+limit.  Mutants listed in tools/mutation_equivalents.toml (equivalent: no test can tell them
+apart, with the reason) are counted as *equivalent* and not run.
 
-Every run uses a fresh numba cache directory and no bytecode cache, so stale compiled kernels
-cannot mask a mutant (numba's own cache only re-validates a kernel against its own file, see
-firmware_model/_jitcache.py), and a fixed hypothesis seed, so results are reproducible.
+numba: the unmutated run fills a cache directory; each mutant gets a copy of it without the
+kernels of the mutated module and of every module that imports it, directly or not (numba's
+own cache only re-validates a kernel against its own file, see firmware_model/_jitcache.py,
+so a kernel that inlined mutated code must go).  No bytecode cache; a fixed hypothesis seed.
 
-    python tools/mutation.py                      # every module, summary table
+Big modules run a seeded random sample of their mutants by default (``DEFAULT_SAMPLE``); the
+table and the JSON say, per module, how many mutants it has, how many were run and how they
+were chosen.  The score is killed / (killed + survived) over the mutants run; timeouts are
+shown apart.
+
+    python tools/mutation.py                      # every module, default samples, table
     python tools/mutation.py --module protocol/lanes.py --json
+    python tools/mutation.py --module host/planner/bspline.py --sample 0      # all mutants
+    python tools/mutation.py --module protocol/link.py --sample 30 --seed 7
     python tools/mutation.py --list --module firmware_model/luts.py
     python tools/mutation.py --module protocol/link.py --ids 3,17   # re-run chosen mutants
 
-Score = killed / (killed + survived); timeouts are shown apart.  Expect tens of minutes for
-the whole set on 2 cores; run it under ``nice``.
+About 20-80 s per mutant on 2 shared cores (a firmware mutant recompiles the kernels that
+depend on it); one run at a time.
 """
 
 from __future__ import annotations
@@ -63,6 +71,7 @@ MODULES: dict[str, tuple[str, ...]] = {
         "tests/protocol/test_proto_soak.py",
     ),
     "firmware_model/fixedpoint.py": (
+        "tests/firmware/test_fixedpoint_exhaustive.py",
         "tests/firmware/test_fixedpoint.py",
         "tests/firmware/test_luts.py",
         "tests/firmware/test_pid.py",
@@ -74,6 +83,7 @@ MODULES: dict[str, tuple[str, ...]] = {
     "firmware_model/ctrl_fixed.py": (
         "tests/firmware/test_pid.py",
         "tests/firmware/test_pid_clamp.py",
+        "tests/firmware/test_latency.py",
         "tests/firmware/test_overflow.py",
         "tests/firmware/test_tracking.py",
         "tests/firmware/test_fixed_vs_float.py",
