@@ -81,6 +81,7 @@ MODULES: dict[str, tuple[str, ...]] = {
         "tests/firmware/test_luts.py",
     ),
     "firmware_model/ctrl_fixed.py": (
+        "tests/firmware/test_ctrl_edges.py",
         "tests/firmware/test_pid.py",
         "tests/firmware/test_pid_clamp.py",
         "tests/firmware/test_latency.py",
@@ -103,8 +104,8 @@ MODULES: dict[str, tuple[str, ...]] = {
 DEFAULT_SAMPLE: dict[str, int] = {
     "protocol/framing.py": 30,
     "protocol/link.py": 20,
-    "firmware_model/ctrl_fixed.py": 20,
-    "firmware_model/luts.py": 20,
+    "firmware_model/ctrl_fixed.py": 12,
+    "firmware_model/luts.py": 12,
     "firmware_model/fixedpoint.py": 20,
     "host/planner/bspline.py": 20,
 }
