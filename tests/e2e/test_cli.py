@@ -189,7 +189,9 @@ def test_sigint_stops_the_robot_and_exits_130(
 ) -> None:
     args = port_args(port_option)
     if port_option == "emu":
-        args = ["--port", "emu", "--speed", "1"]  # real time, so there is time to interrupt
+        # a quarter of real time: the 6.6 s drawing lasts 26 s, so the interrupt lands mid-drawing
+        # even when a loaded machine delays the host or lets the emulator catch up a second
+        args = ["--port", "emu", "--speed", "0.25"]
     proc = subprocess.Popen(
         [sys.executable, "-m", "host", "draw", str(plan_file), "--out", str(tmp_path),
          "--no-progress", *args],
@@ -200,8 +202,8 @@ def test_sigint_stops_the_robot_and_exits_130(
         if line.startswith("connected to"):
             break
     threading.Timer(1.0, proc.send_signal, (signal.SIGINT,)).start()
-    _, err = proc.communicate(timeout=60)
-    assert proc.returncode == 130, err
+    out, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130, f"{err}\n{out}"
     assert "ESTOP sent, pen up" in err and "Traceback" not in err
     report = json.loads((tmp_path / "report.json").read_text())
     assert report["completed"] is False and 0 < report["points_executed"] < report["points"]
