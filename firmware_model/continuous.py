@@ -27,6 +27,7 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 from numpy.typing import ArrayLike, NDArray
 
 #: Wheel radius r and half wheel distance L of the paper's robot (section 6), in mm.
@@ -283,6 +284,36 @@ def simulate_continuous(
     ``θ̂ − θ`` (rad), a constant or a function of time.
     """
     _positive(r_mm=r_mm, L_mm=L_mm, dt=dt)
+    if not record and not callable(delta) and all(isinstance(g, Line | Arc) for g in path.segments):
+        return _simulate_compiled(
+            path,
+            D_mm=D_mm,
+            theta0_rad=theta0_rad,
+            r_mm=r_mm,
+            L_mm=L_mm,
+            k=k,
+            delta=float(delta),
+            initial_offset_mm=initial_offset_mm,
+            dt=dt,
+        )
+    return simulate_continuous_numpy(
+        path,
+        D_mm=D_mm,
+        theta0_rad=theta0_rad,
+        r_mm=r_mm,
+        L_mm=L_mm,
+        k=k,
+        delta=delta,
+        initial_offset_mm=initial_offset_mm,
+        dt=dt,
+        record=record,
+    )
+
+
+def _gains_and_batch(
+    k: float | Sequence[float], D_mm: ArrayLike, theta0_rad: ArrayLike
+) -> tuple[float, float, FloatArray, FloatArray]:
+    """Validated gains and the broadcast ``(D, θ0)`` batch."""
     k1, k2 = (float(k), float(k)) if isinstance(k, int | float) else (float(k[0]), float(k[1]))
     _positive(k1=k1, k2=k2)
     D, th0 = np.broadcast_arrays(
@@ -292,6 +323,26 @@ def simulate_continuous(
         raise ValueError("D_mm must be positive and finite (the law needs ρ = D/L > 0)")
     if not np.all(np.isfinite(th0)):
         raise ValueError("theta0_rad must be finite")
+    return k1, k2, D, th0
+
+
+def simulate_continuous_numpy(
+    path: Path,
+    *,
+    D_mm: ArrayLike,
+    theta0_rad: ArrayLike,
+    r_mm: float = PAPER_R_MM,
+    L_mm: float = PAPER_L_MM,
+    k: float | Sequence[float] = PAPER_K,
+    delta: Delta = 0.0,
+    initial_offset_mm: tuple[float, float] = (0.0, 0.0),
+    dt: float = 1e-3,
+    record: bool = False,
+) -> ContinuousResult:
+    """:func:`simulate_continuous` in vectorised numpy: any segment type, a time-varying
+    ``delta`` and ``record=True``; the reference the compiled kernel is tested against."""
+    _positive(r_mm=r_mm, L_mm=L_mm, dt=dt)
+    k1, k2, D, th0 = _gains_and_batch(k, D_mm, theta0_rad)
     rho = D / L_mm
     batch = D.shape
     delta_of = delta if callable(delta) else _constant(float(delta))
@@ -391,3 +442,134 @@ def max_axis_speed_mm_s(path: Path, period_s: float = 1e-3) -> float:
 def iss_error_bound_mm(delta_rad: float, m_mm_s: float, k: float) -> float:
     """Section 3.1's approximate bound ``|e_i| ≤ δ m / k_i`` on the tracking error (mm)."""
     return abs(delta_rad) * m_mm_s / k
+
+
+# ---- the compiled integrator ---------------------------------------------------------------------
+# The same RK4, operation for operation, as simulate_continuous_numpy, one batch element at a
+# time; reference segments are rows of a table: kind (0 line, 1 arc), t0, t1 and 5 parameters
+# (line: p0, v; arc: centre, R, φ0, ω).
+
+_LINE, _ARC = 0.0, 1.0
+
+
+def _segment_table(path: Path) -> FloatArray:
+    rows = []
+    for g in path.segments:
+        if isinstance(g, Line):
+            v = g._v()
+            rows.append([_LINE, g.t0, g.t1, g.p0[0], g.p0[1], v[0], v[1], 0.0])
+        else:
+            assert isinstance(g, Arc)
+            rows.append([_ARC, g.t0, g.t1, *g.center, g.radius, g.phase0, g.omega])
+    return np.array(rows, dtype=np.float64)
+
+
+@njit(cache=True)
+def _ref(seg: FloatArray, t: float) -> tuple[float, float, float, float]:
+    """Reference position and velocity of one segment row at ``t``."""
+    if seg[0] == _LINE:
+        s = t - seg[1]
+        return seg[3] + s * seg[5], seg[4] + s * seg[6], seg[5], seg[6]
+    a = seg[6] + seg[7] * (t - seg[1])
+    rw = seg[5] * seg[7]
+    return (
+        seg[3] + seg[5] * math.cos(a),
+        seg[4] + seg[5] * math.sin(a),
+        rw * -math.sin(a),
+        rw * math.cos(a),
+    )
+
+
+@njit(cache=True)
+def _deriv(
+    seg: FloatArray, t: float, st: FloatArray, out: FloatArray, rho: float, p: FloatArray
+) -> None:
+    """``out = f(t, st)`` of the closed loop (module doc); ``p`` = k1, k2, r, L, δ."""
+    k1, k2, r, big_l, delta = p[0], p[1], p[2], p[3], p[4]
+    rpx, rpy, rvx, rvy = _ref(seg, t)
+    ux = rvx + k1 * (rpx - st[0])  # eq. 8
+    uy = rvy + k2 * (rpy - st[1])
+    c, s = math.cos(st[2]), math.sin(st[2])
+    ch, sh = (c, s) if delta == 0.0 else (math.cos(st[2] + delta), math.sin(st[2] + delta))
+    w1 = ((ch + sh / rho) * ux + (sh - ch / rho) * uy) / r  # eq. 7
+    w2 = ((ch - sh / rho) * ux + (sh + ch / rho) * uy) / r
+    out[0] = 0.5 * r * ((c + rho * s) * w1 + (c - rho * s) * w2)  # eq. 6
+    out[1] = 0.5 * r * ((s - rho * c) * w1 + (s + rho * c) * w2)
+    out[2] = r * (w1 - w2) / (2.0 * big_l)
+    out[3] = w1
+    out[4] = w2
+    out[5] = math.hypot(w1, w2)
+
+
+@njit(cache=True)
+def _rk4_batch(
+    segs: FloatArray, state0: FloatArray, rho: FloatArray, p: FloatArray, dt: float
+) -> FloatArray:
+    """Integrate every row of ``state0`` (x, y, θ, θ1, θ2, Θ); returns per row the final
+    state, max ‖e‖, max |e1|, max |e2| and ∫‖e‖² dt (columns 0–5, 6, 7, 8, 9)."""
+    nb = state0.shape[0]
+    res = np.zeros((nb, 10))
+    k_1, k_2, k_3, k_4, tmp = np.empty(6), np.empty(6), np.empty(6), np.empty(6), np.empty(6)
+    for b in range(nb):
+        st = state0[b].copy()
+        rx, ry, _, _ = _ref(segs[0], 0.0)
+        ex, ey = rx - st[0], ry - st[1]
+        max_e, max_x, max_y, sq = math.hypot(ex, ey), abs(ex), abs(ey), 0.0
+        for j in range(segs.shape[0]):
+            seg = segs[j]
+            n = max(1, math.ceil((seg[2] - seg[1]) / dt - 1e-9))
+            h = (seg[2] - seg[1]) / n
+            for i in range(n):
+                t = seg[1] + i * h
+                _deriv(seg, t, st, k_1, rho[b], p)
+                for q in range(6):
+                    tmp[q] = st[q] + 0.5 * h * k_1[q]
+                _deriv(seg, t + 0.5 * h, tmp, k_2, rho[b], p)
+                for q in range(6):
+                    tmp[q] = st[q] + 0.5 * h * k_2[q]
+                _deriv(seg, t + 0.5 * h, tmp, k_3, rho[b], p)
+                for q in range(6):
+                    tmp[q] = st[q] + h * k_3[q]
+                _deriv(seg, t + h, tmp, k_4, rho[b], p)
+                for q in range(6):
+                    st[q] = st[q] + (h / 6.0) * (k_1[q] + 2.0 * k_2[q] + 2.0 * k_3[q] + k_4[q])
+                rx, ry, _, _ = _ref(seg, seg[1] + (i + 1) * h)
+                ex, ey = rx - st[0], ry - st[1]
+                en = math.hypot(ex, ey)
+                max_e, max_x, max_y = max(max_e, en), max(max_x, abs(ex)), max(max_y, abs(ey))
+                sq = sq + en * en * h
+        res[b, 0:6] = st
+        res[b, 6], res[b, 7], res[b, 8], res[b, 9] = max_e, max_x, max_y, sq
+    return res
+
+
+def _simulate_compiled(
+    path: Path,
+    *,
+    D_mm: ArrayLike,
+    theta0_rad: ArrayLike,
+    r_mm: float,
+    L_mm: float,
+    k: float | Sequence[float],
+    delta: float,
+    initial_offset_mm: tuple[float, float],
+    dt: float,
+) -> ContinuousResult:
+    """:func:`simulate_continuous` through :func:`_rk4_batch` (lines and arcs, constant δ)."""
+    k1, k2, D, th0 = _gains_and_batch(k, D_mm, theta0_rad)
+    batch = D.shape
+    state = np.zeros((D.size, 6))
+    start = path.segments[0].position(np.array(0.0))
+    state[:, 0:2] = start + np.asarray(initial_offset_mm, dtype=np.float64)
+    state[:, 2] = th0.ravel()
+    params = np.array([k1, k2, r_mm, L_mm, delta])
+    out = _rk4_batch(_segment_table(path), state, (D / L_mm).ravel(), params, dt)
+    return ContinuousResult(
+        joint_displacement_rad=out[:, 5].reshape(batch),
+        max_error_mm=out[:, 6].reshape(batch),
+        rms_error_mm=np.sqrt(out[:, 9] / path.duration).reshape(batch),
+        max_abs_error_xy_mm=out[:, 7:9].reshape((*batch, 2)),
+        final_yaw_rad=out[:, 2].reshape(batch),
+        duration_s=path.duration,
+        path_length_mm=path.length,
+    )

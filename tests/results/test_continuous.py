@@ -72,7 +72,7 @@ def test_rk4_matches_scipy_dop853_with_initial_error() -> None:
 
 def test_initial_error_decays_at_rate_k() -> None:
     # eq. 9 with δ = 0: ė = −K e, whatever the yaw does
-    path = c.square(speed_mm_s=40.0)
+    path = c.square(side_mm=8.0, speed_mm_s=40.0)  # the first side lasts 0.2 s: t = 0.1 is on it
     res = c.simulate_continuous(
         path, D_mm=30.0, theta0_rad=1.0, k=(20.0, 10.0), initial_offset_mm=(2.0, 1.0), record=True
     )
@@ -150,3 +150,31 @@ def test_paths() -> None:
 def test_bad_values(call: object, message: str) -> None:
     with pytest.raises(ValueError, match=message):
         call()  # type: ignore[operator]
+
+
+@pytest.mark.parametrize(
+    ("path", "kw"),
+    [
+        (c.square(side_mm=8.0), {"D_mm": 12.25, "theta0_rad": 4.0}),
+        (
+            c.circle(radius_mm=5.0),
+            {"D_mm": [[3.0], [50.0]], "theta0_rad": [0.0, 2.5], "k": (20.0, 12.0), "delta": 0.07},
+        ),
+        (
+            c.Path(
+                (
+                    c.Line((0.0, 0.0), (5.0, 1.0), 0.0, 0.3),
+                    c.Arc((5.0, 6.0), 5.0, -1.5, 2.0, 0.3, 0.9),
+                )
+            ),
+            {"D_mm": 20.0, "theta0_rad": [1.0, -1.0], "initial_offset_mm": (1.5, -0.5), "dt": 3e-3},
+        ),
+    ],
+)
+def test_compiled_integrator_is_the_numpy_one_bit_for_bit(path: c.Path, kw: dict) -> None:
+    # lines, arcs and a mixed path; batches, unequal gains, δ ≠ 0, an initial offset
+    fast = c.simulate_continuous(path, **kw)
+    ref = c.simulate_continuous_numpy(path, **kw)
+    for name in ("joint_displacement_rad", "max_error_mm", "rms_error_mm", "final_yaw_rad"):
+        np.testing.assert_array_equal(getattr(fast, name), getattr(ref, name), err_msg=name)
+    np.testing.assert_array_equal(fast.max_abs_error_xy_mm, ref.max_abs_error_xy_mm)
