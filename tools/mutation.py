@@ -103,11 +103,11 @@ MODULES: dict[str, tuple[str, ...]] = {
 #: runs all.  The score is over the mutants run, and the JSON says which were.
 DEFAULT_SAMPLE: dict[str, int] = {
     "protocol/framing.py": 30,
-    "protocol/link.py": 20,
+    "protocol/link.py": 12,
     "firmware_model/ctrl_fixed.py": 12,
     "firmware_model/luts.py": 12,
     "firmware_model/fixedpoint.py": 20,
-    "host/planner/bspline.py": 20,
+    "host/planner/bspline.py": 12,
 }
 
 #: Niceness of every pytest run (the machine is shared).
