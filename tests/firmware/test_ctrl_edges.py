@@ -12,6 +12,7 @@ import pytest
 
 from firmware_model import ctrl_fixed
 from firmware_model.ctrl_layout import (
+    CS_DT,
     CS_ENC,
     CS_FLAGS,
     CS_ODO_PREV,
@@ -22,7 +23,7 @@ from firmware_model.ctrl_layout import (
     FLAG_ODOMETRY,
     FLAG_POSE,
 )
-from firmware_model.params import fixed_params
+from firmware_model.params import IP_D_POS, fixed_params
 from firmware_model.profile import DEFAULT_PROFILE
 from firmware_model.qformats import DCOUNT, POS
 
@@ -72,3 +73,21 @@ def test_the_base_y_saturates_at_the_edge_of_pos_and_flags(th: int, edge: int) -
     assert cs[CS_FLAGS] & FLAG_POSE
     assert cs[CS_YB] == edge
     assert cs[CS_XB] == 0  # cos(±90°) = 0 in TRIG exactly
+
+
+def law_step(tx: int, ty: int) -> tuple[int, int]:
+    """(ΔΘ1, ΔΘ2) of one law step toward (tx, ty) POS from the pen at the origin, yaw 0."""
+    cs = np.zeros(CS_SIZE, dtype=np.int64)
+    cs[CS_XB] = IP[IP_D_POS]  # the base D ahead of the pen
+    ctrl_fixed.traj_step(cs, IP, 0, 0, tx, ty, 1)
+    return int(cs[CS_DT]), int(cs[CS_DT + 1])
+
+
+def test_mirrored_targets_swap_the_wheel_increments_exactly() -> None:
+    # At yaw 0, sin = 0 and cos = 1 exactly, asin is odd and eq. 13 is a + b / a - b: a
+    # target mirrored in the x axis flips ΔΩ only, so the two wheels trade increments.
+    ahead = law_step(300 << 8, 0)
+    assert ahead[0] == ahead[1] > 0  # straight ahead: translation only
+    left, right = law_step(300 << 8, 200 << 8), law_step(300 << 8, -(200 << 8))
+    assert left[0] != left[1]  # a turn
+    assert right == (left[1], left[0])
