@@ -15,6 +15,7 @@ from firmware_model.ctrl_layout import (
     CS_DT,
     CS_ENC,
     CS_FLAGS,
+    CS_N_CLAMP,
     CS_ODO_PREV,
     CS_SIZE,
     CS_TH,
@@ -23,7 +24,7 @@ from firmware_model.ctrl_layout import (
     FLAG_ODOMETRY,
     FLAG_POSE,
 )
-from firmware_model.params import IP_D_POS, fixed_params
+from firmware_model.params import IP_D_POS, IP_WSTEP, fixed_params
 from firmware_model.profile import DEFAULT_PROFILE
 from firmware_model.qformats import DCOUNT, POS
 
@@ -91,3 +92,14 @@ def test_mirrored_targets_swap_the_wheel_increments_exactly() -> None:
     left, right = law_step(300 << 8, 200 << 8), law_step(300 << 8, -(200 << 8))
     assert left[0] != left[1]  # a turn
     assert right == (left[1], left[0])
+
+
+def test_each_clamped_step_counts_once() -> None:
+    ip = IP.copy()
+    ip[IP_WSTEP] = 1  # ΔΘmax of one count: every step that moves is clamped
+    cs = np.zeros(CS_SIZE, dtype=np.int64)
+    cs[CS_XB] = ip[IP_D_POS]
+    for k in (1, 2, 3):
+        assert ctrl_fixed.traj_step(cs, ip, 0, 0, 300 << 8, 200 << 8, 1) == 0  # not reached
+        assert cs[CS_N_CLAMP] == k
+        assert max(abs(cs[CS_DT]), abs(cs[CS_DT + 1])) == 1
