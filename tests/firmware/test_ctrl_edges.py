@@ -12,6 +12,7 @@ import pytest
 
 from firmware_model import ctrl_fixed
 from firmware_model.ctrl_layout import (
+    CS_DFILT,
     CS_DT,
     CS_ENC,
     CS_FLAGS,
@@ -103,3 +104,16 @@ def test_each_clamped_step_counts_once() -> None:
         assert ctrl_fixed.traj_step(cs, ip, 0, 0, 300 << 8, 200 << 8, 1) == 0  # not reached
         assert cs[CS_N_CLAMP] == k
         assert max(abs(cs[CS_DT]), abs(cs[CS_DT + 1])) == 1
+
+
+def test_the_speed_filter_keeps_its_state_between_ticks() -> None:
+    # y += round_half_up((x - y) / 2^3) in Q16 on a wheel turning 40 counts per Ts, against
+    # a Python-int transcription of that first-order low-pass (rounded half up).
+    ip = fixed_params(DEFAULT_PROFILE.replace(pid_d_filter_shift=3))
+    cs = np.zeros(CS_SIZE, dtype=np.int64)
+    y = 0
+    for k in range(1, 9):
+        ctrl_fixed.pid_step(cs, ip, 40 * k, 0)
+        y += ((40 << 16) - y + 4) >> 3
+        assert cs[CS_DFILT] == y
+    assert 0 < y < 40 << 16  # still rising toward the wheel's speed
