@@ -90,6 +90,7 @@ MODULES: dict[str, tuple[str, ...]] = {
         "tests/firmware/test_fixed_vs_float.py",
     ),
     "host/planner/bspline.py": (
+        "tests/planner/test_bspline_edges.py",
         "tests/planner/test_bspline.py",
         "tests/planner/test_pipeline.py",
     ),
