@@ -56,8 +56,8 @@ from typing import Any, NamedTuple
 import numpy as np
 from numpy.typing import NDArray
 
-from firmware_model import ctrl_fixed, ctrl_float
-from firmware_model.buffer import TrajectoryBuffer
+from firmware_model import ctrl_fixed, ctrl_float, fastrun
+from firmware_model.buffer import IndexBuffer
 from firmware_model.ctrl_layout import (
     CS_DT,
     CS_DX,
@@ -144,6 +144,10 @@ class RegisterTrace(NamedTuple):
     cs0: NDArray[np.int64]
 
 
+#: Most Tc ticks per kernel call of :meth:`DeviceCore.run_until`'s fast path.
+_FAST_TICKS = 256
+
+
 class _Point(NamedTuple):
     x: Any  # POS int (fixed) or mm float (reference)
     y: Any
@@ -161,6 +165,8 @@ class DeviceCore:
     ``record=True`` keeps one row per Tc tick
     (:data:`TICK_FIELDS`) and the whole 1 ms true path, for :mod:`firmware_model.sim`;
     ``record_registers=True`` (fixed model) keeps :meth:`register_trace`.
+    ``fast=False`` steps every Tc tick in Python (the reference for :mod:`firmware_model.fastrun`,
+    which otherwise runs a RUNNING fixed-point device's plain ticks in one kernel call).
     """
 
     def __init__(
@@ -172,6 +178,7 @@ class DeviceCore:
         record: bool = False,
         record_registers: bool = False,
         plant: PlantProfile = IDEAL_PLANT,
+        fast: bool = True,
     ) -> None:
         self.plant_profile = profile
         self.plant = plant
@@ -182,12 +189,17 @@ class DeviceCore:
         self._k: ModuleType = ctrl_fixed if fixed else ctrl_float
         self._cs: NDArray[Any] = np.zeros(CS_SIZE, dtype=np.int64 if fixed else np.float64)
         self._apply_profile(profile)
-        self._buffer: TrajectoryBuffer[_Point] = TrajectoryBuffer(profile.buffer_capacity)
+        # The buffer holds point indices; the points themselves are in the job store:
+        # _job[i] = (x, y, pen) as the controller takes them (POS for the fixed model, µm for
+        # the reference), _job_mm[i] = (x, y) in mm.
+        self._buffer = IndexBuffer(profile.buffer_capacity)
+        self._job = np.zeros((64, 3), dtype=np.int64)
+        self._job_mm = np.zeros((64, 2))
         self._cycle = 0
         self._next_pid = self._ts
         self._state = DeviceState.IDLE
         self._fault = FaultReason.NONE
-        self._target: _Point | None = None
+        self._target = -1  # index of the latched point, -1 if none
         self._executing = -1
         self._underrun = False
         self._underruns = 0
@@ -199,7 +211,8 @@ class DeviceCore:
         self._last_kick = 0
         self._events: list[DeviceEvent] = []
         self._ink = Ink()
-        self._err_ref: tuple[float, float] | None = None
+        self._err_ref = -1  # the point reached at the last tick, -1 if none
+        self._err_new: list[NDArray[np.float64]] = []  # true pen - reached point, mm
         self._err_max = 0.0
         self._err_sq = 0.0
         self._err_n = 0
@@ -213,7 +226,12 @@ class DeviceCore:
         self._reg_cs0: NDArray[Any] | None = None
         self._pre: NDArray[Any] = self._cs.copy()  # trajectory registers before the last Tc
         self._commit_at = 0  # cycle at which the last Tc strobe's results commit
-        self._rows: list[tuple[float, ...]] = []
+        self._rows: list[NDArray[np.float64]] = []
+        self._fast = fast and fixed and not self.record_registers
+        self._kpath = np.zeros((_FAST_TICKS * (self._tc // self._ts), 3))
+        self._krows = np.zeros((_FAST_TICKS if record else 0, fastrun.N_FIELDS))
+        self._kerr = np.zeros((_FAST_TICKS, 2))
+        self._ks = np.zeros(fastrun.KS_SIZE, dtype=np.int64)
         self._path: list[NDArray[np.float64]] = []
         self._path_cycle0 = self._ts  # one sample per PID tick, at the tick
         self.set_pose(0, 0, 0)
@@ -241,7 +259,7 @@ class DeviceCore:
         if new.buffer_capacity != self._buffer.capacity:
             if self._buffer.level:
                 raise DeviceStateError("buffer_capacity can change only with an empty buffer")
-            self._buffer = TrajectoryBuffer(new.buffer_capacity)
+            self._buffer = IndexBuffer(new.buffer_capacity)
         self._apply_profile(new)
         return new
 
@@ -343,26 +361,68 @@ class DeviceCore:
             if first_index != 0:
                 return 0
             self._start_job()
-        conv = [self._point(x, y, pen) for x, y, pen in points]
-        return self._buffer.push(first_index, conv, end_of_job)
+        n = len(points)
+        if not n:
+            return self._buffer.take(first_index, 0, end_of_job)
+        try:
+            raw = np.array(points, dtype=np.int64).reshape(n, 3)
+            xy = raw[:, :2]
+            small = -(1 << 40) < xy.min() and xy.max() < 1 << 40  # the shift cannot overflow
+        except OverflowError:
+            small = False
+        if not small:  # Python ints of any size, one by one
+            mm = np.array([(x / 1e3, y / 1e3) for x, y, _ in points], dtype=np.float64)
+            fx = self.fixed  # the reference controller takes mm (below), not these
+            conv = np.array(
+                [
+                    (self._to_pos(int(x)) if fx else 0, self._to_pos(int(y)) if fx else 0, p)
+                    for x, y, p in points
+                ],
+                dtype=np.int64,
+            )
+        else:
+            mm = xy / 1e3
+            conv = raw.copy()
+            if self.fixed:
+                pos = xy << POS.frac
+                conv[:, :2] = pos
+                if pos.min() < _POS_MIN or pos.max() > _POS_MAX:
+                    self._cs[CS_FLAGS] |= ctrl_fixed.FLAG_TARGET
+                    conv[:, :2] = np.clip(pos, _POS_MIN, _POS_MAX)
+        conv[:, 2] = conv[:, 2] != 0
+        first_new = self._buffer.next_index
+        taken = self._buffer.take(first_index, n, end_of_job)
+        if taken:
+            if len(self._job) < first_new + taken:
+                size = max(2 * len(self._job), first_new + taken)
+                self._job = np.resize(self._job, (size, 3))
+                self._job_mm = np.resize(self._job_mm, (size, 2))
+            src = first_new - first_index
+            self._job[first_new : first_new + taken] = conv[src : src + taken]
+            self._job_mm[first_new : first_new + taken] = mm[src : src + taken]
+        return taken
 
-    def _point(self, x_um: int, y_um: int, pen: bool) -> _Point:
+    def _point_at(self, i: int) -> _Point:
+        """Point ``i`` of the job, as the controller takes it."""
+        x, y, pen = self._job[i].tolist()
+        x_mm, y_mm = self._job_mm[i].tolist()
         if self.fixed:
-            return _Point(self._to_pos(x_um), self._to_pos(y_um), bool(pen), x_um / 1e3, y_um / 1e3)
-        return _Point(x_um / 1e3, y_um / 1e3, bool(pen), x_um / 1e3, y_um / 1e3)
+            return _Point(x, y, bool(pen), x_mm, y_mm)
+        return _Point(x_mm, y_mm, bool(pen), x_mm, y_mm)
 
     def _start_job(self) -> None:
         self._buffer.clear()
         self._state = DeviceState.RUNNING
         self._fault = FaultReason.NONE
-        self._target = None
+        self._target = -1
         self._executing = -1
         self._underrun = False
         self._underruns = 0
         self._settle_until = None
         self._last_kick = self._cycle
         self._ink.start_job()
-        self._err_ref = None
+        self._err_ref = -1
+        self._err_new = []
         self._err_max = self._err_sq = 0.0
         self._err_n = 0
 
@@ -399,9 +459,9 @@ class DeviceCore:
         self._cancel_pending()
         self._k.freeze(self._cs, self._ps, self._fp)
         self._buffer.flush()
-        self._target = None
+        self._target = -1
         self._settle_until = None
-        self._err_ref = None
+        self._err_ref = -1
         self._state = DeviceState.ESTOP if reason is FaultReason.ESTOP else DeviceState.FAULT
         self._fault = reason
         self._emit(kind, reason, cycle)
@@ -439,6 +499,8 @@ class DeviceCore:
             c = self._next_pid
             self._cycle = c
             traj = c % tc == 0
+            if traj and self._fast and self._run_fast(c, cycle):
+                continue
             point = self._select_point(c) if traj and self._state is DeviceState.RUNNING else None
             n = (min(cycle, (c // tc + 1) * tc - 1) - c) // ts + 1
             if self._state is DeviceState.RUNNING and self._wd_cycles:
@@ -461,6 +523,88 @@ class DeviceCore:
                 self._servo(n, 0, None)
             self._next_pid = c + n * ts
         self._cycle = cycle
+
+    def _run_fast(self, c: int, cycle: int) -> bool:
+        """Whole Tc ticks of a RUNNING device from the strobe ``c`` up to ``cycle`` in one
+        kernel call (:mod:`firmware_model.fastrun`); False if it could run none."""
+        if self._state is not DeviceState.RUNNING:
+            return False
+        tc, ts = self._tc, self._ts
+        last = tc - ts  # the last Ts strobe of a tick, from its start
+        k = (cycle - c - last) // tc + 1
+        if self._wd_cycles:  # every strobe of the stretch precedes the watchdog's expiry
+            k = min(k, (self._last_kick + self._wd_cycles - 1 - c - last) // tc + 1)
+        if k <= 0:
+            return False
+        ks = self._ks
+        ks[:] = (
+            self._target,
+            self._pen_cmd,
+            self._contact,
+            -1 if self._contact_at is None else self._contact_at,
+            self._contact_since,
+            -1 if self._settle_until is None else self._settle_until,
+            self._err_ref,
+            int(self.status_state()),
+            self._executing,
+            0,
+            0,
+        )
+        buf = self._buffer
+        ticks = fastrun.run_ticks(
+            min(k, _FAST_TICKS),
+            c,
+            tc,
+            ts,
+            self._settle_cycles,
+            int(DeviceState.RUNNING),
+            ks,
+            self._cs,
+            self._params,
+            self._ps,
+            self._fp,
+            self._pre,
+            self._job,
+            self._job_mm,
+            buf.head,
+            buf.level,
+            _POS_PER_MM,
+            _BAM_PER_RAD,
+            self._kpath,
+            self._krows,
+            self._kerr,
+        )
+        if not ticks:
+            return False
+        target, pen, contact, contact_at, since, settle, err_ref, _, executing, popped, n_err = (
+            ks.tolist()
+        )
+        buf.drop(popped)
+        if popped:
+            self._underrun = False
+        self._target = target
+        self._pen_cmd = bool(pen)
+        self._contact = bool(contact)
+        self._contact_at = None if contact_at < 0 else contact_at
+        self._contact_since = since
+        self._settle_until = None if settle < 0 else settle
+        self._err_ref = err_ref
+        self._executing = executing
+        if n_err:
+            self._err_new.append(self._kerr[:n_err].copy())
+        n = ticks * (tc // ts)
+        path = self._kpath[:n]
+        cuts = np.flatnonzero(np.diff(path[:, 2])) + 1
+        for a, b in zip([0, *cuts.tolist()], [*cuts.tolist(), n], strict=True):
+            self._ink.add(path[a:b, :2], bool(path[a, 2]))
+        if self.record:
+            self._path.append(path.copy())
+            self._rows.append(self._krows[:ticks].copy())
+        end = c + (ticks - 1) * tc
+        self._cycle = end + last
+        self._commit_at = end + min(L_TRAJ, ts)
+        self._next_pid = end + tc
+        return True
 
     def _servo(self, n: int, traj: int, point: _Point | None) -> int:
         """``n`` Ts periods in one kernel call from the strobe at the present cycle."""
@@ -514,13 +658,11 @@ class DeviceCore:
         self._settle_until = cycle + self._settle_cycles if self._settle_cycles else None
 
     def _traj_tick(self, c: int, n: int, point: _Point | None) -> None:
-        if self._err_ref is not None:
+        if self._err_ref >= 0:
             x, y = pen_position(self._ps, self._fp)
-            e = math.hypot(x - self._err_ref[0], y - self._err_ref[1])
-            self._err_max = max(self._err_max, e)
-            self._err_sq += e * e
-            self._err_n += 1
-            self._err_ref = None
+            rx, ry = self._job_mm[self._err_ref].tolist()
+            self._err_new.append(np.array([[x - rx, y - ry]]))
+            self._err_ref = -1
         true_x, true_y = pen_position(self._ps, self._fp)
         true_yaw = float(self._ps[PS_YAW])
         wheels = (
@@ -531,8 +673,8 @@ class DeviceCore:
         self._commit_at = c + min(L_TRAJ, self._ts)  # Ts <= L_TRAJ: only tiny test clocks
         reached = self._servo(n, 1, point)
         if point is not None and reached:
-            self._target = None
-            self._err_ref = (point.x_mm, point.y_mm)
+            self._err_ref = self._target
+            self._target = -1
         if self.record and self._state is not DeviceState.IDLE:
             self._record_row(c, point, reached, true_x, true_y, true_yaw, wheels)
 
@@ -541,9 +683,9 @@ class DeviceCore:
             if c < self._settle_until:
                 return None
             self._settle_until = None
-        if self._target is None:
-            item = self._buffer.pop()
-            if item is None:
+        if self._target < 0:
+            index = self._buffer.pop()
+            if index is None:
                 if self._buffer.job_complete:
                     self._finish(c)
                 elif not self._underrun:
@@ -552,12 +694,13 @@ class DeviceCore:
                     self._emit(EventKind.UNDERRUN, FaultReason.NONE, c)
                 return None
             self._underrun = False
-            self._executing, self._target = item
-        if self._target.pen != self._pen_cmd:
-            self._command_pen(self._target.pen, c)
+            self._executing = self._target = index
+        point = self._point_at(self._target)
+        if point.pen != self._pen_cmd:
+            self._command_pen(point.pen, c)
             if self._settle_until is not None:
                 return None
-        return self._target
+        return point
 
     def _finish(self, c: int) -> None:
         if self._pen_cmd:
@@ -593,7 +736,7 @@ class DeviceCore:
         cs = self._cs
         ex, ey, eth = self._est()
         scale = _POS_PER_MM if self.fixed else 1.0
-        self._rows.append(
+        row = np.array(
             (
                 c,
                 int(self.status_state()),
@@ -620,8 +763,10 @@ class DeviceCore:
                 wheels[1],
                 int(self._pen_cmd),
                 int(self._contact),
-            )
+            ),
+            dtype=np.float64,
         )
+        self._rows.append(row[None, :])
 
     @property
     def free_slots(self) -> int:
@@ -727,6 +872,13 @@ class DeviceCore:
     def tracking_error(self) -> TrackingStats:
         """This job's true tracking error: at each tick after a step that reached its point,
         the distance from the true pen tip to that point (paper's e(k) = r(k) - x(k))."""
+        for d in self._err_new:  # in tick order, as the samples came
+            for dx, dy in d.tolist():
+                e = math.hypot(dx, dy)
+                self._err_max = max(self._err_max, e)
+                self._err_sq += e * e
+                self._err_n += 1
+        self._err_new = []
         n = self._err_n
         rms = math.sqrt(self._err_sq / n) if n else 0.0
         return TrackingStats(
@@ -751,7 +903,7 @@ class DeviceCore:
         """Rows of :data:`TICK_FIELDS` (``record=True`` only), shape (ticks, fields)."""
         if not self._rows:
             return np.zeros((0, len(TICK_FIELDS)))
-        return np.array(self._rows, dtype=np.float64)
+        return np.concatenate(self._rows)
 
     def true_path(self) -> tuple[NDArray[np.int64], NDArray[np.float64]]:
         """``record=True`` only: PID tick cycles and the pen tip (x_mm, y_mm, contact) at each."""

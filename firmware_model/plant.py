@@ -54,6 +54,7 @@ as on the paper's robot.
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -135,6 +136,16 @@ def motor_matrices(
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """Exact zero-order-hold discretisation ``(Ad, Bd)`` of one motor over ``cycles`` clock
     cycles (default: Ts)."""
+    ad, bd = _motor_matrices(p, p.ts_cycles if cycles is None else cycles)
+    return ad.copy(), bd.copy()
+
+
+@functools.lru_cache(maxsize=64)
+def _motor_matrices(
+    p: RobotProfile, cycles: int
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """:func:`motor_matrices`, kept per profile (a matrix exponential costs milliseconds and
+    every device core needs three)."""
     c = motor_constants(p)
     a = np.array(
         [
@@ -145,7 +156,7 @@ def motor_matrices(
     )
     bvec = np.array([1.0 / c["la"], 0.0, 0.0])
     m = np.zeros((4, 4))
-    ts = (p.ts_cycles if cycles is None else cycles) / p.clock_hz
+    ts = cycles / p.clock_hz
     m[:3, :3] = a * ts
     m[:3, 3] = bvec * ts
     e = expm(m)

@@ -79,12 +79,24 @@ class SimResult:
     path_contact: NDArray[np.bool_]  # (m,)
     ink: tuple[NDArray[np.float64], ...]  # pen-down strokes, mm
     ink_digest: str  # hex SHA-256, as SIM_REPORT (firmware_model.ink)
-    trace_digest: str  # hex SHA-256 of every per-tick row and the 1 ms path
     underruns: int
     overflow_flags: int  # 0 unless a checked register overflowed (fixed model)
     dmax_steps: int  # steps shortened by the d_max rule
     clamp_steps: int  # steps scaled by the ΔΘmax clamp
-    _cache: dict[str, float] = field(default_factory=dict, repr=False, compare=False)
+    _trace: tuple[NDArray[np.float64], NDArray[np.float64]] = field(repr=False, compare=False)
+    _cache: dict[str, Any] = field(default_factory=dict, repr=False, compare=False)
+
+    @property
+    def trace_digest(self) -> str:
+        """Hex SHA-256 of every per-tick row (TICK_FIELDS) and of the 1 ms path (x, y,
+        contact), as little-endian float64: computed on first use (hashing megabytes costs
+        more than a short simulation)."""
+        if "trace" not in self._cache:
+            h = hashlib.sha256()
+            for a in self._trace:
+                h.update(np.ascontiguousarray(a, dtype="<f8").tobytes())
+            self._cache["trace"] = h.hexdigest()
+        return str(self._cache["trace"])
 
     @property
     def ek_max_mm(self) -> float:
@@ -154,15 +166,7 @@ def simulate(
     core.place_robot(sx_um / 1000.0, sy_um / 1000.0, theta0)
     bam = round((theta0 + delta) / (2.0 * math.pi) * 2.0**32) & 0xFFFF_FFFF
     core.set_pose(sx_um, sy_um, bam, place_plant=False)
-    pts = [
-        (round(x * 1000.0), round(y * 1000.0), bool(p))
-        for x, y, p in zip(
-            reference.x_mm.tolist(),
-            reference.y_mm.tolist(),
-            reference.pen_down.tolist(),
-            strict=True,
-        )
-    ]
+    pts = _wire_points(reference)
     n = len(pts)
     limit = max_ticks if max_ticks is not None else 4 * n + 1000
     cycle0 = core.cycle
@@ -170,12 +174,13 @@ def simulate(
     done = False
     tc = profile.tc_cycles
     ticks = 0
+    wd_ticks = _watchdog_ticks(core)
     while ticks < limit:
         # Several ticks per call while nothing can differ from going tick by tick: DONE needs
         # an empty buffer (a tick takes at most one point, so not within `buffer_level`
         # ticks), the refill below keeps the buffer from running dry, and the watchdog
         # (kicked after each call, the in-process host being always alive) cannot expire.
-        k = max(1, min(_TICKS_PER_CALL, core.buffer_level, limit - ticks, _watchdog_ticks(core)))
+        k = max(1, min(_TICKS_PER_CALL, core.buffer_level, limit - ticks, wd_ticks))
         core.run_until(core.next_traj_tick_cycle() + k * tc - 1)
         ticks += k
         core.kick_watchdog()
@@ -190,9 +195,24 @@ def simulate(
     return _result(core, reference, profile, fixed, seed, cycle0, done)
 
 
+def _wire_points(reference: Reference) -> Any:
+    """The reference as wire points ``(x_um, y_um, pen)``, coordinates rounded to whole µm
+    (half to even, as Python's ``round``): an int64 array, or tuples of Python ints where
+    µm would not fit 40 bits."""
+    x_mm, y_mm, pen = reference.x_mm, reference.y_mm, reference.pen_down
+    if max(np.abs(x_mm).max(), np.abs(y_mm).max()) < 1e9:
+        return np.column_stack([np.rint(x_mm * 1000.0), np.rint(y_mm * 1000.0), pen]).astype(
+            np.int64
+        )
+    return [
+        (round(x * 1000.0), round(y * 1000.0), bool(p))
+        for x, y, p in zip(x_mm.tolist(), y_mm.tolist(), pen.tolist(), strict=True)
+    ]
+
+
 #: Most Tc ticks per DeviceCore.run_until call in :func:`simulate` (the buffer is refilled
 #: between calls, so it never holds fewer than its capacity minus this).
-_TICKS_PER_CALL = 16
+_TICKS_PER_CALL = 256
 
 
 def _watchdog_ticks(core: DeviceCore) -> int:
@@ -232,9 +252,6 @@ def _result(
     keep = (cycles > cycle0) & (cycles <= last)
     cycles, path = cycles[keep], path[keep]
     status = core.status()
-    h = hashlib.sha256()
-    h.update(np.ascontiguousarray(rows, dtype="<f8").tobytes())
-    h.update(np.ascontiguousarray(path, dtype="<f8").tobytes())
     return SimResult(
         profile=profile,
         fixed=fixed,
@@ -262,7 +279,7 @@ def _result(
         path_contact=path[:, 2] > 0.5,
         ink=tuple(core.ink_strokes()),
         ink_digest=core.ink_digest().hex(),
-        trace_digest=h.hexdigest(),
+        _trace=(rows, path),
         underruns=status.underruns,
         overflow_flags=status.overflow_flags,
         dmax_steps=status.dmax_steps,

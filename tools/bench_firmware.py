@@ -7,7 +7,8 @@ settles) between strokes, about the size and pace of the paper's building pictur
 device, plant, recording and digests).  Prints the median of 5 runs after one warm-up run
 (JIT compile or cache load, timed separately), for the fixed-point device on the ideal and
 the realistic plant (firmware_model/plants) and for the float reference.  Wall time depends
-on machine load: on a shared 2-core machine the figures are pessimistic.
+on machine load: on a shared 2-core machine the figures are pessimistic; the CPU-time figure
+(``time.process_time``) is less so.
 
 Usage: ``python tools/bench_firmware.py [--runs N]``.
 """
@@ -37,22 +38,30 @@ def drawing(n: int = 4500, strokes: int = 30) -> Reference:
 
 
 def bench(ref: Reference, runs: int, label: str, **kw: Any) -> None:
-    """Print the median realtime factor of ``runs`` simulations after a warm-up."""
+    """Print the median realtime factor of ``runs`` simulations after a warm-up, by wall
+    clock and by this process's CPU time (less sensitive to other load on the machine), and
+    the time of the run's trace digest (computed on demand, so not part of simulate)."""
     t0 = time.perf_counter()
     first = simulate(ref, **kw)
     warm = time.perf_counter() - t0
     sim_s = float(first.t_s[-1])
-    walls = []
+    walls, cpus, digests = [], [], []
     for _ in range(runs):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         res = simulate(ref, **kw)
         walls.append(time.perf_counter() - t0)
+        cpus.append(time.process_time() - c0)
+        c0 = time.process_time()
         assert res.trace_digest == first.trace_digest
+        digests.append(time.process_time() - c0)
     wall = statistics.median(walls)
+    cpu = statistics.median(cpus)
+    dig = statistics.median(digests)
     print(
         f"{label}: {len(ref)} points, {sim_s:.2f} s simulated (done={first.done}), "
-        f"warm-up {warm:.2f} s, median of {runs} runs {wall:.3f} s wall "
-        f"-> {sim_s / wall:.0f}x real time"
+        f"warm-up {warm:.2f} s, median of {runs} runs {wall:.3f} s wall / {cpu:.3f} s CPU "
+        f"-> {sim_s / wall:.0f}x real time (wall), {sim_s / cpu:.0f}x (CPU); "
+        f"its trace digest {dig * 1e3:.0f} ms CPU ({sim_s / (cpu + dig):.0f}x CPU with it)"
     )
 
 

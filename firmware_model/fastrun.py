@@ -1,0 +1,201 @@
+"""The device core's Tc-tick loop in one jitted kernel, for stretches where no event can happen.
+
+:meth:`firmware_model.device.DeviceCore.run_until` steps a RUNNING fixed-point device through
+whole Tc ticks here, many at a time, instead of one Python-level pass per tick.  The kernel
+does exactly what the Python loop does at each of those ticks (the same
+:func:`~firmware_model.ctrl_fixed.tick_run` calls on the same state, in the same order), so
+every register, plant state, pen sample and per-tick row is bit-identical; it only runs ticks
+at which the Python loop would take the plain path:
+
+* the device is RUNNING, no pen-settle hold and no contact change is pending;
+* each tick executes a point: the latched target, or else the next buffered one, whose pen
+  flag equals the servo command (a pen change, an empty buffer, DONE and UNDERRUN are left to
+  the Python loop, which stops the kernel by returning);
+* the caller bounds the stretch so that the watchdog cannot expire within it.
+
+Outputs go into preallocated arrays: the pen samples (one per Ts, as ``tick_run``'s path),
+the per-tick rows of :data:`firmware_model.device.TICK_FIELDS` (when recording) and, for the
+tracking error, the offset of the true pen from each reached point at the next tick.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+from numpy.typing import NDArray
+
+from firmware_model.ctrl_fixed import tick_run
+from firmware_model.ctrl_layout import (
+    ARCH_INDEX,
+    CS_DT,
+    CS_DX,
+    CS_DY,
+    CS_ENC,
+    CS_PX,
+    CS_PY,
+    CS_SP,
+    CS_TH,
+)
+from firmware_model.plant import PS_CONTACT, PS_YAW, pen_position, wheel_angle
+
+#: Columns of a row (the order of firmware_model.device.TICK_FIELDS).
+N_FIELDS = 25
+#: Slots of the kernel's state vector ``ks`` (-1 stands for None / no point).
+KS_TARGET = 0  # the latched point
+KS_PEN = 1  # servo command, 0/1
+KS_CONTACT = 2  # pen on paper, 0/1
+KS_CONTACT_AT = 3  # cycle of a pending contact change
+KS_CONTACT_SINCE = 4  # cycle the present contact state began
+KS_SETTLE = 5  # end of a pen-settle hold
+KS_ERR_REF = 6  # the point reached at the last tick
+KS_STATE = 7  # the state rows report (RUNNING or UNDERRUN)
+KS_EXEC = 8  # the executing index (the last point taken from the buffer)
+KS_POPPED = 9  # out: points taken from the buffer
+KS_N_ERR = 10  # out: error samples written
+KS_SIZE = 11
+
+
+@njit(cache=True)
+def run_ticks(
+    k_max: int,
+    c0: int,
+    tc: int,
+    ts: int,
+    settle: int,
+    running: int,
+    ks: NDArray[np.int64],
+    cs: NDArray[np.int64],
+    ip: NDArray[np.int64],
+    ps: NDArray[np.float64],
+    fp: NDArray[np.float64],
+    pre: NDArray[np.int64],
+    job: NDArray[np.int64],
+    job_mm: NDArray[np.float64],
+    head: int,
+    level: int,
+    pos_per_mm: float,
+    bam_per_rad: float,
+    path: NDArray[np.float64],
+    rows: NDArray[np.float64],
+    errs: NDArray[np.float64],
+) -> int:
+    """Up to ``k_max`` Tc ticks of a RUNNING device from the Tc strobe ``c0``; returns how
+    many ran.
+
+    ``job[i] = (x, y, pen)`` (POS, POS, 0/1) and ``job_mm[i]`` (mm) are point ``i`` of the
+    job; the buffer holds points ``head .. head + level - 1``; ``ks`` (``KS_*``) carries the
+    job-control state in and out; ``settle`` is the pen-settle time in cycles.  The kernel
+    stops before a tick that needs a point when the buffer is empty (UNDERRUN or DONE).
+    ``path`` gets the pen samples (x, y, contact) of every Ts strobe, ``rows`` (if it has
+    any) one row per tick, ``errs`` the true pen minus the reached point at the tick after.
+    """
+    none = np.zeros((0, ARCH_INDEX.size), dtype=np.int64)
+    n_ts = tc // ts
+    target = ks[KS_TARGET]
+    pen_cmd = ks[KS_PEN]
+    contact = ks[KS_CONTACT]
+    contact_at = ks[KS_CONTACT_AT]
+    settle_until = ks[KS_SETTLE]
+    err_ref = ks[KS_ERR_REF]
+    popped = 0
+    n_err = 0
+    record = rows.shape[0] > 0
+    k = 0
+    while k < k_max:
+        c = c0 + k * tc
+        # DeviceCore._select_point
+        point = -1
+        hold = settle_until >= 0 and c < settle_until
+        if not hold:
+            if target < 0 and popped == level:
+                break  # underrun or DONE: the Python loop's business
+            settle_until = -1
+            if target < 0:
+                target = head + popped
+                popped += 1
+                ks[KS_EXEC] = target
+                ks[KS_STATE] = running
+            if job[target, 2] != pen_cmd:  # DeviceCore._command_pen
+                pen_cmd = job[target, 2]
+                contact_at = c + settle
+                if settle:
+                    settle_until = c + settle
+                    hold = True
+            if not hold:
+                point = target
+        # DeviceCore._traj_tick
+        x, y = pen_position(ps, fp)
+        if err_ref >= 0:
+            errs[n_err, 0] = x - job_mm[err_ref, 0]
+            errs[n_err, 1] = y - job_mm[err_ref, 1]
+            n_err += 1
+            err_ref = -1
+        yaw = ps[PS_YAW]
+        w1 = wheel_angle(ps, fp, 0)
+        w2 = wheel_angle(ps, fp, 1)
+        pre[:] = cs
+        tx = job[point, 0] if point >= 0 else 0
+        ty = job[point, 1] if point >= 0 else 0
+        control = 1 if point >= 0 else 0
+        # Ts strobes before a contact change run on the old contact (DeviceCore.run_until).
+        split = n_ts
+        if contact_at >= 0:
+            split = min(n_ts, max(0, -(-(contact_at - c) // ts)))
+        reached = 0
+        row_contact = contact
+        j = 0
+        while j < n_ts:
+            if j == split:
+                contact = pen_cmd
+                ks[KS_CONTACT_SINCE] = contact_at
+                contact_at = -1
+            end = split if j < split else n_ts
+            cflag = 1.0 if contact else 0.0
+            ps[PS_CONTACT] = cflag
+            seg = path[k * n_ts + j : k * n_ts + end]
+            first = 1 if j == 0 else 0
+            r = tick_run(end - j, cs, ip, ps, fp, seg, cflag, first, tx, ty, control, none)
+            if j == 0:
+                reached = r
+                row_contact = contact  # the row is the first run's (DeviceCore._traj_tick)
+            j = end
+        if record:
+            row = rows[k]
+            row[0] = c
+            row[1] = ks[KS_STATE]
+            row[2] = ks[KS_EXEC]
+            row[3] = control
+            row[4] = reached
+            row[5] = job_mm[point, 0] if point >= 0 else np.nan
+            row[6] = job_mm[point, 1] if point >= 0 else np.nan
+            row[7] = x
+            row[8] = y
+            row[9] = yaw
+            row[10] = cs[CS_PX] / pos_per_mm
+            row[11] = cs[CS_PY] / pos_per_mm
+            row[12] = cs[CS_TH] / bam_per_rad
+            row[13] = cs[CS_DX] / pos_per_mm if point >= 0 else 0.0
+            row[14] = cs[CS_DY] / pos_per_mm if point >= 0 else 0.0
+            row[15] = cs[CS_ENC]
+            row[16] = cs[CS_ENC + 1]
+            row[17] = cs[CS_SP]
+            row[18] = cs[CS_SP + 1]
+            row[19] = cs[CS_DT] if point >= 0 else 0.0
+            row[20] = cs[CS_DT + 1] if point >= 0 else 0.0
+            row[21] = w1
+            row[22] = w2
+            row[23] = pen_cmd
+            row[24] = row_contact
+        if point >= 0 and reached:
+            err_ref = target
+            target = -1
+        k += 1
+    ks[KS_TARGET] = target
+    ks[KS_PEN] = pen_cmd
+    ks[KS_CONTACT] = contact
+    ks[KS_CONTACT_AT] = contact_at
+    ks[KS_SETTLE] = settle_until
+    ks[KS_ERR_REF] = err_ref
+    ks[KS_POPPED] = popped
+    ks[KS_N_ERR] = n_err
+    return k
