@@ -372,7 +372,6 @@ def _real_step(
     vs = DRAG_V_MM_S
     s0 = 0.0
     s1 = 0.0
-    net = np.zeros(2)
     for j in range(N_SUB):
         # Drag on the body from the contact speeds (mm/s): the pen tip, at -D along the
         # heading, moves at v along it and -D Ω across it; the caster resists v.
@@ -386,6 +385,8 @@ def _real_step(
         torque = d * 1e-3 * f_pen * lat / mag  # (-D e) x (F_lat n), N m
         f_w0 = 0.5 * f_long + torque / (2.0 * lt * 1e-3)
         f_w1 = 0.5 * f_long - torque / (2.0 * lt * 1e-3)
+        net0 = 0.0  # net torque on each motor shaft (scalars: no array per call)
+        net1 = 0.0
         for w in range(2):
             k = 3 * w
             if j == 0:
@@ -400,25 +401,30 @@ def _real_step(
             drive = ke * i - fp[FP_VISC] * om + load
             if ps[PS_STUCK + w] != 0.0:
                 if abs(drive) <= t_s:
-                    net[w] = 0.0
+                    net = 0.0
                 else:
                     ps[PS_STUCK + w] = 0.0
-                    net[w] = drive - t_c * _sign(drive)
+                    net = drive - t_c * _sign(drive)
             else:
-                net[w] = drive - t_c * _sign(om if om != 0.0 else drive)
+                net = drive - t_c * _sign(om if om != 0.0 else drive)
+            if w == 0:
+                net0 = net
+            else:
+                net1 = net
         for w in range(2):
             k = 3 * w
             om = ps[k + PS_W]
+            net = net0 if w == 0 else net1
             if ps[PS_STUCK + w] != 0.0:
                 om_new = 0.0
             else:
-                acc = fp[FP_JINV + 2 * w] * net[0] + fp[FP_JINV + 2 * w + 1] * net[1]
+                acc = fp[FP_JINV + 2 * w] * net0 + fp[FP_JINV + 2 * w + 1] * net1
                 om_new = om + h * acc
                 if om * om_new < 0.0 or (om != 0.0 and om_new == 0.0):
                     # The shaft stops within the sub-step: it sticks unless the torque on it
                     # breaks it away at once (Karnopp).
                     om_new = 0.0
-                    if abs(net[w] + t_c * _sign(om)) <= t_s:
+                    if abs(net + t_c * _sign(om)) <= t_s:
                         ps[PS_STUCK + w] = 1.0
             ps[k + PS_TH] += 0.5 * h * (om + om_new)
             ps[k + PS_W] = om_new

@@ -161,6 +161,12 @@ def simulate(
     core = DeviceCore(profile, seed=seed, fixed=fixed, record=True, plant=plant)
     if firmware:
         core.configure(**firmware)
+    wd_ticks = _watchdog_ticks(core)
+    if wd_ticks >= 1:
+        # The host below kicks the watchdog at least every `wd_ticks` ticks, so it never
+        # expires: switching it off changes nothing but lets a call run a whole buffer.
+        core.configure(watchdog_ms=0)
+        wd_ticks = _TICKS_PER_CALL
     sx, sy = start_mm if start_mm is not None else (reference.x_mm[0], reference.y_mm[0])
     sx_um, sy_um = round(sx * 1000.0), round(sy * 1000.0)
     core.place_robot(sx_um / 1000.0, sy_um / 1000.0, theta0)
@@ -174,7 +180,6 @@ def simulate(
     done = False
     tc = profile.tc_cycles
     ticks = 0
-    wd_ticks = _watchdog_ticks(core)
     while ticks < limit:
         # Several ticks per call while nothing can differ from going tick by tick: DONE needs
         # an empty buffer (a tick takes at most one point, so not within `buffer_level`
