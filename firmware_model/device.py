@@ -232,6 +232,7 @@ class DeviceCore:
         self._krows = np.zeros((_FAST_TICKS if record else 0, fastrun.N_FIELDS))
         self._kerr = np.zeros((_FAST_TICKS, 2))
         self._ks = np.zeros(fastrun.KS_SIZE, dtype=np.int64)
+        self.fast_ticks = 0  # Tc ticks run by the kernel (the rest went tick by tick)
         self._path: list[NDArray[np.float64]] = []
         self._path_cycle0 = self._ts  # one sample per PID tick, at the tick
         self.set_pose(0, 0, 0)
@@ -576,6 +577,7 @@ class DeviceCore:
         )
         if not ticks:
             return False
+        self.fast_ticks += ticks
         target, pen, contact, contact_at, since, settle, err_ref, _, executing, popped, n_err = (
             ks.tolist()
         )
