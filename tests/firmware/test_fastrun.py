@@ -19,6 +19,7 @@ import pytest
 from firmware_model.device import DeviceCore
 from firmware_model.plant_profile import load_plant
 from firmware_model.profile import DEFAULT_PROFILE
+from protocol.messages import DeviceState
 
 TC = DEFAULT_PROFILE.tc_cycles
 
@@ -37,9 +38,10 @@ def _run(script: Callable[[DeviceCore, list[Any]], None], fast: bool, **kw: Any)
     script(core, log)
     rows = core.tick_records()
     cycles, path = core.true_path()
-    # Partial ticks at the checkpoints, underrun, pause and stopped ticks go tick by tick:
-    # the kernel ran 56 % of the rows in both scripts (286 of 509, 79 of 140).
-    log.append(core.fast_ticks > 0.5 * len(rows) if fast else core.fast_ticks == 0)
+    # The partial ticks at checkpoints and the underrun ticks go tick by tick: the kernel
+    # ran 82-97 % of the RUNNING ticks (197 of 239, 286 of 335, 79 of 81).
+    running = int((rows[:, 1] == DeviceState.RUNNING).sum())
+    log.append(core.fast_ticks > 0.75 * running if fast else core.fast_ticks == 0)
     log += [
         np.nan_to_num(rows, nan=-9e99).tobytes(),
         cycles.tobytes(),
@@ -56,6 +58,10 @@ def _run(script: Callable[[DeviceCore, list[Any]], None], fast: bool, **kw: Any)
 def _checkpoint(core: DeviceCore, log: list[Any], cycle: int) -> None:
     core.run_until(cycle)
     log.append((core.status(), core.pop_events(), core.ink_length_um()))
+
+
+def _event_kinds(log: list[Any]) -> set[str]:
+    return {ev.kind.name for entry in log if isinstance(entry, tuple) for ev in entry[1]}
 
 
 def _drawing(core: DeviceCore, log: list[Any]) -> None:
@@ -104,7 +110,7 @@ def test_fast_loop_matches_per_tick_loop(plant: str) -> None:
         assert len(fast) == len(slow)
         for a, b in zip(fast, slow, strict=True):
             assert a == b
-        kinds = {ev.kind.name for entry in fast[:-8] for ev in entry[1]}
+        kinds = _event_kinds(fast)
         assert kinds == ({"UNDERRUN", "DONE"} if script is _drawing else {"FAULT", "WATCHDOG"})
 
 
@@ -113,4 +119,4 @@ def test_fast_loop_without_settle_time() -> None:
     profile = DEFAULT_PROFILE.replace(pen_settle_ms=0)
     fast = _run(_drawing, True, profile=profile)
     assert fast == _run(_drawing, False, profile=profile)
-    assert {ev.kind.name for entry in fast[:-8] for ev in entry[1]} == {"UNDERRUN", "DONE"}
+    assert _event_kinds(fast) == {"UNDERRUN", "DONE"}
