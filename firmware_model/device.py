@@ -368,7 +368,7 @@ class DeviceCore:
         try:
             raw = np.array(points, dtype=np.int64).reshape(n, 3)
             xy = raw[:, :2]
-            small = -(1 << 40) < xy.min() and xy.max() < 1 << 40  # the shift cannot overflow
+            small = xy.min() > -(1 << 40) and xy.max() < 1 << 40  # the shift cannot overflow
         except OverflowError:
             small = False
         if not small:  # Python ints of any size, one by one

@@ -1,7 +1,8 @@
 """Benchmark the emulator's time base against the headless model (prints figures; not a test).
 
 1. ``--speed max``, side by side in one run, each with its realtime factor (virtual or robot
-   seconds per wall second) and its ratio to the headless firmware model on the same drawing:
+   seconds per wall second, and per CPU second) and its ratio to the headless firmware model
+   on the same drawing:
 
    * the headless model (:func:`firmware_model.sim.simulate`, median of 3 after a warm-up);
    * the emulator over its pty: a drawing of about 60 s of robot time streamed by the
@@ -23,6 +24,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import resource
 import statistics
 import subprocess
 import sys
@@ -66,14 +68,16 @@ def drawing(seconds: float, speed_mm_s: float = 20.0) -> list[m.Point]:
     return pts
 
 
-def over_pty(pts: list[m.Point], plant: str) -> tuple[float, float]:
-    """(virtual s, wall s) of ``pts`` streamed over the emulator's pty at --speed max."""
+def over_pty(pts: list[m.Point], plant: str) -> tuple[float, float, float]:
+    """(virtual s, wall s, CPU s of emulator and host) of ``pts`` streamed over the
+    emulator's pty at --speed max."""
     with spawn(speed="max", plant=plant) as emu:
         port = serial.Serial(emu.port, timeout=0.005)
         host = ScriptedHost(pts)
-        t0 = time.monotonic()
+        t0, c0 = time.monotonic(), time.process_time()
         ok = host.run_over(port, timeout_s=600)
         wall = time.monotonic() - t0
+        host_cpu = time.process_time() - c0
         port.close()
         s = emu.stop()
     done = [e for e in host.log.events if e.kind is m.EventKind.DONE]
@@ -82,28 +86,34 @@ def over_pty(pts: list[m.Point], plant: str) -> tuple[float, float]:
         f"  emulator: {s['virtual_s']:.2f} s virtual in {s['wall_s']:.2f} s wall "
         f"({s['realtime_factor']:.1f}x incl. idle pacing), done={ok}, holds {s['hold']['holds']}, "
         f"held {s['hold']['hold_wall_s']:.2f} s wall, underrun/watchdog events "
-        f"{sum(e['kind'] in ('underrun', 'watchdog') for e in s['events'])}"
+        f"{sum(e['kind'] in ('underrun', 'watchdog') for e in s['events'])}; CPU: emulator "
+        f"{s['cpu_s']:.2f} s (whole run), host {host_cpu:.2f} s"
     )
-    return virtual, wall
+    return virtual, wall, s["cpu_s"] + host_cpu
 
 
-def headless(pts: list[m.Point], plant: str, runs: int = 3) -> tuple[float, float]:
-    """(simulated s, median wall s) of the headless model on the same points."""
+def headless(pts: list[m.Point], plant: str, runs: int = 3) -> tuple[float, float, float]:
+    """(simulated s, median wall s, median CPU s) of the headless model on the same
+    points."""
     xy = np.array([(p.x_um, p.y_um) for p in pts], dtype=np.float64) / 1000.0
     ref = Reference(xy[:, 0], xy[:, 1], np.array([p.pen_down for p in pts]))
     robot = load_plant(plant)
     first = simulate(ref, plant=robot)
-    walls = []
+    walls, cpus = [], []
     for _ in range(runs):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         simulate(ref, plant=robot)
         walls.append(time.perf_counter() - t0)
-    return float(first.t_s[-1]), statistics.median(walls)
+        cpus.append(time.process_time() - c0)
+    return float(first.t_s[-1]), statistics.median(walls), statistics.median(cpus)
 
 
-def whole_draw(picture: Path, work: Path, plant: str) -> tuple[list[m.Point], float, float, float]:
+def whole_draw(
+    picture: Path, work: Path, plant: str
+) -> tuple[list[m.Point], float, float, float, float]:
     """``omnipen draw PICTURE --speed max`` as a child process: (plan points, robot s,
-    reported wall s, process wall s).  The plan is also written, for the headless run."""
+    reported wall s, process wall s, process CPU s with its emulator child).  The plan is
+    also written, for the headless run."""
     py = [sys.executable, "-m", "host"]
     plan_file = work / f"{picture.stem}.plan.json"
     subprocess.run(
@@ -116,6 +126,7 @@ def whole_draw(picture: Path, work: Path, plant: str) -> tuple[list[m.Point], fl
     ]
     out = work / picture.stem
     t0 = time.monotonic()
+    ru0 = resource.getrusage(resource.RUSAGE_CHILDREN)
     subprocess.run(
         [
             *py,
@@ -131,41 +142,51 @@ def whole_draw(picture: Path, work: Path, plant: str) -> tuple[list[m.Point], fl
         capture_output=True,
     )
     total = time.monotonic() - t0
+    ru1 = resource.getrusage(resource.RUSAGE_CHILDREN)
+    cpu = ru1.ru_utime + ru1.ru_stime - ru0.ru_utime - ru0.ru_stime
     rep = json.loads((out / "report.json").read_text(encoding="utf-8"))
-    return pts, float(rep["duration_s"]), float(rep["wall_s"]), total
+    return pts, float(rep["duration_s"]), float(rep["wall_s"]), total, cpu
 
 
 def speed_max(seconds: float, plant: str) -> None:
-    rows: list[tuple[str, float, float, float]] = []  # what, virtual s, wall s, headless x
-
-    def row(what: str, virtual: float, wall: float, base: float) -> None:
-        rows.append((what, virtual, wall, base))
+    # what, virtual s, wall s, CPU s, and the headless model's factors by wall and by CPU
+    rows: list[tuple[str, float, float, float, float, float]] = []
 
     zig = drawing(seconds)
-    h_virtual, h_wall = headless(zig, plant)
-    base = h_virtual / h_wall
-    row(f"headless model, zigzag {len(zig)} points", h_virtual, h_wall, base)
-    virtual, wall = over_pty(zig, plant)
-    row("emulator over its pty, same zigzag", virtual, wall, base)
+    h_virtual, h_wall, h_cpu = headless(zig, plant)
+    base = (h_virtual / h_wall, h_virtual / h_cpu)
+    rows.append((f"headless model, zigzag {len(zig)} points", h_virtual, h_wall, h_cpu, *base))
+    virtual, wall, cpu = over_pty(zig, plant)
+    rows.append(("emulator over its pty, same zigzag (CPU: both sides)", virtual, wall, cpu, *base))
     with tempfile.TemporaryDirectory(prefix="omnipen-rt-") as tmp:
         work = Path(tmp)
         photo = work / "photo_315x213.png"
         cv2.imwrite(str(photo), natural_scene(315, 213))
         for picture in (ROOT / "examples" / "house.png", photo):
-            pts, robot_s, wall_s, total = whole_draw(picture, work, plant)
-            h_virtual, h_wall = headless(pts, plant)
-            base = h_virtual / h_wall
-            row(f"headless model, {picture.name} plan ({len(pts)} points)", h_virtual, h_wall, base)
-            row(f"omnipen draw {picture.name} --speed max", robot_s, wall_s, base)
+            pts, robot_s, wall_s, total, cpu = whole_draw(picture, work, plant)
+            h_virtual, h_wall, h_cpu = headless(pts, plant)
+            base = (h_virtual / h_wall, h_virtual / h_cpu)
+            what = f"headless model, {picture.name} plan ({len(pts)} points)"
+            rows.append((what, h_virtual, h_wall, h_cpu, *base))
+            what = f"omnipen draw {picture.name} --speed max (CPU: process)"
+            rows.append((what, robot_s, wall_s, cpu, *base))
             print(
-                f"  omnipen draw {picture.name}: {total:.2f} s as a process (start-up, planning, "
-                "outputs included)"
+                f"  omnipen draw {picture.name}: {total:.2f} s wall, {cpu:.2f} s CPU with its "
+                "emulator, as a process (start-up, planning, outputs included)"
             )
-    print(f"speed max, {plant} plant, side by side (realtime factor = virtual s / wall s):")
-    print(f"  {'what':58s} {'virtual s':>9s} {'wall s':>7s} {'factor':>8s} {'/headless':>9s}")
-    for what, virtual, wall, b in rows:
-        f = virtual / wall
-        print(f"  {what:58s} {virtual:9.2f} {wall:7.3f} {f:7.0f}x {f / b:9.2f}")
+    print(f"speed max, {plant} plant, side by side (realtime factor = virtual s / wall s, and")
+    print("  / CPU s: less sensitive to the machine's other load; a process's CPU s includes its")
+    print("  start-up and planning, so its CPU factor is pessimistic):")
+    print(
+        f"  {'what':62s} {'virtual s':>9s} {'wall s':>7s} {'factor':>7s} {'/headless':>9s}"
+        f" {'CPU s':>7s} {'factor':>7s} {'/headless':>9s}"
+    )
+    for what, virtual, wall, cpu, b_wall, b_cpu in rows:
+        f, fc = virtual / wall, virtual / cpu
+        print(
+            f"  {what:62s} {virtual:9.2f} {wall:7.3f} {f:6.0f}x {f / b_wall:9.2f}"
+            f" {cpu:7.3f} {fc:6.0f}x {fc / b_cpu:9.2f}"
+        )
 
 
 def _status(link: Link, port: serial.Serial) -> tuple[int, float]:

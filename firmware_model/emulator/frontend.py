@@ -117,6 +117,8 @@ class Frontend:
         self._dones = 0
         self.wall_start = time.monotonic()
         self.wall_s = 0.0
+        self.cpu_start = time.process_time()
+        self.cpu_s = 0.0
 
     # ----------------------------------------------------------------- signals
 
@@ -166,6 +168,7 @@ class Frontend:
             None if o.duration_s is None else round(o.duration_s * self.device.timing.clock_hz)
         )
         self.wall_start = time.monotonic()
+        self.cpu_start = time.process_time()
         try:
             while not self._stop:
                 if self._drop:
@@ -182,6 +185,7 @@ class Frontend:
                     break
         finally:
             self.wall_s = time.monotonic() - self.wall_start
+            self.cpu_s = time.process_time() - self.cpu_start
             summary = self.finish()
         return summary
 
@@ -206,6 +210,7 @@ class Frontend:
         out.update(
             {
                 "wall_s": self.wall_s,
+                "cpu_s": self.cpu_s,  # this process's CPU time over the run
                 "realtime_factor": virtual_s / self.wall_s if self.wall_s > 0 else None,
                 "speed": "max" if self.options.speed is None else self.options.speed,
                 "port": self.port.path,
