@@ -665,6 +665,8 @@ class DeviceCore:
             rx, ry = self._job_mm[self._err_ref].tolist()
             self._err_new.append(np.array([[x - rx, y - ry]]))
             self._err_ref = -1
+            if len(self._err_new) > 4096:
+                self._fold_errors()
         true_x, true_y = pen_position(self._ps, self._fp)
         true_yaw = float(self._ps[PS_YAW])
         wheels = (
@@ -874,18 +876,23 @@ class DeviceCore:
     def tracking_error(self) -> TrackingStats:
         """This job's true tracking error: at each tick after a step that reached its point,
         the distance from the true pen tip to that point (paper's e(k) = r(k) - x(k))."""
-        for d in self._err_new:  # in tick order, as the samples came
+        self._fold_errors()
+        n = self._err_n
+        rms = math.sqrt(self._err_sq / n) if n else 0.0
+        return TrackingStats(
+            math.floor(self._err_max * 1000.0 + 0.5), math.floor(rms * 1000.0 + 0.5), n
+        )
+
+    def _fold_errors(self) -> None:
+        """Fold the pending error offsets into the running max, sum of squares and count,
+        in tick order, as the samples came."""
+        for d in self._err_new:
             for dx, dy in d.tolist():
                 e = math.hypot(dx, dy)
                 self._err_max = max(self._err_max, e)
                 self._err_sq += e * e
                 self._err_n += 1
         self._err_new = []
-        n = self._err_n
-        rms = math.sqrt(self._err_sq / n) if n else 0.0
-        return TrackingStats(
-            math.floor(self._err_max * 1000.0 + 0.5), math.floor(rms * 1000.0 + 0.5), n
-        )
 
     def register_trace(self) -> RegisterTrace:
         """``record_registers=True`` only: the architectural registers after every Ts strobe
