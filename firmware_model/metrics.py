@@ -89,6 +89,29 @@ def two_sided(
     dense = densify(ink, INK_SPACING_MM)
     if len(dense) == 0 or len(target) == 0:
         return 0.0, 0.0
-    to_plan, _ = cKDTree(target).query(dense)
-    to_ink, _ = cKDTree(dense).query(target)
-    return float(to_plan.max()), float(to_ink.max())
+    return directed_max(dense, target), directed_max(target, dense)
+
+
+def directed_max(src: NDArray[np.float64], dst: NDArray[np.float64], step: int = 64) -> float:
+    """``max over src of the distance to the nearest point of dst`` (both non-empty), exactly
+    ``cKDTree(dst).query(src)[0].max()``, without querying every point against all of ``dst``.
+
+    Densely sampled curves far apart make each full query slow (every sample within the
+    nearest distance is a candidate).  So ``dst`` is cut into runs of at most ``step``
+    consecutive, closely spaced points; a query against the runs' first points gives an upper
+    bound ``U`` per point of ``src``, and ``U - slack`` a lower bound (``slack``: the farthest
+    any point of ``dst`` lies from its run's first point).  Only the points whose ``U``
+    reaches the largest lower bound can hold the maximum; those get the full query.
+    """
+    n = len(dst)
+    gaps = np.hypot(*np.diff(dst, axis=0).T)
+    near = 10.0 * float(np.median(gaps)) if len(gaps) else 0.0
+    starts = np.arange(n) % step == 0
+    starts[1:] |= gaps > near
+    rep = np.maximum.accumulate(np.where(starts, np.arange(n), 0))
+    slack = float(np.hypot(*(dst - dst[rep]).T).max())
+    upper, _ = cKDTree(dst[starts]).query(src)
+    top = float(upper.max())
+    keep = upper >= top - slack - 1e-9 * (1.0 + top)  # margin for the distances' rounding
+    exact, _ = cKDTree(dst).query(src[keep])
+    return float(exact.max())
