@@ -4,9 +4,13 @@
 
 1. handshake (version checked by the session), check the device's Tc against the plan's;
 2. CONFIGURE (only if :class:`~host.client.robot.RobotSettings` are given), SET_POSE
-   to the plan's start point, STATUS_REQUEST for the start tick;
+   to the plan's start point, STATUS_REQUEST for the device's tick;
 3. stream the points under credit (:class:`~host.client.stream.Streamer`) until EVENT done,
-   updating the progress bar from the device's executing index;
+   updating the progress bar from the device's executing index.  A STATUS_REQUEST sent right
+   behind the first batch dates the job's start: the robot time (:attr:`JobResult.duration_s`)
+   runs from the tick that takes point 0 to EVENT done, the interval the planner's estimate
+   counts (one Tc per point plus the servo holds), not the idle ticks while the first batch
+   was being built and sent;
 4. on a port hang-up (or a link stalled for ``stall_timeout_s``, or a device that forgot the
    session) reconnect with backoff.  Same boot epoch: ask STATUS, then stream on from the
    first unacknowledged point.  New epoch: the device lost the drawing; raise
@@ -101,7 +105,8 @@ class JobResult:
 
     @property
     def duration_s(self) -> float:
-        """Robot time from the start of the job to EVENT done (or the last STATUS)."""
+        """Robot time from the tick that takes the job's first point to EVENT done (or the
+        last STATUS)."""
         end = self.done_tick
         if end is None and self.telemetry.last is not None:
             end = self.telemetry.last.tick
@@ -153,6 +158,10 @@ class DrawJob:
         self._session_lost = False
         self._stalled = False
         self._bar: Progress | None = None
+        #: dating the job's first tick: "send" a STATUS_REQUEST behind the first batch,
+        #: "wait" for a STATUS of the running job, "" when dated (or resumed)
+        self._start_probe = ""
+        self._start_tick: int | None = None
         session.on_event = self._on_event
 
     # ----------------------------------------------------------------- events
@@ -172,6 +181,8 @@ class DrawJob:
     def _on_message(self, msg: m.Message) -> None:
         if isinstance(msg, m.Status):
             self.telemetry.add_status(msg)
+            if self._start_probe == "wait" and msg.state is not m.DeviceState.IDLE:
+                self._date_start(msg)
             if msg.executing_index >= 0:
                 self._advance(msg.executing_index)
         elif isinstance(msg, m.Event):
@@ -185,6 +196,17 @@ class DrawJob:
             self.naks.append(msg)
         elif isinstance(msg, m.SimReport):
             self.report = msg
+
+    def _date_start(self, st: m.Status) -> None:
+        """The job's first tick from the first STATUS after the device took the first batch.
+
+        Before the first trajectory tick (no point executing) the device takes point 0 on the
+        next tick; if a tick came between, point ``k`` executing means the job began ``k``
+        ticks ago (a plan starts with the pen up, so no servo hold precedes its first points).
+        """
+        k = st.executing_index
+        self._start_tick = st.tick + 1 if k < 0 else st.tick - k
+        self._start_probe = ""
 
     def _advance(self, executed: int) -> None:
         self.executed = min(max(self.executed, executed), self.streamer.total)
@@ -223,7 +245,6 @@ class DrawJob:
                 self._reattach(info, self.options.resume)
             else:
                 self._prepare()
-            result.start_tick = self._start_tick
             self._write_journal(force=True)
             t0 = self.clock()
             self._stream()
@@ -238,6 +259,7 @@ class DrawJob:
             self._bar.close()
             result.stopped_by = self._estop(self._stop_key)
         result.points_executed = self.executed
+        result.start_tick = self._start_tick
         result.done_tick = self.done_tick
         result.telemetry = self.telemetry
         result.sim_report = self.report
@@ -279,7 +301,8 @@ class DrawJob:
                 "is it still drawing, or stopped? power-cycle or reset it and try again"
             )
         last = self.telemetry.statuses[-1]
-        self._start_tick = last.tick
+        self._start_tick = last.tick  # until the STATUS behind the first batch dates the job
+        self._start_probe = "send"
 
     def _reattach(self, info: DeviceInfo, journal: Journal) -> None:
         """Resume: check the device still holds the journal's job and stream on from it."""
@@ -327,7 +350,7 @@ class DrawJob:
         """Rewrite the job journal if the acknowledged index moved (at most every interval)."""
         path = self.options.journal
         device = self.session.device
-        if path is None or device is None:
+        if path is None or device is None or self._start_tick is None:
             return
         now = self.clock()
         if not force and now - self._journal_at < self.options.journal_interval_s:
@@ -384,6 +407,9 @@ class DrawJob:
                     rtx = s.link.stats.retransmits
                     self.streamer.on_timeout()
                 self.streamer.fill(s.link, s.now_us())
+                if self._start_probe == "send" and self.streamer.next_index > 0:
+                    s.send(m.StatusRequest())  # queued behind the batch with point 0
+                    self._start_probe = "wait"
                 s.flush()
             except PortHangup as err:
                 self._recover(f"port hung up: {err}")

@@ -79,6 +79,9 @@ def test_clean_drawing_writes_the_four_outputs_and_meets_the_targets(
     assert rep["ek_max_error_mm"] <= (EMU_TRACKING_MM if port_option == "emu" else ACCEPTANCE_MM)
     assert rep["underruns"] == 0
     assert rep["duration_s"] >= len(plan.points_mm) * plan.tc_s  # one point per Tc at most
+    # robot time is dated from the tick that takes point 0, as the estimate counts (measured:
+    # equal; before, the idle ticks while the first batch was sent were counted too)
+    assert rep["duration_s"] == pytest.approx(rep["estimated_duration_s"], abs=0.5 * plan.tc_s)
 
 
 def test_drawn_ink_matches_the_plan_within_half_a_millimetre(
