@@ -51,9 +51,10 @@ class PlanConfig:
     # fewer pen lifts (host/planner/merge.py); "auto" merges in fast sampling only
     merge: str = "auto"
     merge_gap_px: float = 3.0  # a curve end may jump this far to an edge pixel
-    bridge_mm: float = 20.0  # longest pen-down bridge along the edges between two curves
-    jump_mm: float = 0.0  # longest straight pen-down jump off the edges between curve ends
+    bridge_mm: float = 40.0  # longest pen-down bridge along the edges between two curves
+    jump_mm: float = 2.0  # longest straight pen-down jump between strokes drawn in a row
     jump_budget: float = 0.005  # off-edge jump ink as a fraction of the curves' length
+    lift_mm: float = 0.0  # pen travel a lift is worth when joining ordered strokes (0: derived)
     min_stroke_mm: float = 0.0  # skip strokes shorter than this (0 = draw all)
     # simplification and smoothing
     epsilon_px: float = 1.0  # Douglas–Peucker tolerance
@@ -131,6 +132,7 @@ class PlanConfig:
             "bridge_mm",
             "jump_mm",
             "jump_budget",
+            "lift_mm",
             "min_stroke_mm",
             "fast_speed_mm_s",
             "fast_travel_speed_mm_s",

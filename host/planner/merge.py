@@ -12,6 +12,12 @@ Joins are taken shortest first (like vpype's ``linemerge``, which only joins end
 tolerance), each curve end at most once and never closing a chain on itself, while the bridge
 is shorter than ``bridge_px``; a chain of joined curves, oriented as needed, becomes one
 polyline for the simplification and B-spline fit, so it is drawn in one stroke.
+
+:func:`join_hops` runs after the curve order: each pen-up hop between two strokes that follow
+each other is drawn with the pen down instead when that is quicker, i.e. when a bridge along
+the edges is at most ``lift_px`` longer than the hop (``lift_px``: the pen travel that the two
+servo holds of a lift are worth), or when the hop is a straight jump of at most ``jump_px``
+(its part beyond ``gap_px`` is off-edge ink, within ``jump_budget`` of the curves' length).
 """
 
 from __future__ import annotations
@@ -23,6 +29,8 @@ from numpy.typing import NDArray
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import dijkstra
 from scipy.spatial import cKDTree
+
+from host.planner.ordering import Order
 
 
 @dataclasses.dataclass(frozen=True)
@@ -110,6 +118,99 @@ def merge_curves(
         link[b] = (a, path[::-1])
         total += float(cost[a, b])
     return _chains(points, offsets, closed, xy, link, count, total)
+
+
+def join_hops(
+    points: NDArray[np.float64],
+    offsets: NDArray[np.int64],
+    order: Order,
+    mask: NDArray[np.bool_],
+    *,
+    gap_px: float,
+    lift_px: float,
+    bridge_px: float,
+    jump_px: float = 0.0,
+    jump_budget: float = 0.0,
+) -> tuple[Merged, Order]:
+    """Strokes drawn in ``order`` joined across the pen-up hops where that is quicker.
+
+    ``points`` are the curves as drawn (closed ones already restarted at their seam).  Returns
+    the joined strokes and their order (each drawn as stored, first to last).  A bridge along
+    the edges is at most ``bridge_px`` long; its points are bridge points, as are a jump's.
+    """
+    count = len(order.curves)
+    strokes = [
+        points[offsets[c] : offsets[c + 1]][:: -1 if r else 1]
+        for c, r in zip(order.curves.tolist(), order.reversed.tolist(), strict=True)
+    ]
+    rows, cols = np.nonzero(mask)
+    node = np.full(mask.shape, -1, np.int64)
+    node[rows, cols] = np.arange(len(rows))
+    xy = np.column_stack([cols, rows]).astype(np.float64)
+    exits = np.array([s[-1] for s in strokes]).reshape(-1, 2)
+    entries = np.array([s[0] for s in strokes]).reshape(-1, 2)
+
+    def node_of(p: NDArray[np.float64]) -> NDArray[np.int64]:
+        r, c = p[:, 1].astype(np.int64), p[:, 0].astype(np.int64)
+        inside = (r >= 0) & (r < mask.shape[0]) & (c >= 0) & (c < mask.shape[1])
+        on = inside & (p[:, 0] == c) & (p[:, 1] == r)
+        return np.where(
+            on, node[np.clip(r, 0, mask.shape[0] - 1), np.clip(c, 0, mask.shape[1] - 1)], -1
+        )
+
+    exit_node, entry_node = node_of(exits), node_of(entries)
+    hop = np.hypot(*(entries[1:] - exits[:-1]).T) if count > 1 else np.zeros(0)
+    along = np.full(len(hop), np.inf)
+    paths: dict[int, list[int]] = {}
+    src = np.flatnonzero((exit_node[:-1] >= 0) & (entry_node[1:] >= 0))
+    if len(src) and bridge_px > 0:
+        ends = np.unique(np.concatenate([exit_node[src], entry_node[src + 1]]))
+        graph = _edge_graph(mask, node, xy, ends, gap_px)
+        dist, pred = dijkstra(
+            graph, directed=False, indices=exit_node[src], limit=bridge_px, return_predecessors=True
+        )
+        for row, k in enumerate(src.tolist()):
+            d = float(dist[row, entry_node[k + 1]])
+            if d <= hop[k] + lift_px:
+                along[k] = d
+                paths[k] = _path(pred[row], int(exit_node[k]), int(entry_node[k + 1]))
+    step = np.hypot(*np.diff(points, axis=0).T)
+    budget = jump_budget * float(step.sum() - step[offsets[1:-1] - 1].sum())
+    pieces: list[NDArray[np.float64]] = [strokes[0]] if count else []
+    flags: list[NDArray[np.bool_]] = [np.zeros(len(strokes[0]), np.bool_)] if count else []
+    lengths, n, joins, total = [], len(strokes[0]) if count else 0, 0, 0.0
+    for k in range(len(hop)):
+        bridge: NDArray[np.float64] | None = None
+        if np.isfinite(along[k]):
+            bridge = _densify(xy[paths[k]])[1:-1]
+            total += along[k]
+        elif hop[k] <= jump_px and max(hop[k] - gap_px, 0.0) <= budget:
+            budget -= max(hop[k] - gap_px, 0.0)
+            bridge = _densify(np.vstack([exits[k], entries[k + 1]]))[1:-1]
+            total += hop[k]
+        if bridge is None:
+            lengths.append(n)
+            n = 0
+        else:
+            joins += 1
+            pieces.append(bridge)
+            flags.append(np.ones(len(bridge), np.bool_))
+            n += len(bridge)
+        pieces.append(strokes[k + 1])
+        flags.append(np.zeros(len(strokes[k + 1]), np.bool_))
+        n += len(strokes[k + 1])
+    if count:
+        lengths.append(n)
+    chains = len(lengths)
+    merged = Merged(
+        points=np.vstack(pieces) if pieces else points[:0],
+        offsets=np.concatenate(([0], np.cumsum(lengths))).astype(np.int64),
+        closed=np.zeros(chains, np.bool_),
+        joins=joins,
+        bridge_px=total,
+        bridge=np.concatenate(flags) if flags else np.zeros(0, np.bool_),
+    )
+    return merged, Order(np.arange(chains, dtype=np.int64), np.zeros(chains, np.bool_))
 
 
 def _edge_graph(

@@ -41,12 +41,14 @@ WHEEL_ACCEL_MARGIN = 0.25
 #: 1/4 the true ink's coverage of the bench pictures fell by up to 0.9 %, at 1/8 it did not.
 PEN_ACCEL_MARGIN = 0.125
 #: Fraction of d_max and ΔΘmax a planned step may use (the odometry lags the plan a little).
-DEVICE_MARGIN = 0.95
+DEVICE_MARGIN = 0.93
 
 #: Share of the pen acceleration a curve's lateral acceleration v² κ may take.
 CORNER_FRACTION = 0.8
 
 _MAX_PASSES = 40
+CUT_MAX = 0.99
+ACCEL_DECAY = 1.0
 
 
 @dataclasses.dataclass(frozen=True)
@@ -249,9 +251,9 @@ def plan_path(
         for k in bad.tolist():  # step k runs from sample k to k + 1
             lo, hi = s_at[max(k - 1, 0)], s_at[min(k + 2, len(s_at) - 1)]
             sel = (s >= lo) & (s <= hi)
-            cut = min(0.9, 0.97 / float(ratio[k]))
+            cut = min(CUT_MAX, 0.995 / float(ratio[k]))
             vlim[sel] = np.minimum(vlim[sel], v[sel] * cut)
-        a *= 0.97
+        a *= ACCEL_DECAY
         if attempt >= _MAX_PASSES // 2:  # local fixes are not enough: slow down everywhere
             vlim *= 0.9
     raise RuntimeError("motion planning did not converge")  # pragma: no cover

@@ -46,14 +46,17 @@ def travel_length(
     starts: NDArray[np.float64],
     ends: NDArray[np.float64],
     origin: NDArray[np.float64],
+    *,
+    chebyshev: bool = False,
 ) -> float:
-    """Pen-up travel of ``order`` (same unit as the points)."""
+    """Pen-up travel of ``order`` (same unit as the points); with ``chebyshev`` the sum of
+    max(|dx|, |dy|) over the hops (see :func:`improve_order`)."""
     if len(order.curves) == 0:
         return 0.0
     entry = np.where(order.reversed[:, None], ends[order.curves], starts[order.curves])
     exit_ = np.where(order.reversed[:, None], starts[order.curves], ends[order.curves])
     hops = np.vstack([np.asarray(origin, np.float64)[None, :], exit_[:-1]]) - entry
-    return float(np.hypot(hops[:, 0], hops[:, 1]).sum())
+    return float(_hop(hops, chebyshev).sum())
 
 
 def greedy_order(
@@ -124,12 +127,15 @@ def improve_order(
     *,
     neighbours: int = _NEIGHBOURS,
     max_rounds: int = _MAX_ROUNDS,
+    chebyshev: bool = False,
 ) -> tuple[Order, NDArray[np.float64], NDArray[np.float64]]:
     """``order`` improved by 2-opt, Or-opt and (for ``loops``) seam moves.
 
     ``loops`` maps a closed curve to its pixels in drawing order (without the repeated first
     pixel).  Returns the new order and the start/end points it implies (a closed curve's start
-    and end become its seam pixel); its travel is never longer than ``order``'s.
+    and end become its seam pixel); its travel is never longer than ``order``'s.  With
+    ``chebyshev`` a hop costs max(|dx|, |dy|) instead of its length: the time of a pen-up move
+    whose speed is capped per axis (d_max per Tc), as in ``fast`` sampling.
     """
     starts = np.array(starts, np.float64)
     ends = np.array(ends, np.float64)
@@ -138,11 +144,11 @@ def improve_order(
     seams = dict(order.seams)
     current = order
     for _ in range(_SEAM_ROUNDS):
-        current = _local_search(current, starts, ends, origin, neighbours, max_rounds)
-        if not _move_seams(current, starts, ends, origin, loops, seams):
+        current = _local_search(current, starts, ends, origin, neighbours, max_rounds, chebyshev)
+        if not _move_seams(current, starts, ends, origin, loops, seams, chebyshev):
             break
     else:
-        current = _local_search(current, starts, ends, origin, neighbours, max_rounds)
+        current = _local_search(current, starts, ends, origin, neighbours, max_rounds, chebyshev)
     return Order(current.curves, current.reversed, seams), starts, ends
 
 
@@ -153,6 +159,7 @@ def _move_seams(
     origin: NDArray[np.float64],
     loops: Mapping[int, NDArray[np.float64]],
     seams: dict[int, int],
+    chebyshev: bool,
 ) -> bool:
     """Move every closed curve's seam to its best pixel in place; True if travel fell."""
     changed = False
@@ -163,9 +170,9 @@ def _move_seams(
         if pts is None:
             continue
         prev = origin if k == 0 else _exit_point(order, starts, ends, k - 1)
-        cost = np.hypot(*(pts - prev).T)
+        cost = _hop(pts - prev, chebyshev)
         if k + 1 < count:
-            cost = cost + np.hypot(*(pts - _entry_point(order, starts, ends, k + 1)).T)
+            cost = cost + _hop(pts - _entry_point(order, starts, ends, k + 1), chebyshev)
         best = int(np.argmin(cost))
         now = seams.get(c, 0)
         if cost[best] < cost[now] - 1e-9:
@@ -173,6 +180,13 @@ def _move_seams(
             starts[c] = ends[c] = pts[best]
             changed = True
     return changed
+
+
+def _hop(delta: NDArray[np.float64], chebyshev: bool) -> NDArray[np.float64]:
+    """Cost of hops ``delta`` (K, 2): their length, or with ``chebyshev`` max(|dx|, |dy|)."""
+    if chebyshev:
+        return np.asarray(np.abs(delta).max(axis=1))
+    return np.asarray(np.hypot(delta[:, 0], delta[:, 1]))
 
 
 def _entry_point(
@@ -196,6 +210,7 @@ def _local_search(
     origin: NDArray[np.float64],
     neighbours: int,
     max_rounds: int,
+    chebyshev: bool = False,
 ) -> Order:
     """2-opt and Or-opt moves until none improves (seams unchanged)."""
     count = len(order.curves)
@@ -204,8 +219,9 @@ def _local_search(
     points = np.vstack([starts, ends])
     k = min(neighbours + 1, 2 * count)
     tree = cKDTree(points)
-    _, nbr = tree.query(points, k)
-    _, onb = tree.query(origin, k)
+    norm = np.inf if chebyshev else 2.0
+    _, nbr = tree.query(points, k, p=norm)
+    _, onb = tree.query(origin, k, p=norm)
     seq, rev = _improve(
         order.curves.astype(np.int64).copy(),
         order.reversed.astype(np.bool_).copy(),
@@ -214,14 +230,17 @@ def _local_search(
         np.ascontiguousarray(nbr, np.int64),
         np.atleast_1d(onb).astype(np.int64),
         max_rounds,
+        chebyshev,
     )
     return Order(seq, rev, order.seams)
 
 
 @njit(cache=True)
-def _dist(pts: NDArray[np.float64], a: int, b: int) -> float:
+def _dist(pts: NDArray[np.float64], a: int, b: int, cheb: bool) -> float:
     dx = pts[a, 0] - pts[b, 0]
     dy = pts[a, 1] - pts[b, 1]
+    if cheb:
+        return max(abs(dx), abs(dy))
     return math.sqrt(dx * dx + dy * dy)
 
 
@@ -234,6 +253,7 @@ def _improve(
     nbr: NDArray[np.int64],
     onb: NDArray[np.int64],
     max_rounds: int,
+    cheb: bool,
 ) -> tuple[NDArray[np.int64], NDArray[np.bool_]]:
     count = len(seq)
     # node ids: end point e (curve e % count, end if e >= count); node 2*count is the origin
@@ -273,10 +293,10 @@ def _improve(
                     bi = org if i < 0 else _exit(seq, rev, i, count)
                     ai1 = _entry(seq, rev, i + 1, count)
                     bj = _exit(seq, rev, j, count)
-                    delta = _dist(pts, bi, bj) - _dist(pts, bi, ai1)
+                    delta = _dist(pts, bi, bj, cheb) - _dist(pts, bi, ai1, cheb)
                     if j + 1 < count:
                         aj1 = _entry(seq, rev, j + 1, count)
-                        delta += _dist(pts, ai1, aj1) - _dist(pts, bj, aj1)
+                        delta += _dist(pts, ai1, aj1, cheb) - _dist(pts, bj, aj1, cheb)
                     if delta < -eps:
                         _reverse(seq, rev, pos, i + 1, j)
                         improved = True
@@ -307,7 +327,7 @@ def _improve(
                             p, flip = pq, True  # b_p -> b_e after flipping
                         if s - 1 <= p <= e:
                             continue
-                        delta = _or_delta(seq, rev, pts, org, count, s, e, p, flip)
+                        delta = _or_delta(seq, rev, pts, org, count, s, e, p, flip, cheb)
                         if delta < -eps:
                             _move(seq, rev, pos, s, e, p, flip)
                             improved = moved = True
@@ -342,22 +362,23 @@ def _or_delta(
     e: int,
     p: int,
     flip: bool,
+    cheb: bool,
 ) -> float:
     a_s = _entry(seq, rev, s, count)
     b_e = _exit(seq, rev, e, count)
     prev = org if s == 0 else _exit(seq, rev, s - 1, count)
     # removal: prev->a_s and b_e->a_(e+1) become prev->a_(e+1)
-    delta = -_dist(pts, prev, a_s)
+    delta = -_dist(pts, prev, a_s, cheb)
     if e + 1 < count:
         nxt = _entry(seq, rev, e + 1, count)
-        delta += _dist(pts, prev, nxt) - _dist(pts, b_e, nxt)
+        delta += _dist(pts, prev, nxt, cheb) - _dist(pts, b_e, nxt, cheb)
     # insertion between p and p+1 (p outside s-1..e)
     bp = org if p < 0 else _exit(seq, rev, p, count)
     first, last = (b_e, a_s) if flip else (a_s, b_e)
-    delta += _dist(pts, bp, first)
+    delta += _dist(pts, bp, first, cheb)
     if p + 1 < count:
         ap1 = _entry(seq, rev, p + 1, count)
-        delta += _dist(pts, last, ap1) - _dist(pts, bp, ap1)
+        delta += _dist(pts, last, ap1, cheb) - _dist(pts, bp, ap1, cheb)
     return delta
 
 

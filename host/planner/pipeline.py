@@ -10,6 +10,7 @@ too (for previews, benchmarks and the paper reproduction); both are pure and det
 from __future__ import annotations
 
 import dataclasses
+import math
 import time
 from collections.abc import Callable, Mapping
 from pathlib import Path
@@ -22,7 +23,7 @@ from host.planner.config import PlanConfig
 from host.planner.curves import CurveSearch, search_curves
 from host.planner.fidelity import Fidelity, fit_fidelity, ink_fidelity
 from host.planner.image import Edges, detect_edges, load_gray
-from host.planner.merge import Merged, merge_curves, skip_short
+from host.planner.merge import Merged, join_hops, merge_curves, skip_short
 from host.planner.motion import MotionLimits, check_motion
 from host.planner.ordering import Order, greedy_order, improve_order, travel_length
 from host.planner.placement import Placement
@@ -145,8 +146,6 @@ def plan_stages(
             edges.mask,
             gap_px=cfg.merge_gap_px,
             bridge_px=cfg.bridge_mm / placement.scale,
-            jump_px=cfg.jump_mm / placement.scale,
-            jump_budget=cfg.jump_budget,
         )
         points, offsets, closed_flags = merged.points, merged.offsets, merged.closed
     skipped = 0
@@ -163,9 +162,25 @@ def plan_stages(
     closed = np.flatnonzero(closed_flags)
     loops = {int(c): placement.to_mm(points[offsets[c] : offsets[c + 1] - 1]) for c in closed}
     greedy = greedy_order(starts, ends, origin)
-    improved, istarts, iends = improve_order(greedy, starts, ends, origin, loops)
+    improved, istarts, iends = improve_order(
+        greedy, starts, ends, origin, loops, chebyshev=cfg.sampling == "fast"
+    )
     order = improved if cfg.order == "improved" else greedy
     points = rotate_loops(points, offsets, order.seams)
+    hops = None
+    if cfg.merges:
+        hops, order = join_hops(
+            points,
+            offsets,
+            order,
+            edges.mask,
+            gap_px=cfg.merge_gap_px,
+            lift_px=lift_mm(cfg, placement.scale) / placement.scale,
+            bridge_px=(cfg.bridge_mm + lift_mm(cfg, placement.scale)) / placement.scale,
+            jump_px=cfg.jump_mm / placement.scale,
+            jump_budget=cfg.jump_budget,
+        )
+        points, offsets = hops.points, hops.offsets
     lap("order")
     dp_knots = douglas_peucker_batch(points, offsets, cfg.epsilon_px)
     lap("simplify")
@@ -209,8 +224,9 @@ def plan_stages(
         stats,
         coverage=ink.coverage,
         excess=ink.excess,
-        merge_joins=merged.joins if merged is not None else 0,
-        bridge_length_mm=merged.bridge_px * placement.scale if merged is not None else 0.0,
+        merge_joins=sum(m.joins for m in (merged, hops) if m is not None),
+        bridge_length_mm=sum(m.bridge_px for m in (merged, hops) if m is not None)
+        * placement.scale,
         skipped_strokes=skipped,
         peak_pen_speed_mm_s=peak.pen_speed_mm_s,
         peak_pen_accel_mm_s2=peak.pen_accel_mm_s2,
@@ -236,6 +252,21 @@ def plan_stages(
         seconds,
         merged,
     )
+
+
+#: Speed (fraction of the per-axis d_max speed) assumed for a pen-down bridge when weighing
+#: it against a pen lift's two servo holds.
+BRIDGE_SPEED_FRACTION = 0.6
+
+
+def lift_mm(cfg: PlanConfig, scale_mm_per_px: float) -> float:
+    """The pen travel a pen lift costs in time: its two servo holds (whole Tc ticks) at
+    :data:`BRIDGE_SPEED_FRACTION` of the d_max speed, unless ``cfg.lift_mm`` says."""
+    if cfg.lift_mm > 0:
+        return cfg.lift_mm
+    limits = MotionLimits.from_config(cfg, scale_mm_per_px)
+    hold_s = math.ceil(cfg.pen_settle_s / cfg.tc_s - 1e-9) * cfg.tc_s
+    return 2.0 * hold_s * BRIDGE_SPEED_FRACTION * limits.step_max_mm / limits.tc_s
 
 
 def _stats(

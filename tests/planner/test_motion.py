@@ -143,10 +143,10 @@ def test_wheel_rate_factor_is_the_small_step_limit(
 def test_default_limits_come_from_the_profile() -> None:
     lim = MotionLimits.from_profile(DEFAULT_PROFILE)
     w_nl = 4290 * 2 * math.pi / 60 / 15  # 29.95 rad/s at the wheel
-    assert lim.wheel_speed_rad_s == pytest.approx(min(0.5 * w_nl, 0.95 * 0.25 / 0.02))
+    assert lim.wheel_speed_rad_s == pytest.approx(min(0.5 * w_nl, 0.93 * 0.25 / 0.02))
     assert lim.wheel_accel_rad_s2 == pytest.approx(0.25 * w_nl / 0.020)
     assert lim.pen_accel_mm_s2 == pytest.approx(0.125 * 56.25 * w_nl / 0.020)
-    assert lim.step_max_mm == pytest.approx(0.95 * 2.0)
+    assert lim.step_max_mm == pytest.approx(0.93 * 2.0)
     slow = MotionLimits.from_profile(DEFAULT_PROFILE.replace(motor_no_load_rpm=429.0))
     assert slow.wheel_speed_rad_s == pytest.approx(0.5 * w_nl / 10)  # a slower motor
     assert slow.pen_accel_mm_s2 == pytest.approx(lim.pen_accel_mm_s2 / 10)

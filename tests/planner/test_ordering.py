@@ -10,6 +10,7 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
+from host.planner.config import PlanConfig
 from host.planner.ordering import Order, greedy_order, improve_order, travel_length
 from host.planner.pipeline import plan_stages
 from host.planner.samples import natural_scene, portrait
@@ -42,19 +43,29 @@ def test_improved_fixes_a_greedy_zigzag() -> None:
     assert travel_length(improved, s2, e2, ORIGIN) == pytest.approx(20.0)
 
 
-@given(st.integers(0, 2**32 - 1), st.integers(1, 60))
-def test_improved_is_a_permutation_and_never_longer(seed: int, count: int) -> None:
+@given(st.integers(0, 2**32 - 1), st.integers(1, 60), st.booleans())
+def test_improved_is_a_permutation_and_never_longer(seed: int, count: int, cheb: bool) -> None:
     rng = np.random.default_rng(seed)
     starts = rng.uniform(0, 100, (count, 2))
     ends = starts + rng.normal(0, 5, (count, 2))
     greedy = greedy_order(starts, ends, ORIGIN)
     assert sorted(greedy.curves.tolist()) == list(range(count))
-    improved, s2, e2 = improve_order(greedy, starts, ends, ORIGIN)
+    improved, s2, e2 = improve_order(greedy, starts, ends, ORIGIN, chebyshev=cheb)
     assert sorted(improved.curves.tolist()) == list(range(count))
-    assert (
-        travel_length(improved, s2, e2, ORIGIN)
-        <= travel_length(greedy, starts, ends, ORIGIN) + 1e-9
+    assert (  # never longer in the metric it optimises (Chebyshev: fast sampling's time)
+        travel_length(improved, s2, e2, ORIGIN, chebyshev=cheb)
+        <= travel_length(greedy, starts, ends, ORIGIN, chebyshev=cheb) + 1e-9
     )
+
+
+def test_chebyshev_order_prefers_a_diagonal_hop() -> None:
+    # from the origin: a dot at (6, 6) (length 8.49, Chebyshev 6) or at (7, 0) (7, 7); then
+    # the other one.  Euclidean: (7, 0) first (7 + 6.08); Chebyshev: (6, 6) first (6 + 6).
+    starts = ends = np.array([[7.0, 0.0], [6.0, 6.0]])
+    greedy = Order(np.array([0, 1]), np.zeros(2, np.bool_))
+    euclid, _, _ = improve_order(greedy, starts, ends, ORIGIN)
+    cheb, _, _ = improve_order(greedy, starts, ends, ORIGIN, chebyshev=True)
+    assert euclid.curves.tolist() == [0, 1] and cheb.curves.tolist() == [1, 0]
 
 
 def test_seam_of_a_closed_curve_moves_next_to_the_pen() -> None:
@@ -68,7 +79,9 @@ def test_seam_of_a_closed_curve_moves_next_to_the_pen() -> None:
 
 
 def _ratio(image: np.ndarray) -> float:
-    stats = plan_stages(image).plan.stats
+    # the travel figures are lengths: order as paper sampling does, by length (fast sampling
+    # orders by the Chebyshev hop, its time; test_improved_is_a_permutation_and_never_longer)
+    stats = plan_stages(image, PlanConfig(sampling="paper")).plan.stats
     return stats.travel_improved_mm / stats.travel_greedy_mm
 
 
