@@ -165,14 +165,14 @@ def add_plan_options(
             dest="bridge_mm",
             type=non_negative,
             metavar="MM",
-            help="longest pen-down bridge along the picture's edges (default 20)",
+            help="longest pen-down bridge along the picture's edges (default 40)",
         ),
         g.add_argument(
             "--jump-mm",
             dest="jump_mm",
             type=non_negative,
             metavar="MM",
-            help="longest straight pen-down jump off the edges (default 0: none)",
+            help="longest straight pen-down jump between strokes drawn in a row (default 3)",
         ),
         g.add_argument(
             "--min-stroke-mm",

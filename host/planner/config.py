@@ -52,7 +52,7 @@ class PlanConfig:
     merge: str = "auto"
     merge_gap_px: float = 3.0  # a curve end may jump this far to an edge pixel
     bridge_mm: float = 40.0  # longest pen-down bridge along the edges between two curves
-    jump_mm: float = 2.0  # longest straight pen-down jump between strokes drawn in a row
+    jump_mm: float = 3.0  # longest straight pen-down jump between strokes drawn in a row
     jump_budget: float = 0.005  # off-edge jump ink as a fraction of the curves' length
     lift_mm: float = 0.0  # pen travel a lift is worth when joining ordered strokes (0: derived)
     min_stroke_mm: float = 0.0  # skip strokes shorter than this (0 = draw all)
@@ -82,7 +82,7 @@ class PlanConfig:
     fast_speed_mm_s: float = 0.0
     fast_travel_speed_mm_s: float = 0.0
     fast_accel_mm_s2: float = 0.0
-    chord_tolerance_px: float = 0.5  # sagitta of a Tc chord on a curve (fast sampling)
+    chord_tolerance_px: float = 0.75  # sagitta of a Tc chord on a curve (fast sampling)
 
     def __post_init__(self) -> None:
         if self.blur_ksize < 0 or (self.blur_ksize and self.blur_ksize % 2 == 0):

@@ -40,15 +40,21 @@ WHEEL_ACCEL_MARGIN = 0.25
 #: Fraction of the no-load wheel acceleration the pen may use at the rim (r ω_nl / τm): at
 #: 1/4 the true ink's coverage of the bench pictures fell by up to 0.9 %, at 1/8 it did not.
 PEN_ACCEL_MARGIN = 0.125
-#: Fraction of d_max and ΔΘmax a planned step may use (the odometry lags the plan a little).
+#: Fraction of d_max and ΔΘmax a planned step may use.  The device applies d_max to the step
+#: from its odometry, which lags the plan: on the realistic plant, at 0.95 the large house of
+#: tools/bench_drawing.py ran 2 % over its estimate (the device shortened steps of sustained
+#: full-speed runs and took extra ticks), at 0.93 within 1 %.
 DEVICE_MARGIN = 0.93
 
 #: Share of the pen acceleration a curve's lateral acceleration v² κ may take.
 CORNER_FRACTION = 0.8
 
 _MAX_PASSES = 40
+#: A step over a limit lowers the speed around it by what it needs, and at least this much.
 CUT_MAX = 0.99
-ACCEL_DECAY = 1.0
+#: Speeds are planned this far inside the limits: sampling the continuous profile once per Tc
+#: overshoots the per-axis step by up to ~2e-4 of it, and each such step would cost a pass.
+PLAN_HEADROOM = 0.999
 
 
 @dataclasses.dataclass(frozen=True)
@@ -230,12 +236,13 @@ def plan_path(
     seg = np.hypot(*np.diff(path, axis=0).T)
     s = np.concatenate(([0.0], np.cumsum(seg)))
     vlim, kappa = _static_limit(path, limits, speed_mm_s)
+    vlim *= PLAN_HEADROOM
     a = limits.pen_accel_mm_s2
     heading = np.full(len(path), theta0)
     direction = _directions(path)
     for attempt in range(_MAX_PASSES):
         factor = wheel_rate_factor(direction, heading, limits.d_mm, limits.l_mm, limits.r_mm)
-        v = np.minimum(vlim, limits.wheel_speed_rad_s / np.maximum(factor, 1e-12))
+        v = np.minimum(vlim, PLAN_HEADROOM * limits.wheel_speed_rad_s / np.maximum(factor, 1e-12))
         # tangential acceleration: what the lateral v² κ leaves of the pen's limit
         a_t = np.sqrt(np.maximum(a * a - (v * v * kappa) ** 2, 0.25 * a * a))
         v = _passes(s, v, a_t)
@@ -253,7 +260,6 @@ def plan_path(
             sel = (s >= lo) & (s <= hi)
             cut = min(CUT_MAX, 0.995 / float(ratio[k]))
             vlim[sel] = np.minimum(vlim[sel], v[sel] * cut)
-        a *= ACCEL_DECAY
         if attempt >= _MAX_PASSES // 2:  # local fixes are not enough: slow down everywhere
             vlim *= 0.9
     raise RuntimeError("motion planning did not converge")  # pragma: no cover

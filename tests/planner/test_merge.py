@@ -15,7 +15,8 @@ from scipy.spatial import cKDTree
 from host.planner import PlanConfig, load_plan, plan_stages, save_plan
 from host.planner.curves import search_curves
 from host.planner.fidelity import ink_fidelity
-from host.planner.merge import merge_curves
+from host.planner.merge import join_hops, merge_curves
+from host.planner.ordering import greedy_order
 from host.planner.pipeline import curve_polylines
 
 EXAMPLE = Path(__file__).resolve().parents[2] / "examples" / "house.png"
@@ -61,6 +62,54 @@ def test_merging_never_moves_ink_beyond_its_tolerance(
     assert int((~m.bridge).sum()) == int(lengths.sum())
     assert len(m.offsets) - 1 == len(lengths) - m.joins
     assert m.bridge_px <= max(bridge, jump) * m.joins + 1e-9
+
+
+@settings(max_examples=25, deadline=None)
+@given(masks(), st.floats(1.0, 6.0), st.floats(0.0, 30.0), st.floats(0.0, 10.0))
+def test_joining_ordered_strokes_never_moves_ink_beyond_its_tolerance(
+    mask: np.ndarray, gap: float, lift: float, jump: float
+) -> None:
+    search = search_curves(mask)
+    points, offsets, _ = curve_polylines(search)
+    if len(offsets) < 2:
+        return
+    starts, ends = points[offsets[:-1]], points[offsets[1:] - 1]
+    order = greedy_order(starts, ends, np.zeros(2))
+    budget = 0.05
+    m, drawn = join_hops(
+        points,
+        offsets,
+        order,
+        mask,
+        gap_px=gap,
+        lift_px=lift,
+        bridge_px=60.0,
+        jump_px=jump,
+        jump_budget=budget,
+    )
+    edges = np.column_stack(np.nonzero(mask)[::-1]).astype(np.float64)
+    d, _ = cKDTree(edges).query(m.points)
+    assert (d[~m.bridge] == 0).all()  # traced pixels stay where they were
+    # every traced pixel drawn once, in the order's sequence, and strokes = curves - joins
+    traced = np.vstack(
+        [
+            points[offsets[c] : offsets[c + 1]][:: -1 if r else 1]
+            for c, r in zip(order.curves.tolist(), order.reversed.tolist(), strict=True)
+        ]
+    )
+    assert np.array_equal(m.points[~m.bridge], traced)
+    assert len(m.offsets) - 1 == len(order.curves) - m.joins
+    assert drawn.curves.tolist() == list(range(len(m.offsets) - 1)) and not drawn.reversed.any()
+    # a bridge point lies on the edges (within half a gap or a diagonal step) or on a jump, at
+    # most half the jump from an edge pixel; off-edge jump ink stays within the budget
+    reach = max(gap, np.sqrt(2.0)) / 2
+    off = d[m.bridge & (d > reach + 1e-9)]
+    if jump <= gap:
+        assert len(off) == 0
+    assert (off <= jump / 2 + 1e-9).all()
+    step = np.hypot(*np.diff(points, axis=0).T)
+    curve_len = float(step.sum() - step[offsets[1:-1] - 1].sum())
+    assert len(off) <= budget * curve_len + 2 * m.joins  # points 1 px apart along a jump
 
 
 def _digest(cfg: PlanConfig) -> str:

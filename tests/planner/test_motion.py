@@ -172,3 +172,17 @@ def test_fast_plan_runs_on_the_device_in_the_estimated_time(fast_stages) -> None
     assert true.coverage >= 0.98 and true.excess <= 0.02
     assert s.coverage >= 0.98 and s.excess <= 0.02
     assert s.pen_lifts < s.curves  # merging joined curves
+
+
+def test_a_long_gentle_stroke_runs_at_the_step_cap() -> None:
+    # 400 mm of a sine wave (radius of curvature >= 25 mm: no cornering limit), dense at
+    # 0.1 mm: the time-optimal motion runs at the per-axis step cap, so its ticks are the path's
+    # per-axis length over the cap, plus the ramps.  Measured: 216 ticks for a bound of 215.0
+    # (an old 10 % cut per violating step would leave a few % on the table).
+    x = np.arange(0.0, 400.0, 0.1)
+    path = np.column_stack([x, 10.0 * np.sin(2 * np.pi * x / 100.0)])
+    lim = MotionLimits.from_profile(DEFAULT_PROFILE)
+    samples, _ = plan_path(path, 0.0, lim, lim.pen_speed_mm_s)
+    bound = np.abs(np.diff(path, axis=0)).max(axis=1).sum() / lim.step_max_mm
+    assert_within_limits(np.vstack([path[:1], samples]), 0.0, lim)
+    assert len(samples) <= 1.01 * bound + 2
