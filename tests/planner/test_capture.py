@@ -66,7 +66,8 @@ def test_draw_a_frame_of_a_video(clip: Path, tmp_path: Path) -> None:
     assert report["completed"] and report["input"] == "clip.mp4"
     # frame 0's rectangle, 20 x 35 px between edge centres, at min(36/80, 26/60) mm/px
     expected = 2 * (20 + 35) * min(36 / 80, 26 / 60)
-    assert report["ink_length_mm"] == pytest.approx(expected, rel=0.02)  # measured -0.9 %
+    # measured -2.2 % (fast sampling's corners at a 0.75 px chord tolerance; -0.9 % at 0.5 px)
+    assert report["ink_length_mm"] == pytest.approx(expected, rel=0.035)
 
 
 class _FakeCamera:

@@ -69,8 +69,8 @@ def test_svg_shapes_draw_with_exact_lengths_and_extents(tmp_path: Path) -> None:
         stroke = min(strokes, key=lambda s: float(np.hypot(*(s.mean(axis=0) - centre))))
         ink = float(np.hypot(*np.diff(stroke, axis=0).T).sum())
         # measured: circle +0.05 %, square +0.05 %, cubic +0.07 % (paper sampling); up to
-        # +0.21 % (cubic) with the default fast sampling
-        assert abs(ink / length - 1) < 0.003, (name, ink, length)
+        # +0.30 % (cubic) with the default fast sampling (+0.21 % at a 0.5 px chord tolerance)
+        assert abs(ink / length - 1) < 0.005, (name, ink, length)
         ext = max(np.abs(stroke.min(axis=0) - lo).max(), np.abs(stroke.max(axis=0) - hi).max())
         print(f"{name}: ink {ink / length - 1:+.4%}, extents within {ext:.4f} mm")
         assert ext < 0.2, name  # fast sampling: 0.143 mm (square corners); paper: 0.017 mm
