@@ -61,7 +61,7 @@ def test_readme_first_command_draws_the_example(tmp_path: Path) -> None:
     assert svg_strokes(out / "plan.svg") > 0 and (out / "error.png").is_file()
     assert shape == (768, 960, 3) and covered >= 0.97  # measured 0.993 of 6299 plan px
     assert report["completed"] and report["underruns"] == 0
-    # measured (fast sampling, the default since issue 10): estimate 15.0 s for 15.06 s of robot
-    # time; e(k) 0.140 mm on the ideal plant (0.0100 mm with the paper's sampling)
+    # measured (fast sampling, the default since issue 10): estimate 13.6 s for 13.64 s of robot
+    # time; e(k) 0.112 mm on the ideal plant (0.0100 mm with the paper's sampling)
     assert abs(float(estimate.group(1)) - report["duration_s"]) <= 0.02 * report["duration_s"]
     assert report["ek_max_error_mm"] <= 0.25
