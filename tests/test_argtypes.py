@@ -79,8 +79,8 @@ PLAN_ARGV = [
     "--min-stroke-mm", "0.5", "--robot-profile", "robot.toml",
 ]  # fmt: skip
 #: PlanConfig fields that only a --config TOML sets (fast sampling's fine tuning)
-CONFIG_ONLY = {"merge_gap_px", "jump_budget", "start_theta_deg", "fast_speed_mm_s",
-               "fast_travel_speed_mm_s", "fast_accel_mm_s2", "chord_tolerance_px", "lift_mm"}  # fmt: skip
+CONFIG_ONLY = {"merge_gap_px", "jump_budget", "lift_mm", "start_theta_deg", "fast_speed_mm_s",
+               "fast_travel_speed_mm_s", "fast_accel_mm_s2", "chord_tolerance_px"}  # fmt: skip
 EXPECTED = dataclasses.replace(
     PlanConfig(),
     width_mm=90.0, height_mm=70.0, margin_mm=2.0, start_x_mm=1.0, start_y_mm=-2.0,

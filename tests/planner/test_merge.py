@@ -15,7 +15,7 @@ from scipy.spatial import cKDTree
 from host.planner import PlanConfig, load_plan, plan_stages, save_plan
 from host.planner.curves import search_curves
 from host.planner.fidelity import ink_fidelity
-from host.planner.merge import join_hops, merge_curves
+from host.planner.merge import Merged, join_hops, merge_curves
 from host.planner.ordering import greedy_order
 from host.planner.pipeline import curve_polylines
 
@@ -33,25 +33,35 @@ def masks(draw: st.DrawFn) -> np.ndarray:
     return img > 0
 
 
+def traced_curves(mask: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The traced curves of ``mask`` as polylines: points, offsets, closed flags."""
+    search = search_curves(mask)
+    points, offsets, _ = curve_polylines(search)
+    return points, offsets, search.closed[np.diff(search.offsets) >= 2]
+
+
+def edge_distances(m: Merged, mask: np.ndarray, gap: float) -> tuple[np.ndarray, np.ndarray]:
+    """Each point's distance to the nearest edge pixel, and those of the bridge points off
+    the edges: farther than a bridge along the edges reaches (a diagonal step's midpoint is
+    0.71 px from both pixels) or than half the gap it may jump."""
+    edges = np.column_stack(np.nonzero(mask)[::-1]).astype(np.float64)
+    d, _ = cKDTree(edges).query(m.points)
+    reach = max(gap, np.sqrt(2.0)) / 2
+    return d, d[m.bridge & (d > reach + 1e-9)]
+
+
 @settings(max_examples=25, deadline=None)
 @given(masks(), st.floats(1.0, 6.0), st.floats(0.0, 40.0), st.floats(0.0, 10.0))
 def test_merging_never_moves_ink_beyond_its_tolerance(
     mask: np.ndarray, gap: float, bridge: float, jump: float
 ) -> None:
-    search = search_curves(mask)
-    points, offsets, _ = curve_polylines(search)
+    points, offsets, closed = traced_curves(mask)
     if len(offsets) < 2:
         return
-    closed = search.closed[np.diff(search.offsets) >= 2]
     m = merge_curves(
         points, offsets, closed, mask, gap_px=gap, bridge_px=bridge, jump_px=jump, jump_budget=0.05
     )
-    edges = np.column_stack(np.nonzero(mask)[::-1]).astype(np.float64)
-    d, _ = cKDTree(edges).query(m.points)
-    # bridges along the edges (a diagonal step's midpoint is 0.71 px from both pixels) or
-    # across a gap: within half the gap of an edge pixel
-    reach = max(gap, np.sqrt(2.0)) / 2
-    along = d[m.bridge & (d > reach + 1e-9)]
+    d, along = edge_distances(m, mask, gap)
     lengths = np.diff(offsets)
     if jump <= gap:
         assert len(along) == 0
@@ -69,8 +79,7 @@ def test_merging_never_moves_ink_beyond_its_tolerance(
 def test_joining_ordered_strokes_never_moves_ink_beyond_its_tolerance(
     mask: np.ndarray, gap: float, lift: float, jump: float
 ) -> None:
-    search = search_curves(mask)
-    points, offsets, _ = curve_polylines(search)
+    points, offsets, _ = traced_curves(mask)
     if len(offsets) < 2:
         return
     starts, ends = points[offsets[:-1]], points[offsets[1:] - 1]
@@ -87,8 +96,7 @@ def test_joining_ordered_strokes_never_moves_ink_beyond_its_tolerance(
         jump_px=jump,
         jump_budget=budget,
     )
-    edges = np.column_stack(np.nonzero(mask)[::-1]).astype(np.float64)
-    d, _ = cKDTree(edges).query(m.points)
+    d, off = edge_distances(m, mask, gap)
     assert (d[~m.bridge] == 0).all()  # traced pixels stay where they were
     # every traced pixel drawn once, in the order's sequence, and strokes = curves - joins
     traced = np.vstack(
@@ -100,10 +108,8 @@ def test_joining_ordered_strokes_never_moves_ink_beyond_its_tolerance(
     assert np.array_equal(m.points[~m.bridge], traced)
     assert len(m.offsets) - 1 == len(order.curves) - m.joins
     assert drawn.curves.tolist() == list(range(len(m.offsets) - 1)) and not drawn.reversed.any()
-    # a bridge point lies on the edges (within half a gap or a diagonal step) or on a jump, at
-    # most half the jump from an edge pixel; off-edge jump ink stays within the budget
-    reach = max(gap, np.sqrt(2.0)) / 2
-    off = d[m.bridge & (d > reach + 1e-9)]
+    # a bridge point lies on the edges or on a jump, at most half the jump from an edge pixel;
+    # off-edge jump ink stays within the budget
     if jump <= gap:
         assert len(off) == 0
     assert (off <= jump / 2 + 1e-9).all()
