@@ -54,6 +54,7 @@ as on the paper's robot.
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -135,6 +136,16 @@ def motor_matrices(
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """Exact zero-order-hold discretisation ``(Ad, Bd)`` of one motor over ``cycles`` clock
     cycles (default: Ts)."""
+    ad, bd = _motor_matrices(p, p.ts_cycles if cycles is None else cycles)
+    return ad.copy(), bd.copy()
+
+
+@functools.lru_cache(maxsize=64)
+def _motor_matrices(
+    p: RobotProfile, cycles: int
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """:func:`motor_matrices`, kept per profile (a matrix exponential costs milliseconds and
+    every device core needs three)."""
     c = motor_constants(p)
     a = np.array(
         [
@@ -145,7 +156,7 @@ def motor_matrices(
     )
     bvec = np.array([1.0 / c["la"], 0.0, 0.0])
     m = np.zeros((4, 4))
-    ts = (p.ts_cycles if cycles is None else cycles) / p.clock_hz
+    ts = cycles / p.clock_hz
     m[:3, :3] = a * ts
     m[:3, 3] = bvec * ts
     e = expm(m)
@@ -361,7 +372,6 @@ def _real_step(
     vs = DRAG_V_MM_S
     s0 = 0.0
     s1 = 0.0
-    net = np.zeros(2)
     for j in range(N_SUB):
         # Drag on the body from the contact speeds (mm/s): the pen tip, at -D along the
         # heading, moves at v along it and -D Ω across it; the caster resists v.
@@ -375,6 +385,8 @@ def _real_step(
         torque = d * 1e-3 * f_pen * lat / mag  # (-D e) x (F_lat n), N m
         f_w0 = 0.5 * f_long + torque / (2.0 * lt * 1e-3)
         f_w1 = 0.5 * f_long - torque / (2.0 * lt * 1e-3)
+        net0 = 0.0  # net torque on each motor shaft (scalars: no array per call)
+        net1 = 0.0
         for w in range(2):
             k = 3 * w
             if j == 0:
@@ -389,25 +401,30 @@ def _real_step(
             drive = ke * i - fp[FP_VISC] * om + load
             if ps[PS_STUCK + w] != 0.0:
                 if abs(drive) <= t_s:
-                    net[w] = 0.0
+                    net = 0.0
                 else:
                     ps[PS_STUCK + w] = 0.0
-                    net[w] = drive - t_c * _sign(drive)
+                    net = drive - t_c * _sign(drive)
             else:
-                net[w] = drive - t_c * _sign(om if om != 0.0 else drive)
+                net = drive - t_c * _sign(om if om != 0.0 else drive)
+            if w == 0:
+                net0 = net
+            else:
+                net1 = net
         for w in range(2):
             k = 3 * w
             om = ps[k + PS_W]
+            net = net0 if w == 0 else net1
             if ps[PS_STUCK + w] != 0.0:
                 om_new = 0.0
             else:
-                acc = fp[FP_JINV + 2 * w] * net[0] + fp[FP_JINV + 2 * w + 1] * net[1]
+                acc = fp[FP_JINV + 2 * w] * net0 + fp[FP_JINV + 2 * w + 1] * net1
                 om_new = om + h * acc
                 if om * om_new < 0.0 or (om != 0.0 and om_new == 0.0):
                     # The shaft stops within the sub-step: it sticks unless the torque on it
                     # breaks it away at once (Karnopp).
                     om_new = 0.0
-                    if abs(net[w] + t_c * _sign(om)) <= t_s:
+                    if abs(net + t_c * _sign(om)) <= t_s:
                         ps[PS_STUCK + w] = 1.0
             ps[k + PS_TH] += 0.5 * h * (om + om_new)
             ps[k + PS_W] = om_new
