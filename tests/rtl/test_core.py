@@ -1,12 +1,15 @@
 """The RTL controller core against the model, tick by tick (bounded co-simulation for CI).
 
-The long runs are ``python tools/rtl.py cosim --ticks 20000 --seed S --json``; here: the exact
-L_TRAJ commit cycle, hypothesis stimulus over a couple of Tc periods, and the closed loop with
-the plant on the paper's circle and square for a few law steps.
+The long runs are ``python tools/rtl.py cosim --ticks 20000 --seed S --json`` (Verilator);
+here, on Amaranth's simulator: the exact L_TRAJ commit cycle, hypothesis stimulus
+(firmware_model.rtl.core_stim) over a few law steps, and the closed loop with the plant on the
+paper's circle and square for a few law steps; the Verilated core on all four sources of the
+tool when asked for (OMNIPEN_VERILATOR=1).
 """
 
 from __future__ import annotations
 
+import os
 from typing import Any
 
 import numpy as np
@@ -19,19 +22,18 @@ pytest.importorskip("amaranth")
 from amaranth.sim import Simulator
 
 from firmware_model.ctrl_fixed import export
-from firmware_model.ctrl_layout import ARCH_REGISTERS, CS_SIZE, N_ARCH
+from firmware_model.ctrl_layout import ARCH_REGISTERS, N_ARCH
 from firmware_model.datapath import COLUMN, run_counts
 from firmware_model.latency import L_TRAJ
-from firmware_model.params import IP_INTEG_MAX, IP_PWM_MAX, fixed_params
+from firmware_model.params import fixed_params
 from firmware_model.profile import DEFAULT_PROFILE
 from firmware_model.reference import circle, square
-from firmware_model.rtl import cosim
+from firmware_model.rtl import core_stim, cosim, verilate
 from firmware_model.rtl.core import ControllerCore
 
 P = DEFAULT_PROFILE
 IP = fixed_params(P)
 TC_EVERY = P.tc_cycles // P.ts_cycles
-S32 = (-(2**31), 2**31 - 1)
 
 
 def test_trajectory_results_commit_exactly_l_traj_after_the_strobe() -> None:
@@ -81,28 +83,21 @@ def test_trajectory_results_commit_exactly_l_traj_after_the_strobe() -> None:
 
 
 @st.composite
-def stimuli(draw: st.DrawFn) -> cosim.Stimulus:
-    n = TC_EVERY + 2  # one Tc strobe, and the PID ticks before and after it
-    base = cosim.random_stimulus(IP, n, draw(st.integers(0, 2**32 - 1)), TC_EVERY)
-    cs = base.cs0.copy()
-    # Edges: counters at the wrap, integrators at the clamp, saturating set-point errors.
-    edge = draw(st.sampled_from([S32[1] - 50, S32[0] + 50, 0]))
-    imax, pmax = int(IP[IP_INTEG_MAX]), int(IP[IP_PWM_MAX])
-    enc = cosim._wrap32(base.enc - base.enc[0] + edge)
-    cs[2:4] = cosim._wrap32(enc[0] - draw(st.integers(-300, 300)))  # pid_prev
-    cs[8:10] = cs[21:23] = cosim._wrap32(enc[0] - draw(st.integers(-3000, 3000)))  # odometry
-    cs[0:2] = cosim._wrap32(enc[0] + draw(st.sampled_from([3, -3, 2**23, -(2**24), 2**31])))
-    cs[4:6] = draw(st.sampled_from([imax, -imax, imax - 1, 0]))
-    cs[6:8] = draw(st.integers(-pmax, pmax))
-    assert len(cs) == CS_SIZE
-    return cosim.Stimulus(cs, enc, base.traj, base.target)
+def segments(draw: st.DrawFn) -> cosim.Segment:
+    """A configuration and 6 ticks from firmware_model.rtl.core_stim (ties, wraps, clamps)."""
+
+    def integers(lo: int, hi: int) -> int:
+        return draw(st.integers(lo, hi))
+
+    ip = core_stim.draw_params(integers, IP)
+    return cosim.Stimulus(*core_stim.draw_segment(integers, ip, 6)), ip
 
 
-@settings(max_examples=2, deadline=None)  # ~7 s each under load; long runs in tools/
-@given(stimuli())
-def test_core_matches_the_model_on_hypothesis_stimulus(stim: cosim.Stimulus) -> None:
-    model = run_counts(IP, stim.enc, stim.traj, stim.target, stim.cs0)[1]
-    out = cosim.compare(model, cosim.run_rtl(stim, IP))
+@settings(max_examples=2, deadline=None)  # ~3-5 s each under load; long runs in tools/
+@given(segments())
+def test_core_matches_the_model_on_hypothesis_stimulus(seg: cosim.Segment) -> None:
+    stim, ip = seg
+    out = cosim.compare(cosim.model_rows(stim, ip), cosim.run_rtl([seg])[0])
     assert out.mismatches == 0, out.first
 
 
@@ -111,5 +106,16 @@ def test_core_matches_the_device_in_closed_loop(shape: str) -> None:
     ref = circle(50.0, 50.0) if shape == "circle" else square(100.0, 50.0)
     stim, model = cosim.closed_loop(P.replace(pen_settle_ms=0), ref, 3 * TC_EVERY, seed=2)
     assert np.abs(model[:, COLUMN["dS"]]).max() > 0  # the law moved the robot
-    out = cosim.compare(model, cosim.run_rtl(stim, IP))
+    out = cosim.compare(model, cosim.run_rtl([(stim, IP)])[0])
     assert out.mismatches == 0, out.first
+
+
+@pytest.mark.skipif(
+    os.environ.get("OMNIPEN_VERILATOR") != "1" or not verilate.available(),
+    reason="opt-in (OMNIPEN_VERILATOR=1; the first run compiles the core for minutes)",
+)
+def test_core_matches_the_model_under_verilator() -> None:
+    """All four sources of tools/rtl.py cosim on the Verilated core (design L_TRAJ)."""
+    out = cosim.cosim(800, seed=5, backend="verilator")
+    assert out["mismatches"] == 0, out["parts"]
+    assert out["registers_compared"] == 800 * N_ARCH
