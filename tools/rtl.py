@@ -9,10 +9,11 @@ Usage::
 subsystem ``firmware_model.rtl.iotop.IoTop``, and says so), then writes into DIR:
 
 * ``top.v``: the Verilog (``amaranth.back.verilog``);
-* ``yosys_cycloneive.log`` / ``.json``: ``synth_intel -family cycloneive`` and its ``stat``
-  (the paper's EP4CE22, 22 320 LEs, 66 18x18 multipliers, 66 M9K).  This flow infers no
-  multipliers, so every product is in LEs.  Logic elements are counted as LUT cells plus
-  flip-flops (no LUT-FF packing assumed, an upper bound of what Quartus would fit);
+* ``yosys_cycloneive.log`` / ``.json``: ``synth_intel -family cycloneive`` with the products
+  on 18x18 embedded multipliers and ``abc -lut 4`` (see :func:`synth_cyclone`) and its
+  ``stat`` (the paper's EP4CE22: 22 320 LEs, 66 18x18 multipliers, 66 M9K).  Logic elements
+  are counted as LUT cells plus flip-flops (no LUT-FF packing assumed, an upper bound of
+  what Quartus would fit);
 * ``yosys_ecp5.log`` / ``.json`` / ``top_ecp5.json``: ``synth_ecp5`` with LUT4, CCU2C,
   flip-flop, MULT18X18D and block-RAM counts;
 * ``nextpnr_ecp5.log`` / ``nextpnr_report.json``: place and route on an ECP5 (default
@@ -146,23 +147,53 @@ def design_stats(verilog: Path, out: Path) -> tuple[int, int]:
     return int(mod.get("num_memory_bits", 0)), int(mod.get("num_port_bits", 0))
 
 
+#: A port-directed black box for the embedded 18x18 multipliers the Cyclone flow infers
+#: (yosys has no Cyclone IV E multiplier mapping; Quartus would place them on the
+#: cycloneive_mac_mult blocks).
+MUL_BLACKBOX = """(* blackbox *)
+module cycloneive_mul18x18_bb (input [17:0] A, input [17:0] B, output [35:0] Y);
+  parameter A_SIGNED = 0;
+  parameter B_SIGNED = 0;
+  parameter A_WIDTH = 0;
+  parameter B_WIDTH = 0;
+  parameter Y_WIDTH = 0;
+endmodule
+"""
+
+
 def synth_cyclone(verilog: Path, out: Path) -> dict[str, int]:
+    """``synth_intel -family cycloneive`` with embedded multipliers and a fast LUT mapper.
+
+    synth_intel's own script, with three changes: (1) its cycloneive flow maps no multiplier,
+    so after the flatten and ``wreduce`` every ``$mul`` goes through yosys's ``mul2dsp``
+    into 18x18 tiles (plus LE adders for the wider ones), kept as black-box cells and
+    counted: each takes one of the EP4CE22's 66 embedded multipliers, even where a 9x9 half
+    would do (an upper bound); (2) yosys 0.71's M9K techmap (brams_map_m9k.v) fails on the
+    INIT defparam, so memories go onto M9K cells by ``memory_bram`` alone, left as counted
+    cells; (3) LUT mapping by classic ``abc -lut 4`` instead of ``abc9 -lut 4 -W 300``,
+    which took over 30 minutes on the whole top on this machine (the same 4-input LUTs,
+    a less timing-driven cover).  Logic elements = LUT cells + flip-flops, no LUT-FF
+    packing (Quartus packs them): an upper bound."""
     report = out / "yosys_cycloneive.json"
-    # yosys 0.71's M9K techmap (brams_map_m9k.v) fails on the INIT defparam, so the flow maps
-    # memories onto M9K cells itself and leaves them as counted cells: synth_intel before
-    # and after its map_bram step, with that step's memory_bram in between, stopping before
-    # the final hierarchy check (which rejects the unmapped M9K cells).
+    (out / "mul18x18_bb.v").write_text(MUL_BLACKBOX)
     synth = "synth_intel -family cycloneive -top top"
+    dsp = (
+        "techmap -map +/mul2dsp.v -D DSP_A_MAXWIDTH=18 -D DSP_B_MAXWIDTH=18 "
+        "-D DSP_A_MINWIDTH=2 -D DSP_B_MINWIDTH=2 -D DSP_NAME=$__MUL18X18; "
+        "chtype -set $mul t:$__soft_mul; chtype -map $__MUL18X18 cycloneive_mul18x18_bb"
+    )
     script = (
-        f"read_verilog -sv {verilog.name}; {synth} -run begin:map_bram; "
-        "memory_bram -rules +/intel/common/brams_m9k.txt; "
-        f"{synth} -run map_ffram:check; tee -q -o {report.name} stat -json"
+        f"read_verilog -sv {verilog.name}; read_verilog -lib mul18x18_bb.v; "
+        f"{synth} -run begin:coarse; proc; flatten; opt_expr; opt_clean; wreduce; {dsp}; "
+        f"{synth} -run coarse:map_bram; memory_bram -rules +/intel/common/brams_m9k.txt; "
+        f"{synth} -run map_ffram:map_luts; abc -lut 4; clean; opt -fast; autoname; clean; "
+        f"{synth} -run map_cells:check; tee -q -o {report.name} stat -json"
     )
     yosys(script, out / "yosys_cycloneive.log")
     cells = stat_cells(report)
     luts = sum(v for k, v in cells.items() if "lcell_comb" in k)
     ffs = sum(v for k, v in cells.items() if k.lower().startswith("dff") or "dffeas" in k)
-    mults = sum(v for k, v in cells.items() if "mac" in k.lower() or "mult" in k.lower())
+    mults = cells.get("cycloneive_mul18x18_bb", 0)
     m9k = sum(v for k, v in cells.items() if "m9k" in k.lower() or "altsyncram" in k.lower())
     return {
         "lcell_comb": luts,

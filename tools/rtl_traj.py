@@ -10,7 +10,7 @@
 ``synth_intel -family cycloneive``; prints each target's cell counts (``--json``) and writes
 the RTLIL and yosys logs to ``--out`` (default build/rtl_traj).
 
-``schedule``: the micro-program schedule as a Markdown table (docs/RTL_TRAJ.md).
+``schedule``: the micro-program schedule as a Markdown table (docs/RTL.md).
 """
 
 from __future__ import annotations

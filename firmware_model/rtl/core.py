@@ -85,6 +85,10 @@ PARAMS = {
     "dmax": signed(26),
     "wstep": signed(24),
     "midpoint": unsigned(1),
+    "k_ds2": unsigned(K_DS.bits),  # wheel 2's constants (per-wheel radii)
+    "k_dt2": unsigned(K_DT.bits),
+    "k_sc2": unsigned(K_SC.bits),
+    "k_wc2": unsigned(K_WC.bits),
 }
 
 
@@ -172,7 +176,8 @@ class ControllerCore(Elaboratable):
             with m.If(self.law_valid if name in ("tx", "ty") else self.tc):
                 m.d.sync += held[name].eq(src)
             m.d.comb += traj.inputs[name].eq(held[name])
-        for name in ("k_ds", "k_dt", "k_sc", "k_wc", "inv_d", "d_pos", "dmax", "wstep"):
+        consts = ("k_ds", "k_dt", "k_sc", "k_wc", "inv_d", "d_pos", "dmax", "wstep")
+        for name in (*consts, "k_ds2", "k_dt2", "k_sc2", "k_wc2"):
             m.d.comb += traj.inputs[name].eq(p[name])
         control = Signal()
         enc_held = [Signal(signed(COUNT_BITS), name=f"enc_held{w + 1}") for w in range(2)]

@@ -3,7 +3,7 @@
 Each ROM has two synchronous read ports (data one cycle after the address), so one read gives
 a table word and its successor for the linear interpolation (docs/FIXED_POINT.md, "Lookup
 tables").  The words are the model's own tables, the same that tools/export_luts.py writes
-as ``$readmemh`` files; tests/rtl/test_traj_rom.py reads every address of both.
+as ``$readmemh`` files; tests/rtl/test_traj_rom.py checks every word of both.
 """
 
 from __future__ import annotations
@@ -28,12 +28,11 @@ class DualPortRom(Elaboratable):
         self.addr_b = Signal(abits)
         self.data_a = Signal(signed(width))
         self.data_b = Signal(signed(width))
+        self.mem = Memory(shape=signed(width), depth=len(self.words), init=self.words)
 
     def elaborate(self, platform: object) -> Module:
         m = Module()
-        m.submodules.mem = mem = Memory(
-            shape=signed(self.width), depth=len(self.words), init=self.words
-        )
+        m.submodules.mem = mem = self.mem
         for addr, data in ((self.addr_a, self.data_a), (self.addr_b, self.data_b)):
             port = mem.read_port()
             m.d.comb += [port.addr.eq(addr), data.eq(port.data)]

@@ -59,6 +59,10 @@ class TrajInputs:
     d_pos: int
     dmax: int
     wstep: int
+    k_ds2: int
+    k_dt2: int
+    k_sc2: int
+    k_wc2: int
     control: int
     midpoint: int
     flags_in: int
@@ -123,12 +127,12 @@ def model_traj_tick(inp: TrajInputs) -> TrajOutputs:
         (P.IP_DMAX, inp.dmax),
         (P.IP_WSTEP, inp.wstep),
         (P.IP_MIDPOINT, inp.midpoint),
+        (P.IP_K_DS2, inp.k_ds2),
+        (P.IP_K_DT2, inp.k_dt2),
+        (P.IP_K_SC2, inp.k_sc2),
+        (P.IP_K_WC2, inp.k_wc2),
     ):
         ip[index] = value
-    # The RTL has one radius: wheel 2's constants (protocol 1.1 geometry) equal wheel 1's.
-    for one, two in (("K_DS", "K_DS2"), ("K_DT", "K_DT2"), ("K_SC", "K_SC2"), ("K_WC", "K_WC2")):
-        if hasattr(P, f"IP_{two}"):
-            ip[getattr(P, f"IP_{two}")] = ip[getattr(P, f"IP_{one}")]
     reached = traj_tick(cs, ip, ps, fp, inp.tx, inp.ty, inp.control)
     c = [int(v) for v in cs]
     return TrajOutputs(

@@ -8,8 +8,9 @@ the phase-rounding tie (low byte 0x80), gains of the form odd · 2^15 (every Δs
 tie), encoder deltas beyond DCOUNT, poses at the POS limits, targets far beyond d_max, small
 ΔΘmax (clamp active), large 1/D (arcsine argument saturated) and large D (ΔS beyond DPOS).
 
-Profile constants stay inside what profile validation admits (D <= 1000 mm, d_max <= 30 mm,
-ΔΘmax < 2^22 counts, each constant inside its format, K_SC < 2^36 so that ΔS · K_SC + ΔΩ · K_WC
+Profile constants stay inside what profile validation admits (1 mm <= D <= 1000 mm, d_max <= 30 mm,
+ΔΘmax < 2^22 counts, each constant inside its format, wheel 2's constants equal to wheel 1's,
+a little off or anything, K_SC < 2^36 so that ΔS · K_SC + ΔΩ · K_WC
 < 2^63): there the model's int64 arithmetic is exact, as the RTL's products are; the mix of
 them (e.g. d_max against D) is free, so clamps and saturations a real profile never reaches
 are exercised too.
@@ -25,7 +26,7 @@ from firmware_model.fixedpoint import wrap_s
 from firmware_model.luts import cos_angle, sin_angle
 from firmware_model.params import fixed_params
 from firmware_model.profile import DEFAULT_PROFILE
-from firmware_model.qformats import INV_D, K_DS, K_DT, K_SC, K_WC, POS
+from firmware_model.qformats import K_DS, K_DT, K_SC, K_WC, POS, PRODUCTS
 from firmware_model.rtl.traj_sim import TrajInputs
 
 #: ``draw(lo, hi)``: an integer in [lo, hi].
@@ -36,6 +37,9 @@ K_SC_MAX = min(K_SC.max_int, (1 << 36) - 1)
 D_POS_MAX = 1000 * 1000 << POS.frac  # D <= 1000 mm
 DMAX_MAX = 30 * 1000 << POS.frac  # d_max <= 30 mm
 WSTEP_MAX = (1 << 22) - 1
+#: 1/D at D = 1 mm, the smallest D validation admits: the bound the LAW_INV_D product's
+#: declared width rests on (beyond it the model's product wraps and the RTL's does not).
+INV_D_MAX = next(p.b_max for p in PRODUCTS if p.name == "LAW_INV_D")
 
 
 def _edge(draw: Draw, bits: int, signed: bool) -> int:
@@ -74,6 +78,23 @@ def _clamp32(x: int) -> int:
     return max(-(1 << 31), min((1 << 31) - 1, x))
 
 
+def wheel2(draw: Draw, k: dict[str, int]) -> dict[str, int]:
+    """Wheel 2's constants ``k_ds2 .. k_wc2``: wheel 1's ``k`` (equal radii), a radius a
+    little off (each constant a few parts in 2^10 away) or anything in range."""
+    his = {"k_ds": K_DS.max_int, "k_dt": K_DT.max_int, "k_sc": K_SC_MAX, "k_wc": K_WC.max_int}
+    pick = draw(0, 3)
+    out = {}
+    for name, v in k.items():
+        if pick == 0:
+            w = draw(0, his[name])
+        elif pick == 1:
+            w = max(0, min(his[name], v + draw(-(v >> 8), v >> 8)))
+        else:
+            w = v
+        out[f"{name}2"] = w
+    return out
+
+
 def draw_inputs(draw: Draw) -> TrajInputs:
     """One tick's inputs (see the module docstring for the biases)."""
     u32 = (1 << 32) - 1
@@ -87,6 +108,15 @@ def draw_inputs(draw: Draw) -> TrajInputs:
     # Target around the pen estimate of eq. (3) at θ (within d_max, or far beyond).
     reach = (1 << 12, 1 << 19, 1 << 22, 1 << 26, 1 << 31)[draw(0, 4)]
     d_pos = _const(draw, int(_PAPER[P.IP_D_POS]), 1, D_POS_MAX)
+    k = {
+        name: _const(draw, int(_PAPER[index]), 0, hi)
+        for name, index, hi in (
+            ("k_ds", P.IP_K_DS, K_DS.max_int),
+            ("k_dt", P.IP_K_DT, K_DT.max_int),
+            ("k_sc", P.IP_K_SC, K_SC_MAX),
+            ("k_wc", P.IP_K_WC, K_WC.max_int),
+        )
+    }
     return TrajInputs(
         enc0=wrap_s(odo0 + _delta(draw), 32),
         enc1=wrap_s(odo1 + _delta(draw), 32),
@@ -101,11 +131,9 @@ def draw_inputs(draw: Draw) -> TrajInputs:
         ty=_clamp32(yb - (d_pos * sin_angle(th) >> 20) + draw(-reach, reach)),
         n_dmax=_edge(draw, 32, False),
         n_clamp=_edge(draw, 32, False),
-        k_ds=_const(draw, int(_PAPER[P.IP_K_DS]), 0, K_DS.max_int),
-        k_dt=_const(draw, int(_PAPER[P.IP_K_DT]), 0, K_DT.max_int),
-        k_sc=_const(draw, int(_PAPER[P.IP_K_SC]), 0, K_SC_MAX),
-        k_wc=_const(draw, int(_PAPER[P.IP_K_WC]), 0, K_WC.max_int),
-        inv_d=_const(draw, int(_PAPER[P.IP_INV_D]), 0, INV_D.max_int),
+        **k,
+        **wheel2(draw, k),
+        inv_d=_const(draw, int(_PAPER[P.IP_INV_D]), 0, INV_D_MAX),
         d_pos=d_pos,
         dmax=_const(draw, int(_PAPER[P.IP_DMAX]), 1, DMAX_MAX),
         wstep=_const(draw, int(_PAPER[P.IP_WSTEP]), 1, WSTEP_MAX),

@@ -117,6 +117,12 @@ _FORMATS: tuple[tuple[str, QFormat], ...] = (
     ("d_pos", POS),
     ("dmax", DPOS),
     ("wstep", DCOUNT),
+    # Wheel 2's constants (per-wheel radii, protocol 1.1 geometry; equal to wheel 1's for
+    # equal radii).
+    ("k_ds2", K_DS),
+    ("k_dt2", K_DT),
+    ("k_sc2", K_SC),
+    ("k_wc2", K_WC),
 )
 INPUTS: tuple[tuple[str, int, bool], ...] = tuple((n, f.bits, f.signed) for n, f in _FORMATS)
 #: Register file entries (signed, this wide): enough for every value the program stores
@@ -158,10 +164,11 @@ PROGRAM: tuple[MicroOp, ...] = (
     _U(Op.MOV, "d1", "t", chk="s24", flag=_ODO, comment="d1 (eq. 14)"),
     _U(Op.SUB, "t", "ENC1", "ODO1", wrap="s32"),
     _U(Op.MOV, "d2", "t", chk="s24", flag=_ODO, comment="d2 (eq. 14)"),
-    _U(Op.ADD, "t", "d1", "d2"),
-    _U(Op.MUL, "ds", "K_DS", "t", rnd=16, chk="s26", flag=_ODO, comment="Δs = (d1+d2) K_DS"),
-    _U(Op.SUB, "t", "d1", "d2"),
-    _U(Op.MUL, "dth", "K_DT", "t", rnd=16, wrap="s32", comment="Δθ = (d1-d2) K_DT"),
+    # Per-wheel radii: d1 K1 ± d2 K2, exact in ACC, one rounding.
+    _U(Op.MUL, None, "K_DS", "d1"),
+    _U(Op.MAC, "ds", "K_DS2", "d2", rnd=16, chk="s26", flag=_ODO, comment="Δs (eq. 14)"),
+    _U(Op.MUL, None, "K_DT", "d1"),
+    _U(Op.MSU, "dth", "K_DT2", "d2", rnd=16, wrap="s32", comment="Δθ (eq. 14)"),
     # Eq. (15) at θ(k-1) or at the mid-step heading.
     _U(Op.MOV, "h", "TH"),
     _U(Op.ADDH, "h", "TH", "dth", wrap="u32", pred="midpoint", comment="h = θ + Δθ/2"),
@@ -213,11 +220,11 @@ PROGRAM: tuple[MicroOp, ...] = (
         pred="control",
         comment="ΔS (eq. 12)",
     ),
-    # Eq. (13) in counts: ΔΘ1,2 = (ΔS K_SC ± ΔΩ K_WC) / 2^40.
+    # Eq. (13) in counts: ΔΘ1 = (ΔS K_SC + ΔΩ K_WC) / 2^40, ΔΘ2 = (ΔS K_SC2 - ΔΩ K_WC2) / 2^40.
     _U(Op.MUL, None, "K_SC", "ds_law", pred="control"),
     _U(Op.MAC, "dt0", "K_WC", "domega", rnd=40, chk="s24", flag=_LAW, pred="control"),
-    _U(Op.MSU, None, "K_WC", "domega", pred="control"),
-    _U(Op.MSU, "dt1", "K_WC", "domega", rnd=40, chk="s24", flag=_LAW, pred="control"),
+    _U(Op.MUL, None, "K_SC2", "ds_law", pred="control"),
+    _U(Op.MSU, "dt1", "K_WC2", "domega", rnd=40, chk="s24", flag=_LAW, pred="control"),
     # ΔΘmax clamp.
     _U(Op.MAX, "m", "dt0", "dt1", pred="control"),
     _U(Op.CMPGT, "clamp", "m", "WSTEP", pred="control", comment="ΔΘmax clamp active?"),
@@ -368,7 +375,7 @@ TOTAL_CYCLES = schedule()[-1].first + 1
 
 
 def schedule_table() -> str:
-    """The schedule as a Markdown table (docs/RTL_TRAJ.md)."""
+    """The schedule as a Markdown table (docs/RTL.md)."""
     rows = ["| pc | cycles | micro-op |", "| --- | --- | --- |"]
     for s in schedule():
         span = f"{s.first}" if s.first == s.last else f"{s.first}-{s.last}"

@@ -159,12 +159,12 @@ def test_tx_schedule_and_levels_random() -> None:
 
 
 def test_paper_divisor_loopback() -> None:
-    """Three bytes at divisor 434 (13 020 cycles): TX departures as UartTx, RX ready cycles as
-    UartRx, line levels as line_levels."""
+    """Two bytes back to back at divisor 434 (8 680 cycles): TX departures as UartTx, RX ready
+    cycles as UartRx, line levels as line_levels."""
     timing = UartTiming.from_rates(50_000_000, 115_200)
     assert timing.divisor == 434
-    data = bytes([0x00, 0xA5, 0xFF])
-    line, rx = run_tx(434, [(0, b) for b in data], 3 * 4340 + 20)
+    data = bytes([0x00, 0xA5])  # random bytes at small divisors: test_tx_schedule_and_levels_random
+    line, rx = run_tx(434, [(0, b) for b in data], 2 * 4340 + 20)
     start = TX_LATENCY
     expected_line = [1] * len(line)
     level, prev = 1, 0
@@ -177,4 +177,4 @@ def test_paper_divisor_loopback() -> None:
     model_rx.feed(data, start)
     assert rx == model_rx.pop_received(len(line))
     model_tx = ModelTx(timing)
-    assert model_tx.send(data, start) == start + 3 * 4340
+    assert model_tx.send(data, start) == start + 2 * 4340

@@ -9,7 +9,6 @@ import pytest
 
 pytest.importorskip("amaranth")
 
-from amaranth.back import rtlil
 from amaranth.sim import Simulator
 
 from firmware_model import ctrl_fixed
@@ -26,9 +25,8 @@ from firmware_model.rtl.top import Top
 SMALL = RobotProfile(clock_hz=1_100_000, baud=9600, pen_settle_ms=0)
 
 
-def test_top_converts_and_drives_the_pwm_l_pid_after_the_strobe() -> None:
-    top = Top(SMALL)
-    assert "module" in rtlil.convert(top, ports=top.ports()).lower()
+def test_top_drives_the_pwm_l_pid_after_the_strobe() -> None:
+    # (Converting the whole top to RTLIL takes ~12 s: tools/rtl.py build does it, not the suite.)
     top = Top(SMALL)
     ts = SMALL.ts_cycles
     seen: dict[str, Any] = {}

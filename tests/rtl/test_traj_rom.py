@@ -1,8 +1,11 @@
 """The trajectory unit's sine and arcsine ROMs hold the model's tables, word for word, at every
-address, and so match the ``$readmemh`` files tools/export_luts.py writes."""
+address (the memory's contents, checked whole), and so match the ``$readmemh`` files
+tools/export_luts.py writes; a read through both synchronous ports at the ends and at random
+addresses checks the ports (signed words, read latency)."""
 
 from __future__ import annotations
 
+import random
 import sys
 from pathlib import Path
 
@@ -17,16 +20,15 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "tools"))
 import export_luts
 
 
-def read_all(rom: DualPortRom) -> tuple[list[int], list[int]]:
-    """Every word through port a (ascending) and port b (descending), one address a cycle."""
-    depth = len(rom.words)
+def read(rom: DualPortRom, addrs: list[int]) -> tuple[list[int], list[int]]:
+    """The words at ``addrs`` through port a, and at ``addrs`` reversed through port b."""
     got_a: list[int] = []
     got_b: list[int] = []
 
     async def bench(ctx) -> None:  # type: ignore[no-untyped-def]
-        for i in range(depth):
-            ctx.set(rom.addr_a, i)
-            ctx.set(rom.addr_b, depth - 1 - i)
+        for a, b in zip(addrs, addrs[::-1], strict=True):
+            ctx.set(rom.addr_a, a)
+            ctx.set(rom.addr_b, b)
             await ctx.tick()  # synchronous read: the data of this address after the edge
             got_a.append(ctx.get(rom.data_a))
             got_b.append(ctx.get(rom.data_b))
@@ -53,10 +55,12 @@ def parse_readmemh(path: Path, fmt: QFormat) -> list[int]:
     ids=["sine", "arcsine"],
 )
 def test_rom_matches_model_table_at_every_address(make, table, fmt, hexfile, tmp_path) -> None:  # type: ignore[no-untyped-def]
-    port_a, port_b = read_all(make())
+    rom = make()
     expected = [int(w) for w in table]
-    assert len(port_a) == len(expected) == len(port_b)
-    assert port_a == expected
-    assert port_b == expected
+    assert list(rom.mem.init) == expected  # every address
+    depth = len(expected)
+    addrs = [0, 1, depth - 2, depth - 1, *random.Random(depth).sample(range(depth), 60)]
+    port_a, port_b = read(rom, addrs)
+    assert port_a == port_b == [expected[a] for a in addrs]
     export_luts.export(tmp_path)
-    assert parse_readmemh(tmp_path / hexfile, fmt) == port_a
+    assert parse_readmemh(tmp_path / hexfile, fmt) == expected

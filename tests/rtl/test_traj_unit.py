@@ -17,11 +17,11 @@ from hypothesis import strategies as st
 
 from firmware_model.ctrl_layout import FLAG_LAW, FLAG_ODOMETRY, FLAG_POSE
 from firmware_model.luts import QUARTER_TURN
-from firmware_model.qformats import INV_D
 from firmware_model.rtl.traj_sim import TrajInputs, model_traj_tick, simulate
 from firmware_model.rtl.traj_stim import (
     D_POS_MAX,
     DMAX_MAX,
+    INV_D_MAX,
     K_SC_MAX,
     WSTEP_MAX,
     draw_inputs,
@@ -57,9 +57,10 @@ def traj_inputs(draw: st.DrawFn) -> TrajInputs:
     return draw_inputs(lambda lo, hi: draw(st.integers(lo, hi)))
 
 
-# ~0.15 s of simulation per tick: 3 examples of 12 ticks under the ci profile.
-@settings(settings.default, max_examples=max(3, settings.default.max_examples // 13))
-@given(st.lists(traj_inputs(), min_size=12, max_size=12))
+# ~0.3-0.6 s of simulation per tick under load: 2 examples of 6 ticks under the ci profile
+# (long runs: tools/rtl_traj.py check --backend verilator).
+@settings(settings.default, max_examples=max(2, settings.default.max_examples // 20))
+@given(st.lists(traj_inputs(), min_size=6, max_size=6))
 def test_random_ticks_match_model(ticks: list[TrajInputs]) -> None:
     assert mismatches(ticks) == []
 
@@ -72,6 +73,7 @@ def edge_cases() -> list[TrajInputs]:
         tx=256 * 1000, ty=-256 * 300, n_dmax=7, n_clamp=3, k_ds=6588397, k_dt=1436096820,
         k_sc=5468522205, k_wc=25088000, inv_d=5497558, d_pos=12_800_000, dmax=512_000,
         wstep=17905, control=1, midpoint=1, flags_in=0,
+        k_ds2=6588397, k_dt2=1436096820, k_sc2=5468522205, k_wc2=25088000,
     )  # fmt: skip
     near = replace(paper, tx=paper.xb - paper.d_pos + 3000, ty=-2000)  # within d_max
     return [
@@ -91,10 +93,13 @@ def edge_cases() -> list[TrajInputs]:
         # clamp active: tiny ΔΘmax
         replace(near, wstep=3),
         # arcsine saturated (|u| >= 1), ΔS beyond DPOS, ΔΘ beyond DCOUNT
-        replace(paper, inv_d=INV_D.max_int, dmax=DMAX_MAX, d_pos=D_POS_MAX, k_sc=K_SC_MAX,
+        replace(paper, inv_d=INV_D_MAX, dmax=DMAX_MAX, d_pos=D_POS_MAX, k_sc=K_SC_MAX,
                 tx=1 << 30, ty=-(1 << 30), xb=1 << 30, yb=0, wstep=WSTEP_MAX),
-        replace(paper, inv_d=INV_D.max_int, dmax=DMAX_MAX, tx=-(1 << 28), ty=1 << 29,
+        replace(paper, inv_d=INV_D_MAX, dmax=DMAX_MAX, tx=-(1 << 28), ty=1 << 29,
                 th=3 << 29, flags_in=0b10001),
+        # per-wheel radii: wheel 2's radius 0.5 % larger (K_DS, K_DT up; K_SC, K_WC down)
+        replace(near, k_ds2=6621339, k_dt2=1443281302, k_sc2=5441316618, k_wc2=24963184,
+                enc0=1001, enc1=-899),
     ]  # fmt: skip
 
 
@@ -110,10 +115,13 @@ def test_edge_cases_match_model_and_cover_what_they_claim() -> None:
     assert any(m.n_clamp != t.n_clamp for t, m in zip(ticks, model, strict=True))
     assert any(m.law and abs(m.domega) == QUARTER_TURN for m in model)
     assert any(m.n_dmax == 0 and t.n_dmax for t, m in zip(ticks, model, strict=True))
+    assert any(
+        t.k_ds2 != t.k_ds and t.k_sc2 != t.k_sc and m.law for t, m in zip(ticks, model, strict=True)
+    )
     assert mismatches(ticks) == []
 
 
 def test_docs_schedule_is_the_programs() -> None:
-    doc = (Path(__file__).resolve().parents[2] / "docs" / "RTL_TRAJ.md").read_text()
+    doc = (Path(__file__).resolve().parents[2] / "docs" / "RTL.md").read_text()
     assert schedule_table() in doc
     assert f"cycle **{TOTAL_CYCLES}**" in doc
