@@ -11,7 +11,8 @@ d_max, small ΔΘmax (clamp active), saturated arcsine, event counters about to 
 Trajectory constants (wheel 2's equal to wheel 1's, a little off or anything) come from
 :mod:`~firmware_model.rtl.traj_stim`'s ranges (inside what profile validation admits, where
 the model's int64 arithmetic is exact); Tc strobes fall on every 1st to 5th Ts tick, so a
-segment has several law steps.
+segment has several law steps; a third of the segments move the wheels a few counts a tick,
+so that targets near the pen estimate are reached without the d_max rule.
 """
 
 from __future__ import annotations
@@ -44,6 +45,7 @@ from firmware_model.ctrl_layout import (
     CS_YB,
 )
 from firmware_model.fixedpoint import wrap_s
+from firmware_model.luts import cos_angle, sin_angle
 from firmware_model.qformats import GAIN, K_DS, K_DT, K_WC, SPEED
 from firmware_model.rtl.traj_stim import (
     D_POS_MAX,
@@ -99,12 +101,14 @@ def draw_segment(
     """``n`` Ts ticks for configuration ``ip``: (start state, enc (n, 2), traj (n,), target)."""
     imax, pmax = int(ip[P.IP_INTEG_MAX]), int(ip[P.IP_PWM_MAX])
     cs = np.zeros(CS_SIZE, dtype=np.int64)
+    quiet = draw(0, 2) == 0  # a few counts a tick: the pen stays near the targets
     enc0 = [_edge(draw, 32, True), _edge(draw, 32, True)]
     for w in range(2):
         err = (draw(-3, 3), draw(-(1 << 23), 1 << 23), draw(-(1 << 31), (1 << 31) - 1))
         cs[CS_SP + w] = wrap_s(enc0[w] + err[draw(0, 2)], 32)
         cs[CS_PREV + w] = wrap_s(enc0[w] - _delta(draw), 32)
-        cs[CS_ODO_PREV + w] = cs[CS_ENC + w] = wrap_s(enc0[w] - _delta(draw), 32)
+        odo = draw(-3, 3) if quiet else _delta(draw)
+        cs[CS_ODO_PREV + w] = cs[CS_ENC + w] = wrap_s(enc0[w] - odo, 32)
         cs[CS_INTEG + w] = (imax, -imax, imax - 1, draw(-imax, imax))[draw(0, 3)]
         cs[CS_DFILT + w] = (draw(-(1 << 20), 1 << 20), draw(SPEED.min_int, SPEED.max_int))[
             draw(0, 1)
@@ -125,16 +129,23 @@ def draw_segment(
     enc = np.zeros((n, 2), dtype=np.int64)
     traj = np.zeros(n, dtype=np.int64)
     target = np.zeros((n, 3), dtype=np.int64)
+    # Targets around the start's pen estimate (eq. 3), within d_max or far beyond it.
+    th, d_pos = int(cs[CS_TH]), int(ip[P.IP_D_POS])
+    pen = (
+        int(cs[CS_XB]) - (d_pos * cos_angle(th) >> 20),
+        int(cs[CS_YB]) - (d_pos * sin_angle(th) >> 20),
+    )
     every = draw(1, 5)
     now = list(enc0)
     for k in range(n):
         for w in range(2):
-            now[w] = wrap_s(now[w] + (_delta(draw) if draw(0, 3) == 0 else draw(-40, 40)), 32)
+            step = draw(-3, 3) if quiet else _delta(draw) if draw(0, 3) == 0 else draw(-40, 40)
+            now[w] = wrap_s(now[w] + step, 32)
         enc[k] = now
         if k % every == every - 1:
             traj[k] = 1
             reach = (1 << 12, 1 << 19, 1 << 22, 1 << 26, 1 << 31)[draw(0, 4)]
-            for j, c in ((0, CS_PX), (1, CS_PY)):
-                target[k, j] = max(-(1 << 31), min((1 << 31) - 1, int(cs[c]) + draw(-reach, reach)))
+            for j, c in ((0, pen[0]), (1, pen[1])):
+                target[k, j] = max(-(1 << 31), min((1 << 31) - 1, c + draw(-reach, reach)))
             target[k, 2] = int(draw(0, 7) != 0)
     return cs, enc, traj, target
