@@ -195,10 +195,13 @@ def synth_cyclone(verilog: Path, out: Path) -> dict[str, int]:
     ffs = sum(v for k, v in cells.items() if k.lower().startswith("dff") or "dffeas" in k)
     mults = cells.get("cycloneive_mul18x18_bb", 0)
     m9k = sum(v for k, v in cells.items() if "m9k" in k.lower() or "altsyncram" in k.lower())
+    # Generic cells the final techmap left (a few $mux/$not): reported, not in the LE count.
+    other = sum(v for k, v in cells.items() if k.startswith("$") and "M9K" not in k)
     return {
         "lcell_comb": luts,
         "dff": ffs,
         "les": luts + ffs,
+        "unmapped_cells": other,
         "multipliers": mults,
         "m9k": m9k,
         "cells": sum(cells.values()),

@@ -17,6 +17,7 @@ there (tests/rtl/test_core.py checks the commit cycle itself).
 
 from __future__ import annotations
 
+import functools
 import subprocess
 from collections.abc import Sequence
 from pathlib import Path
@@ -116,8 +117,10 @@ int main(int argc, char** argv) {{
 """
 
 
+@functools.cache
 def build() -> Path:
-    """Compile (once per design) and return the driver program's path."""
+    """Compile (once per design) and return the driver program's path (the Verilog
+    conversion that names the build runs once per process)."""
     w = _Wrapped()
     return verilate("core", to_verilog(w, "core", w.ports()), harness())
 

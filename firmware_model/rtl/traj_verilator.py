@@ -13,6 +13,7 @@ Compiled once per design change by :mod:`firmware_model.rtl.verilate`
 
 from __future__ import annotations
 
+import functools
 import subprocess
 from collections.abc import Sequence
 from pathlib import Path
@@ -84,8 +85,10 @@ def verilog() -> str:
     return to_verilog(unit, "traj_unit", unit.ports())
 
 
+@functools.cache
 def build() -> Path:
-    """Compile (once per design) and return the batch program's path."""
+    """Compile (once per design) and return the batch program's path (the Verilog
+    conversion that names the build runs once per process)."""
     return verilate("traj_unit", verilog(), harness())
 
 
