@@ -61,6 +61,8 @@ class Gate:
     limit: int | None
     waiting: bool
     held: bool = False
+    #: Host bytes are on the line: make them all arrive by ``limit`` (the next cycle).
+    hurry: bool = False
 
 
 class HoldGate:
@@ -72,6 +74,8 @@ class HoldGate:
         self._wait_since: float | None = None
         self._wait_cycle = -1
         self.silent = False
+        self._watchdog: int | None = None  # the watchdog expiry seen at the last call
+        self._fed_at = 0  # the cycle at which it was last seen to move (a valid frame fed it)
         self.holds = 0
         self.hold_wall_s = 0.0
         self.expired = 0
@@ -96,7 +100,12 @@ class HoldGate:
         if underrun is not None:
             starts.append((underrun - p.margin_cycles, underrun))
         if watchdog is not None:
-            starts.append((watchdog - p.watchdog_margin_cycles, watchdog))
+            if watchdog != self._watchdog:
+                self._watchdog, self._fed_at = watchdog, now
+            # Never earlier than half-way from the feed: a margin as long as the watchdog
+            # period would otherwise hold virtual time for good.
+            half = min(watchdog - 1, (self._fed_at + watchdog) // 2)
+            starts.append((max(watchdog - p.watchdog_margin_cycles, half), watchdog))
         if not p.enabled or not starts or self.silent:
             self._end_wait()
             return Gate(None, False)
@@ -106,12 +115,15 @@ class HoldGate:
             self._end_wait()
             return Gate(hold_at, False)
         if rx_busy_until is not None and rx_busy_until > now and now < deadline - 1:
+            # The host has answered: its bytes arrive at the next cycle, however much line
+            # time they would take.  Waiting for bytes that virtual time may not reach
+            # before the deadline stalled the link (the host retransmits on its wall clock
+            # meanwhile, and every retransmission queued behind the ones in flight).
             self._end_wait()
-            return Gate(min(rx_busy_until, deadline - 1), False, True)
+            return Gate(now + 1, False, True, hurry=True)
         w = self._wall()
         if self._wait_since is None or self._wait_cycle != now:
-            # The grace period runs from the last time virtual time moved, so host bytes that
-            # cannot arrive before the deadline do not keep the device waiting for ever.
+            # The grace period runs from the last time virtual time moved.
             self._end_wait()
             self._wait_since = w
             self._wait_cycle = now

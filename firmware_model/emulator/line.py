@@ -143,6 +143,18 @@ class SerialLine:
             return cycles[0], chunks[0]
         return np.concatenate(cycles), b"".join(chunks)
 
+    def hurry(self, cycle: int) -> None:
+        """Make every byte now on the line arrive by ``cycle`` at the latest (order kept).
+
+        The hold rule's window (:mod:`~firmware_model.emulator.hold`): while virtual time
+        stands still the line, like the host, runs on the wall clock, so what the host has
+        written reaches the device at the next cycle instead of queueing line time that
+        virtual time may never be allowed to reach.  Bytes written later start from
+        ``cycle``."""
+        self._queue = deque((np.minimum(arrival, cycle), data) for arrival, data in self._queue)
+        self._last_arrival = min(self._last_arrival, cycle)
+        self._sender_free = min(self._sender_free, cycle)
+
     def clear(self) -> int:
         """Lose every byte in flight (a dropped link); returns how many were lost."""
         lost = self._pending

@@ -129,6 +129,9 @@ class Runner:
             dev.host_write(data)
         rx_end = dev.rx.last_arrival()
         gate = self.gate.gate(dev.now, dev.host_deadlines(), rx_end)
+        if gate.hurry and gate.limit is not None:
+            dev.rx.hurry(gate.limit)
+            rx_end = dev.rx.last_arrival()
         if gate.held:
             self._flush(early=True)
         if gate.waiting:

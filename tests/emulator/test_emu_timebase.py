@@ -56,10 +56,12 @@ def test_hold_runs_free_until_margin_then_delivers_host_bytes_then_waits() -> No
     assert g.gate(0, (None, None), None).limit is None
     gate = g.gate(0, (5000, None), None)
     assert gate.limit == 4000 and not gate.held
-    # Inside the margin with host bytes in flight: deliver them, never reach the deadline.
+    # Inside the margin with host bytes in flight: they arrive at the next cycle, however
+    # far their line time reaches (even past the deadline: the host has answered).
     gate = g.gate(4200, (5000, None), 4800)
-    assert gate.limit == 4800 and gate.held and not gate.waiting
-    assert g.gate(4200, (5000, None), 9000).limit == 4999
+    assert gate.limit == 4201 and gate.hurry and gate.held and not gate.waiting
+    gate = g.gate(4200, (5000, None), 9000)
+    assert gate.limit == 4201 and gate.hurry and g.holds == 0
     gate = g.gate(4800, (5000, None), None)
     assert gate.waiting and gate.held and gate.limit == 4800 and g.holds == 1
     wall.t += 1.5
@@ -92,7 +94,17 @@ def test_watchdog_deadline_has_its_own_margin() -> None:
     assert g.gate(0, (5000, 4500), None).limit == 4000  # underrun margin starts first
     assert g.gate(0, (None, 4500), None).limit == 4400
     gate = g.gate(4200, (5000, 4500), 4800)
-    assert gate.limit == 4499  # never reach the earlier (watchdog) deadline
+    assert gate.limit == 4201 and gate.hurry
+    assert g.gate(4499, (5000, 4500), 4800).waiting  # never reach the (watchdog) deadline
+
+
+def test_watchdog_margin_longer_than_the_period_still_lets_time_run() -> None:
+    # A 2000-cycle margin on a 1000-cycle watchdog: the hold starts half-way from the feed
+    # (else it would start before the feed and virtual time would only creep).
+    g = HoldGate(HoldPolicy(True, watchdog_margin_cycles=2000, grace_s=1.0))
+    assert g.gate(0, (None, 1000), None).limit == 500
+    assert g.gate(500, (None, 1000), None).waiting
+    assert g.gate(501, (None, 1501), None).limit == 1001  # fed at 501
 
 
 def test_disabled_hold_never_limits() -> None:
