@@ -135,13 +135,14 @@ def test_space_pauses_and_resumes_with_the_same_ink(
 
 @pytest.fixture
 def emulator(tmp_path: Path) -> Iterator[Path]:
-    """A separately started emulator: 6x real time, holding virtual time long before its
-    watchdog and for up to 60 s of wall time, for a slow new client on a loaded machine."""
+    """A separately started emulator: 6x real time, holding virtual time for up to 60 s of
+    wall time (before an underrun or its watchdog) for a slow new client on a loaded machine.
+    It used to get ``--hold-watchdog-margin-ms 2000``, longer than the 1 s watchdog: the hold
+    then never ended and virtual time crawled with the host's bytes, which hung this test."""
     link = tmp_path / "omnipen0"
     proc = subprocess.Popen(
         [sys.executable, "-m", "host", "emulator", "--link", str(link), "--speed", "6",
-         "--hold-grace", "60", "--hold-watchdog-margin-ms", "2000", "--quiet",
-         *EMU_PLANT_ARGS], cwd=REPO,
+         "--hold-grace", "60", "--quiet", *EMU_PLANT_ARGS], cwd=REPO,
     )  # fmt: skip
     deadline = time.monotonic() + 120
     while not link.exists():
@@ -149,14 +150,14 @@ def emulator(tmp_path: Path) -> Iterator[Path]:
         time.sleep(0.05)  # waiting for another process to create its pty: no virtual time here
     yield link
     proc.send_signal(signal.SIGTERM)
-    proc.wait(timeout=30)
+    try:
+        proc.wait(timeout=30)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        proc.wait(timeout=30)
+        pytest.fail("the emulator did not stop within 30 s of SIGTERM")
 
 
-@pytest.mark.skipif(
-    not os.environ.get("OMNIPEN_PTY_RESUME"),
-    reason="hung for over 7 min in a loaded full-suite run (the first client stalled after its "
-    "journal said 644 acked); opt in with OMNIPEN_PTY_RESUME=1 until the cause is found",
-)
 def test_resume_after_sigkill_draws_the_same_ink(
     dwell_plan: tuple[Path, range, dict], emulator: Path, tmp_path: Path
 ) -> None:
@@ -166,7 +167,8 @@ def test_resume_after_sigkill_draws_the_same_ink(
             "--out", str(out), "--no-progress"]  # fmt: skip
     first = subprocess.Popen(args, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, cwd=REPO)
     journal = out / "job.json"
-    deadline = time.monotonic() + 300  # a safety net for a loaded machine, not a measurement
+    # Safety nets for a loaded machine, not measurements (a run takes ~10-20 s of wall time).
+    deadline = time.monotonic() + 120
     while True:  # kill once the device has acknowledged some points
         if first.poll() is not None or time.monotonic() > deadline:
             first.kill()
@@ -181,7 +183,12 @@ def test_resume_after_sigkill_draws_the_same_ink(
     first.send_signal(signal.SIGKILL)
     first.wait(timeout=30)
     assert acked < clean["points"]
-    proc = subprocess.run([*args, "--resume"], capture_output=True, text=True, cwd=REPO)
+    try:
+        proc = subprocess.run(
+            [*args, "--resume"], capture_output=True, text=True, cwd=REPO, timeout=180
+        )
+    except subprocess.TimeoutExpired as err:
+        pytest.fail(f"the resumed client did not finish within 180 s; it printed:\n{err.stdout!r}")
     assert proc.returncode == 0, proc.stderr
     assert "resuming the job" in proc.stdout
     report = json.loads((out / "report.json").read_text())
