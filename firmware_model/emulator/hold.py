@@ -5,19 +5,23 @@ A sped-up device would starve for points, or trip its watchdog, merely because t
 The device therefore exposes its *host deadlines*: the first trajectory tick that could
 find the buffer empty before end-of-job (underrun), and the watchdog expiry; each None when
 not pending (idle, paused, done, end-of-job buffered, watchdog off).  ``D`` is the earlier
-of the two; the hold starts ``margin`` before the underrun (default 1 s, enough line time
-for the host to refill and retransmit) or ``watchdog_margin`` before the watchdog expiry
-(default 200 ms: a keepalive frame is all it takes), whichever comes first.  With the hold
+of the two; the hold starts ``margin`` before the underrun (default 1 s) or ``watchdog_margin``
+before the watchdog expiry (default 200 ms: a keepalive frame is all it takes, and never
+earlier than half-way from the frame that last fed the watchdog, so a margin as long as the
+watchdog period cannot hold virtual time for good), whichever comes first.  With the hold
 enabled (default for any speed other than 1):
 
 1. Virtual time runs freely (at the speed factor) up to the hold start.
-2. From the hold start on (the *hold window*) it advances only to deliver host bytes
-   already on the line, and never to ``D`` itself.  Bytes the device sends meanwhile are
-   handed to the host at once rather than when virtual time reaches them, so the host
-   hears the device's ACKs and credit without virtual time moving.  Host bytes written
-   in the window are stamped with the cycle virtual time stands at, so a batch the host
-   writes while the device holds still arrives before ``D``.  Points it brings move ``D``
-   later and free running resumes.
+2. From the hold start on (the *hold window*) it advances only to deliver host bytes, and
+   never to ``D`` itself.  Bytes on the line in either direction are handed over at once:
+   device bytes reach the host rather than when virtual time reaches them, and host bytes in
+   flight arrive at the next cycle however much line time they would take
+   (:meth:`~firmware_model.emulator.line.SerialLine.hurry`).  So the host hears the device's
+   ACKs and credit, and its refills and retransmissions reach the device, while virtual time
+   stands still; points they bring move ``D`` later and free running resumes.  (When host
+   bytes kept their line time, a go-back-N retransmission at the start of a job, with ``D``
+   a few ticks away, could not arrive before ``D``: the device waited out the grace for
+   bytes already on the line while the host's wall-clock retransmissions queued behind them.)
 3. With no host byte in flight, the emulator waits on the wall clock for the host, up to
    ``grace_s`` from the moment virtual time last moved.  When that expires the host is
    declared *silent*: virtual time runs on past ``D`` (so underrun and watchdog fire as
@@ -40,7 +44,7 @@ class HoldPolicy:
     """Parameters of the hold rule (see the module docstring)."""
 
     enabled: bool = True
-    margin_cycles: int = 50_000_000  # before an underrun: 1 s, the line time of 11.5 kB
+    margin_cycles: int = 50_000_000  # before an underrun: 1 s
     watchdog_margin_cycles: int = 10_000_000  # before a watchdog expiry: 200 ms
     grace_s: float = 5.0
 
