@@ -32,7 +32,7 @@ from host.cli import main as omnipen
 from protocol import framing
 from protocol import messages as m
 from protocol.errors import PortError
-from protocol.events import Connected
+from protocol.events import Connected, LinkConfig
 from protocol.link import Link, Role
 
 from .helpers import distance_to_polyline, square, zigzag
@@ -219,7 +219,9 @@ def test_record_then_omnipen_replay_is_bit_identical(
     rec = tmp_path / "run.npz"
     with spawn(speed="max", faults="flip=0.01,drop=0.005,dup=0.001", seed=3, record=rec) as emu:
         port = _open(emu.port)
-        host = ScriptedHost(square(SIDE), batch=2)
+        # A 50 ms retransmission timeout: the held emulator answers within milliseconds of
+        # wall time, and the host's 200 ms default made this test wait ~15 s on its timers.
+        host = ScriptedHost(square(SIDE), batch=2, config=LinkConfig(rto_us=50_000))
         assert host.run_over(port, timeout_s=120)
         port.close()
         summary = emu.stop()
