@@ -245,6 +245,15 @@ class Link:
         """Messages queued on ``lane`` and not yet acknowledged (sent or waiting)."""
         return len(self._tx[lane].queue)
 
+    def describe(self) -> str:
+        """One line on the session and both sender lanes (for diagnostics when a run stalls)."""
+        lanes = "; ".join(
+            f"{lane.value}: {tx.in_flight} in flight of {len(tx.queue)} queued, last acked "
+            f"{tx.last_acked}, {tx.retries} timeouts"
+            for lane, tx in self._tx.items()
+        )
+        return f"{self.role.value} link {self.state.value}, credit {self.credit}; {lanes}"
+
     @property
     def idle(self) -> bool:
         """Nothing queued or unacknowledged on either lane."""

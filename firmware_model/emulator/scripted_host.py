@@ -96,6 +96,14 @@ class ScriptedHost:
     def report(self) -> m.SimReport | None:
         return self.log.reports[-1] if self.log.reports else None
 
+    def describe(self) -> str:
+        """One line on where the stream stands (for a test's failure message)."""
+        return (
+            f"points acked {self.acked_index}/{len(self.points)}, queued {self.next_index}, "
+            f"events {[e.kind.name for e in self.log.events]}; {self.link.describe()}; "
+            f"{self.link.stats}"
+        )
+
     # ----------------------------------------------------------------- driving
 
     def start(self, now: float) -> None:

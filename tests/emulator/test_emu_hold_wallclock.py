@@ -32,7 +32,7 @@ def test_noisy_line_slow_emulator_never_waits_for_bytes_already_sent() -> None:
     clean = cosimulate(_device(), ScriptedHost(square(20.0)), speed=None)
     run = run_two_clocks(_device(NOISY, seed=0), ScriptedHost(square(20.0), batch=2), rate=2.0)
     gate = run.runner.gate
-    assert run.finished and gate.expired == 0, (run.wall_s, gate.expired)
+    assert run.finished and gate.expired == 0, (run.wall_s, gate.expired, run.host.describe())
     assert [e["kind"] for e in run.device.event_log] == ["done"]
     assert run.device.link.stats.crc_errors > 0 and run.host.link.stats.retransmits > 0
     assert run.device.core.ink_digest() == clean.device.core.ink_digest()

@@ -222,7 +222,7 @@ def test_record_then_omnipen_replay_is_bit_identical(
         # A 50 ms retransmission timeout: the held emulator answers within milliseconds of
         # wall time, and the host's 200 ms default made this test wait ~15 s on its timers.
         host = ScriptedHost(square(SIDE), batch=2, config=LinkConfig(rto_us=50_000))
-        assert host.run_over(port, timeout_s=120)
+        assert host.run_over(port, timeout_s=120), host.describe()
         port.close()
         summary = emu.stop()
     assert summary["ink_sha256"] == reference_digest("square", DEFAULT_PLANT)

@@ -208,6 +208,21 @@ def test_lost_frame_is_retransmitted_after_rto_and_delivered_once() -> None:
     assert [e.message for e in pair.host_events if isinstance(e, Acked)] == [batch]
 
 
+def test_describe_names_the_lane_state_of_a_stalled_frame() -> None:
+    pair = Pair()
+    pair.connect()
+    batch = SAMPLES[m.MsgType.TRAJECTORY_BATCH]
+    credit = pair.host.credit - len(batch.points)
+    pair.host.send(batch, pair.now)
+    pair.host.send(m.StatusRequest(), pair.now)
+    pair.settle(drop_h2d=is_type(m.TrajectoryBatch))
+    pair.advance(CFG.rto_us, drop_h2d=is_type(m.TrajectoryBatch))
+    assert pair.host.describe() == (
+        f"host link open, credit {credit}; bulk: 1 in flight of 1 queued, last acked 255, "
+        "1 timeouts; prio: 0 in flight of 0 queued, last acked 0, 0 timeouts"
+    )
+
+
 def test_lost_ack_retransmission_is_idempotent() -> None:
     pair = Pair()
     pair.connect()
