@@ -164,7 +164,10 @@ class Runner:
         if gate.limit is not None:
             limit = min(limit, gate.limit)
         if limit > dev.now:
-            dev.run_until(limit)
+            # With no deadline pending, a batch arriving in this run may start a job: stop at
+            # the device's answer, so the next step holds before the job's first underrun
+            # (at --speed 10 the run went on to the pacer's target and underran at point 3).
+            dev.run_until(limit, until_output=self.gate.policy.enabled and gate.limit is None)
         self._flush(early=gate.held)
         timeout = WAIT_QUANTUM_S
         nxt = dev.next_host_byte()
