@@ -5,19 +5,23 @@ A sped-up device would starve for points, or trip its watchdog, merely because t
 The device therefore exposes its *host deadlines*: the first trajectory tick that could
 find the buffer empty before end-of-job (underrun), and the watchdog expiry; each None when
 not pending (idle, paused, done, end-of-job buffered, watchdog off).  ``D`` is the earlier
-of the two; the hold starts ``margin`` before the underrun (default 1 s, enough line time
-for the host to refill and retransmit) or ``watchdog_margin`` before the watchdog expiry
-(default 200 ms: a keepalive frame is all it takes), whichever comes first.  With the hold
+of the two; the hold starts ``margin`` before the underrun (default 1 s) or ``watchdog_margin``
+before the watchdog expiry (default 200 ms: a keepalive frame is all it takes, and never
+earlier than half-way from the frame that last fed the watchdog, so a margin as long as the
+watchdog period cannot hold virtual time for good), whichever comes first.  With the hold
 enabled (default for any speed other than 1):
 
 1. Virtual time runs freely (at the speed factor) up to the hold start.
-2. From the hold start on (the *hold window*) it advances only to deliver host bytes
-   already on the line, and never to ``D`` itself.  Bytes the device sends meanwhile are
-   handed to the host at once rather than when virtual time reaches them, so the host
-   hears the device's ACKs and credit without virtual time moving.  Host bytes written
-   in the window are stamped with the cycle virtual time stands at, so a batch the host
-   writes while the device holds still arrives before ``D``.  Points it brings move ``D``
-   later and free running resumes.
+2. From the hold start on (the *hold window*) it advances only to deliver host bytes, and
+   never to ``D`` itself.  Bytes on the line in either direction are handed over at once:
+   device bytes reach the host rather than when virtual time reaches them, and host bytes in
+   flight arrive at the next cycle however much line time they would take
+   (:meth:`~firmware_model.emulator.line.SerialLine.hurry`).  So the host hears the device's
+   ACKs and credit, and its refills and retransmissions reach the device, while virtual time
+   stands still; points they bring move ``D`` later and free running resumes.  (When host
+   bytes kept their line time, a go-back-N retransmission at the start of a job, with ``D``
+   a few ticks away, could not arrive before ``D``: the device waited out the grace for
+   bytes already on the line while the host's wall-clock retransmissions queued behind them.)
 3. With no host byte in flight, the emulator waits on the wall clock for the host, up to
    ``grace_s`` from the moment virtual time last moved.  When that expires the host is
    declared *silent*: virtual time runs on past ``D`` (so underrun and watchdog fire as
@@ -40,7 +44,7 @@ class HoldPolicy:
     """Parameters of the hold rule (see the module docstring)."""
 
     enabled: bool = True
-    margin_cycles: int = 50_000_000  # before an underrun: 1 s, the line time of 11.5 kB
+    margin_cycles: int = 50_000_000  # before an underrun: 1 s
     watchdog_margin_cycles: int = 10_000_000  # before a watchdog expiry: 200 ms
     grace_s: float = 5.0
 
@@ -61,6 +65,8 @@ class Gate:
     limit: int | None
     waiting: bool
     held: bool = False
+    #: Host bytes are on the line: make them all arrive by ``limit`` (the next cycle).
+    hurry: bool = False
 
 
 class HoldGate:
@@ -72,6 +78,8 @@ class HoldGate:
         self._wait_since: float | None = None
         self._wait_cycle = -1
         self.silent = False
+        self._watchdog: int | None = None  # the watchdog expiry seen at the last call
+        self._fed_at = 0  # the cycle at which it was last seen to move (a valid frame fed it)
         self.holds = 0
         self.hold_wall_s = 0.0
         self.expired = 0
@@ -96,7 +104,12 @@ class HoldGate:
         if underrun is not None:
             starts.append((underrun - p.margin_cycles, underrun))
         if watchdog is not None:
-            starts.append((watchdog - p.watchdog_margin_cycles, watchdog))
+            if watchdog != self._watchdog:
+                self._watchdog, self._fed_at = watchdog, now
+            # Never earlier than half-way from the feed: a margin as long as the watchdog
+            # period would otherwise hold virtual time for good.
+            half = min(watchdog - 1, (self._fed_at + watchdog) // 2)
+            starts.append((max(watchdog - p.watchdog_margin_cycles, half), watchdog))
         if not p.enabled or not starts or self.silent:
             self._end_wait()
             return Gate(None, False)
@@ -106,12 +119,15 @@ class HoldGate:
             self._end_wait()
             return Gate(hold_at, False)
         if rx_busy_until is not None and rx_busy_until > now and now < deadline - 1:
+            # The host has answered: its bytes arrive at the next cycle, however much line
+            # time they would take.  Waiting for bytes that virtual time may not reach
+            # before the deadline stalled the link (the host retransmits on its wall clock
+            # meanwhile, and every retransmission queued behind the ones in flight).
             self._end_wait()
-            return Gate(min(rx_busy_until, deadline - 1), False, True)
+            return Gate(now + 1, False, True, hurry=True)
         w = self._wall()
         if self._wait_since is None or self._wait_cycle != now:
-            # The grace period runs from the last time virtual time moved, so host bytes that
-            # cannot arrive before the deadline do not keep the device waiting for ever.
+            # The grace period runs from the last time virtual time moved.
             self._end_wait()
             self._wait_since = w
             self._wait_cycle = now
