@@ -141,9 +141,9 @@ def test_plan_file(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     save_plan(plan, path)
     out = _json(capsys, ["sim", str(path), "--json", *PLANT])
     assert out["duration_s"] == pytest.approx((len(plan.points_mm) - 1) * plan.tc_s, abs=1.0)
-    # measured 0.0341 mm on the ideal plant with the default (fast) sampling; 0.0078 mm with the
-    # paper's sampling before it
-    assert float(out["ek_max_error_mm"]) < 0.05
+    # measured 0.0534 mm on the ideal plant with the default (fast) sampling since its 0.75 px
+    # chord tolerance (0.0341 mm at 0.5 px); 0.0078 mm with the paper's sampling
+    assert float(out["ek_max_error_mm"]) < 0.08
     cont = _json(capsys, ["sim", str(path), "--law", "continuous", "--dt-ms", "5", "--json"])
     steps = np.diff(plan.points_mm, axis=0)
     assert cont["path_length_mm"] == pytest.approx(float(np.hypot(*steps.T).sum()))
