@@ -25,6 +25,7 @@ import math
 from abc import ABC, abstractmethod
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from typing import Literal
 
 import numpy as np
 from numba import njit
@@ -264,52 +265,6 @@ def jacobian_velocity(w: FloatArray, yaw: FloatArray, rho: FloatArray, r_mm: flo
     return np.stack([vx, vy], axis=-1)
 
 
-def simulate_continuous(
-    path: Path,
-    *,
-    D_mm: ArrayLike,
-    theta0_rad: ArrayLike,
-    r_mm: float = PAPER_R_MM,
-    L_mm: float = PAPER_L_MM,
-    k: float | Sequence[float] = PAPER_K,
-    delta: Delta = 0.0,
-    initial_offset_mm: tuple[float, float] = (0.0, 0.0),
-    dt: float = 1e-3,
-    record: bool = False,
-) -> ContinuousResult:
-    """Integrate the closed loop of eq. 8 along ``path`` for every ``(D, θ0)`` in the batch.
-
-    ``D_mm`` and ``theta0_rad`` broadcast against each other.  The pen starts at the path's
-    first point plus ``initial_offset_mm``; ``delta`` is the orientation-estimate error
-    ``θ̂ − θ`` (rad), a constant or a function of time.
-    """
-    _positive(r_mm=r_mm, L_mm=L_mm, dt=dt)
-    if not record and not callable(delta) and all(isinstance(g, Line | Arc) for g in path.segments):
-        return _simulate_compiled(
-            path,
-            D_mm=D_mm,
-            theta0_rad=theta0_rad,
-            r_mm=r_mm,
-            L_mm=L_mm,
-            k=k,
-            delta=float(delta),
-            initial_offset_mm=initial_offset_mm,
-            dt=dt,
-        )
-    return simulate_continuous_numpy(
-        path,
-        D_mm=D_mm,
-        theta0_rad=theta0_rad,
-        r_mm=r_mm,
-        L_mm=L_mm,
-        k=k,
-        delta=delta,
-        initial_offset_mm=initial_offset_mm,
-        dt=dt,
-        record=record,
-    )
-
-
 def _gains_and_batch(
     k: float | Sequence[float], D_mm: ArrayLike, theta0_rad: ArrayLike
 ) -> tuple[float, float, FloatArray, FloatArray]:
@@ -326,7 +281,7 @@ def _gains_and_batch(
     return k1, k2, D, th0
 
 
-def simulate_continuous_numpy(
+def simulate_continuous(
     path: Path,
     *,
     D_mm: ArrayLike,
@@ -338,11 +293,25 @@ def simulate_continuous_numpy(
     initial_offset_mm: tuple[float, float] = (0.0, 0.0),
     dt: float = 1e-3,
     record: bool = False,
+    engine: Literal["auto", "numpy"] = "auto",
 ) -> ContinuousResult:
-    """:func:`simulate_continuous` in vectorised numpy: any segment type, a time-varying
-    ``delta`` and ``record=True``; the reference the compiled kernel is tested against."""
+    """Integrate the closed loop of eq. 8 along ``path`` for every ``(D, θ0)`` in the batch.
+
+    ``D_mm`` and ``theta0_rad`` broadcast against each other.  The pen starts at the path's
+    first point plus ``initial_offset_mm``; ``delta`` is the orientation-estimate error
+    ``θ̂ − θ`` (rad), a constant or a function of time.  ``engine="auto"`` runs the compiled
+    integrator where it applies (lines and arcs, a constant ``delta``, no ``record``) and the
+    vectorised numpy one otherwise; ``"numpy"`` always runs the latter, the reference the
+    compiled one is tested against bit for bit.
+    """
+    if engine not in ("auto", "numpy"):
+        raise ValueError(f"engine must be 'auto' or 'numpy', got {engine!r}")
     _positive(r_mm=r_mm, L_mm=L_mm, dt=dt)
     k1, k2, D, th0 = _gains_and_batch(k, D_mm, theta0_rad)
+    lines_and_arcs = all(isinstance(g, Line | Arc) for g in path.segments)
+    if engine == "auto" and not record and not callable(delta) and lines_and_arcs:
+        params = (k1, k2, r_mm, L_mm, float(delta))
+        return _simulate_compiled(path, D, th0, params, initial_offset_mm, dt)
     rho = D / L_mm
     batch = D.shape
     delta_of = delta if callable(delta) else _constant(float(delta))
@@ -445,9 +414,9 @@ def iss_error_bound_mm(delta_rad: float, m_mm_s: float, k: float) -> float:
 
 
 # ---- the compiled integrator ---------------------------------------------------------------------
-# The same RK4, operation for operation, as simulate_continuous_numpy, one batch element at a
-# time; reference segments are rows of a table: kind (0 line, 1 arc), t0, t1 and 5 parameters
-# (line: p0, v; arc: centre, R, φ0, ω).
+# The same RK4, operation for operation, as simulate_continuous's numpy integrator, one batch
+# element at a time; reference segments are rows of a table: kind (0 line, 1 arc), t0, t1 and
+# 5 parameters (line: p0, v; arc: centre, R, φ0, ω).
 
 _LINE, _ARC = 0.0, 1.0
 
@@ -545,25 +514,20 @@ def _rk4_batch(
 
 def _simulate_compiled(
     path: Path,
-    *,
-    D_mm: ArrayLike,
-    theta0_rad: ArrayLike,
-    r_mm: float,
-    L_mm: float,
-    k: float | Sequence[float],
-    delta: float,
+    D: FloatArray,
+    th0: FloatArray,
+    params: tuple[float, float, float, float, float],
     initial_offset_mm: tuple[float, float],
     dt: float,
 ) -> ContinuousResult:
-    """:func:`simulate_continuous` through :func:`_rk4_batch` (lines and arcs, constant δ)."""
-    k1, k2, D, th0 = _gains_and_batch(k, D_mm, theta0_rad)
+    """:func:`simulate_continuous` through :func:`_rk4_batch` on the validated batch;
+    ``params`` is k1, k2, r, L, δ."""
     batch = D.shape
     state = np.zeros((D.size, 6))
     start = path.segments[0].position(np.array(0.0))
     state[:, 0:2] = start + np.asarray(initial_offset_mm, dtype=np.float64)
     state[:, 2] = th0.ravel()
-    params = np.array([k1, k2, r_mm, L_mm, delta])
-    out = _rk4_batch(_segment_table(path), state, (D / L_mm).ravel(), params, dt)
+    out = _rk4_batch(_segment_table(path), state, (D / params[3]).ravel(), np.array(params), dt)
     return ContinuousResult(
         joint_displacement_rad=out[:, 5].reshape(batch),
         max_error_mm=out[:, 6].reshape(batch),

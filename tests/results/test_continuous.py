@@ -145,6 +145,10 @@ def test_paths() -> None:
         (lambda: c.polyline([[0, 0], [0, 0]], 10.0), "zero length"),
         (lambda: c.simulate_continuous(c.circle(), D_mm=0.0, theta0_rad=0.0), "D_mm must be"),
         (lambda: c.simulate_continuous(c.circle(), D_mm=1.0, theta0_rad=0.0, k=0), "k1 must"),
+        (
+            lambda: c.simulate_continuous(c.circle(), D_mm=1.0, theta0_rad=0.0, engine="jit"),  # type: ignore[arg-type]
+            "engine must be",
+        ),
     ],
 )
 def test_bad_values(call: object, message: str) -> None:
@@ -174,7 +178,7 @@ def test_bad_values(call: object, message: str) -> None:
 def test_compiled_integrator_is_the_numpy_one_bit_for_bit(path: c.Path, kw: dict) -> None:
     # lines, arcs and a mixed path; batches, unequal gains, δ ≠ 0, an initial offset
     fast = c.simulate_continuous(path, **kw)
-    ref = c.simulate_continuous_numpy(path, **kw)
+    ref = c.simulate_continuous(path, engine="numpy", **kw)
     for name in ("joint_displacement_rad", "max_error_mm", "rms_error_mm", "final_yaw_rad"):
         np.testing.assert_array_equal(getattr(fast, name), getattr(ref, name), err_msg=name)
     np.testing.assert_array_equal(fast.max_abs_error_xy_mm, ref.max_abs_error_xy_mm)
