@@ -11,7 +11,8 @@ apart, with the reason) are counted as *equivalent* and not run.
 numba: the unmutated run fills a cache directory; each mutant gets a copy of it without the
 kernels of the mutated module and of every module that imports it, directly or not (numba's
 own cache only re-validates a kernel against its own file, see firmware_model/_jitcache.py,
-so a kernel that inlined mutated code must go).  No bytecode cache; a fixed hypothesis seed.
+so a kernel that inlined mutated code must go).  Bytecode is cached, except the mutated
+module's; a fixed hypothesis seed.
 
 Big modules run a seeded random sample of their mutants by default (``DEFAULT_SAMPLE``); the
 table and the JSON say, per module, how many mutants it has, how many were run and how they
@@ -39,12 +40,14 @@ import functools
 import json
 import os
 import random
+import resource
 import shutil
 import subprocess
 import sys
 import tempfile
 import time
 import tomllib
+from collections.abc import Sequence
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parent.parent
@@ -111,7 +114,8 @@ DEFAULT_SAMPLE: dict[str, int] = {
     "host/planner/bspline.py": 12,
 }
 
-#: Niceness of every pytest run (the machine is shared).
+#: Niceness of every pytest run (the machine is shared); absolute: under ``nice -n 15 python
+#: tools/mutation.py`` the runs stay at 15 (``nice`` adds to the caller's, which gave 19).
 NICE = 15
 
 PASSTHROUGH = {"sat_s": 0, "sat_sym": 0, "wrap_s": 0, "wrap_u": 0, "_checked": 1}
@@ -156,6 +160,7 @@ class Mutant:
     original: str
     replacement: str
     span: tuple[int, int]  # byte offsets of the replaced text in the module source
+    end_line: int = 0  # last line of the replaced text
 
 
 def _line_offsets(data: bytes) -> list[int]:
@@ -290,8 +295,9 @@ def mutants(module: str) -> list[Mutant]:
         start = offsets[node.lineno - 1] + node.col_offset  # type: ignore[attr-defined]
         end = offsets[node.end_lineno - 1] + node.end_col_offset  # type: ignore[attr-defined]
         original = data[start:end].decode()
+        first, last = node.lineno, node.end_lineno  # type: ignore[attr-defined]
         out.append(
-            Mutant(module, len(out), node.lineno, scope, operator, original, new, (start, end))  # type: ignore[attr-defined]
+            Mutant(module, len(out), first, scope, operator, original, new, (start, end), last)
         )
     return out
 
@@ -419,25 +425,139 @@ def _warm_cache(base: Path, dest: Path, stale: set[Path]) -> None:
             entry.unlink()
 
 
+def _has_kernels(paths: set[Path]) -> bool:
+    """Whether any of ``paths`` defines a numba kernel (whose cached code could inline a
+    mutant); if none does, every mutant can share the unmutated run's cache unchanged."""
+    return any("njit" in p.read_text() for p in paths)
+
+
+#: pytest plugin written to the run's temporary directory and loaded with ``-p``: each test's
+#: outcome and duration (setup + call + teardown) to ``OMNIPEN_MUTATION_REPORT``, and, in the
+#: unmutated run, the lines of the mutated module each test runs (coverage contexts named by
+#: node id; lines run outside any test, at import, get the empty context).
+_PLUGIN = """
+import json
+import os
+
+import pytest
+
+_COV = None
+if os.environ.get("OMNIPEN_MUTATION_COVER"):
+    import coverage
+
+    _COV = coverage.Coverage(
+        data_file=os.environ["OMNIPEN_MUTATION_COVER"],
+        include=[os.environ["OMNIPEN_MUTATION_TARGET"]],
+        config_file=False,
+    )
+    _COV.start()
+_TESTS = {}
+
+
+@pytest.hookimpl(wrapper=True)
+def pytest_runtest_protocol(item, nextitem):
+    if _COV is not None:
+        _COV.switch_context(item.nodeid)
+    try:
+        return (yield)
+    finally:
+        if _COV is not None:
+            _COV.switch_context("")
+
+
+def pytest_runtest_logreport(report):
+    row = _TESTS.setdefault(report.nodeid, [0.0, False])
+    row[0] += report.duration
+    row[1] = row[1] or report.failed
+
+
+def pytest_collectreport(report):
+    if report.failed:
+        _TESTS.setdefault(report.nodeid or "<collection>", [0.0, True])
+
+
+def pytest_sessionfinish(session, exitstatus):
+    if _COV is not None:
+        _COV.stop()
+        _COV.save()
+    with open(os.environ["OMNIPEN_MUTATION_REPORT"], "w") as f:
+        json.dump(_TESTS, f)
+"""
+_PLUGIN_NAME = "_omnipen_mutation_plugin"
+
+
+@dataclasses.dataclass
+class Run:
+    """One pytest run: verdict, wall seconds, and per test node id [seconds, failed] (empty if
+    the process died before reporting, e.g. a segfault in a jitted kernel)."""
+
+    verdict: str
+    seconds: float
+    tests: dict[str, list[float | bool]]
+    cpu: float = 0.0  # user + system seconds of the run (wall time depends on the load)
+
+    @property
+    def killer(self) -> str | None:
+        """The node id of the first failing test (``-x``: the only one), if known."""
+        return next((t for t, (_, failed) in self.tests.items() if failed), None)
+
+
+def _children_cpu() -> float:
+    usage = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return usage.ru_utime + usage.ru_stime
+
+
+def _drop_bytecode(prefix: Path, source: Path) -> None:
+    """Delete cached bytecode of ``source`` under the pycache ``prefix``.
+
+    Bytecode is cached for everything else (pytest re-writing the asserts of ~90 modules cost
+    ~5 s a run without it), but a .pyc is validated by its source's mtime in whole seconds and
+    its size: a mutant of the same size written within the same second would reuse the
+    previous one's code.  So the mutated module is always compiled afresh."""
+    for pyc in (prefix / str(source.parent).lstrip(os.sep)).glob(f"{source.stem}.*.pyc"):
+        pyc.unlink()
+
+
 def _pytest(
-    root: Path, tests: tuple[str, ...], timeout: float, cache: Path, keep: bool = False
-) -> tuple[str, float]:
-    """Run the tests in a fresh interpreter in the copy at ``root``, at ``nice 15``; (verdict,
-    seconds).  ``cache`` is the numba cache directory, deleted afterwards unless ``keep``.
+    root: Path,
+    tests: Sequence[str],
+    timeout: float,
+    cache: Path,
+    target: Path,
+    keep: bool = False,
+    cover: Path | None = None,
+) -> Run:
+    """Run ``tests`` (files or node ids, in that order) in a fresh interpreter in the copy at
+    ``root``, at ``nice 15``, stopping at the first failure.  ``cache`` is the numba cache
+    directory, deleted afterwards unless ``keep``; ``target`` is the mutated module (its
+    bytecode is never reused); with ``cover``, coverage of ``target`` per test goes to that
+    data file.
 
     (A fork of a preloaded parent was tried and gave wrong verdicts: some state leaked
     between consecutive mutants, so every run is a new process.)"""
+    plugin_dir = root.parent / "plugin"
+    if not (plugin_dir / f"{_PLUGIN_NAME}.py").exists():
+        plugin_dir.mkdir(exist_ok=True)
+        (plugin_dir / f"{_PLUGIN_NAME}.py").write_text(_PLUGIN)
+    report = root.parent / "report.json"
+    report.unlink(missing_ok=True)
+    _drop_bytecode(root.parent / "pycache", target)
     env = dict(os.environ)
+    env.pop("PYTHONDONTWRITEBYTECODE", None)  # see _drop_bytecode
     env.update(
-        PYTHONPATH=str(root),
-        PYTHONDONTWRITEBYTECODE="1",
+        PYTHONPATH=f"{root}{os.pathsep}{plugin_dir}",
+        PYTHONPYCACHEPREFIX=str(root.parent / "pycache"),
         NUMBA_CACHE_DIR=str(cache),
         HYPOTHESIS_PROFILE="ci",
         HYPOTHESIS_SEED="0",
+        OMNIPEN_MUTATION_REPORT=str(report),
     )
-    cmd = ["nice", "-n", str(NICE), sys.executable, "-m", "pytest", "-x", "-q",
-           "-p", "no:cacheprovider", "-o", "addopts=", "--no-header", *tests]  # fmt: skip
-    t0 = time.monotonic()
+    if cover is not None:
+        env.update(OMNIPEN_MUTATION_COVER=str(cover), OMNIPEN_MUTATION_TARGET=str(target))
+    cmd = ["nice", "-n", str(max(0, NICE - os.nice(0))), sys.executable, "-m", "pytest", "-x", "-q",
+           "-p", "no:cacheprovider", "-p", _PLUGIN_NAME, "-o", "addopts=", "--no-header",
+           *tests]  # fmt: skip
+    t0, cpu0 = time.monotonic(), _children_cpu()
     log = os.environ.get("MUTATION_LOG")
     try:
         with open(log or os.devnull, "a") as out:
@@ -445,17 +565,73 @@ def _pytest(
                 cmd, cwd=root, env=env, timeout=timeout, stdout=out, stderr=out, check=False
             )
     except subprocess.TimeoutExpired:
-        return "timeout", time.monotonic() - t0
+        return Run("timeout", time.monotonic() - t0, {}, _children_cpu() - cpu0)
     finally:
         if not keep:
             shutil.rmtree(cache, ignore_errors=True)
-    elapsed = time.monotonic() - t0
+    elapsed, cpu = time.monotonic() - t0, _children_cpu() - cpu0
+    seen = json.loads(report.read_text()) if report.exists() else {}
     code = proc.returncode
     if code == 0:
-        return "survived", elapsed
+        return Run("survived", elapsed, seen, cpu)
     if code in (1, 2, 3) or code < 0:  # failed / collection error / exception / signal (a
-        return "killed", elapsed  # jitted kernel indexing out of bounds can segfault)
-    raise RuntimeError(f"pytest exited {code} in {root}")
+        return Run("killed", elapsed, seen, cpu)  # jitted kernel out of bounds can segfault)
+    raise RuntimeError(f"pytest exited {code} in {root}: {' '.join(cmd[:12])} ...")
+
+
+@dataclasses.dataclass
+class TestPlan:
+    """Which of a module's tests to run on a mutant, and in which order.
+
+    From the unmutated run: every test's node id (in file order) and seconds, and for each line
+    of the module the tests that ran it (coverage).  A mutant runs only the tests that ran one
+    of its lines: a test that never executes the mutated code cannot see the mutant (the run
+    is deterministic: fixed seeds, no wall-time asserts), so this skips no kill, bar one
+    through state left behind by another test.  Lines run at import, and lines coverage cannot
+    see (numba kernels run as machine code), run every test.  The order is cheapest first,
+    where a test that has already killed mutants counts as cheaper (seconds / (1 + kills)):
+    ``-x`` stops at the first failure."""
+
+    order: list[str]
+    seconds: dict[str, float]
+    lines: dict[int, set[str]]
+    kills: dict[str, int] = dataclasses.field(default_factory=dict)
+    verified: dict[str, bool] = dataclasses.field(default_factory=dict)
+
+    def ranked(self, tests: set[str] | list[str]) -> list[str]:
+        position = {t: k for k, t in enumerate(self.order)}
+        return sorted(
+            (t for t in tests if t in position),
+            key=lambda t: (self.seconds[t] / (1 + self.kills.get(t, 0)), position[t]),
+        )
+
+    def for_mutant(self, m: Mutant) -> tuple[list[str], bool]:
+        """The tests to run on ``m``, and whether that is a covering subset (False: all)."""
+        hit: set[str] = set()
+        for line in range(m.line, max(m.line, m.end_line) + 1):
+            contexts = self.lines.get(line, set())
+            if "" in contexts:  # run at import: every test depends on it
+                return self.ranked(self.order), False
+            hit |= contexts
+        if not hit:  # not seen by coverage (a jitted kernel, or dead code): run them all
+            return self.ranked(self.order), False
+        return self.ranked(hit), True
+
+    def seconds_of(self, tests: Sequence[str]) -> float:
+        return sum(self.seconds[t] for t in tests)
+
+
+def _plan(run: Run, cover: Path, target: Path) -> TestPlan:
+    """The test plan from the unmutated run's report and coverage data."""
+    import coverage  # only needed here; the runs import it through the plugin
+
+    data = coverage.CoverageData(basename=str(cover))
+    data.read()
+    lines: dict[int, set[str]] = {}
+    for line, contexts in data.contexts_by_lineno(str(target)).items():
+        lines[line] = set(contexts)
+    order = [t for t in run.tests if "::" in t]
+    return TestPlan(order, {t: float(run.tests[t][0]) for t in order}, lines)
 
 
 @dataclasses.dataclass
@@ -470,6 +646,9 @@ class ModuleResult:
     timeout: int = 0
     equivalent: int = 0
     mutant_s: float = 0.0  # wall seconds spent running mutants
+    mutant_cpu_s: float = 0.0  # CPU seconds of those runs
+    narrowed: int = 0  # mutants run on the tests covering their lines only (not all tests)
+    tests: int = 0  # tests of the module (node ids in the unmutated run)
     survivors: list[dict[str, object]] = dataclasses.field(default_factory=list)
     timeouts: list[dict[str, object]] = dataclasses.field(default_factory=list)
     equivalents: list[dict[str, object]] = dataclasses.field(default_factory=list)
@@ -478,6 +657,16 @@ class ModuleResult:
     def score(self) -> float | None:
         n = self.killed + self.survived
         return self.killed / n if n else None
+
+    @property
+    def per_mutant_s(self) -> float | None:
+        n = self.killed + self.survived + self.timeout
+        return round(self.mutant_s / n, 1) if n else None
+
+    @property
+    def per_mutant_cpu_s(self) -> float | None:
+        n = self.killed + self.survived + self.timeout
+        return round(self.mutant_cpu_s / n, 1) if n else None
 
 
 def _describe(m: Mutant) -> dict[str, object]:
@@ -493,19 +682,22 @@ def _describe(m: Mutant) -> dict[str, object]:
 
 def run_module(module: str, selected: list[Mutant], jobs: int, progress: bool) -> ModuleResult:
     """Run ``selected`` mutants of ``module`` and classify them."""
-    tests = tuple(t for t in MODULES[module] if (REPO / t).exists())
+    files = tuple(t for t in MODULES[module] if (REPO / t).exists())
     table = load_equivalents()
     with tempfile.TemporaryDirectory(prefix="omnipen-mut-") as tmp:
         base = Path(tmp)
         roots = [_copy_repo(base / f"w{k}") for k in range(jobs)]
         warm = base / "cache-base"
-        verdict, baseline = _pytest(roots[0], tests, 1800.0, warm, keep=True)
-        if verdict != "survived":
-            raise SystemExit(f"{module}: the unmutated tests do not pass ({verdict})")
-        result = ModuleResult(module, round(baseline, 1))
-        timeout = 3.0 * baseline + 30.0
+        target = roots[0] / module
+        first = _pytest(roots[0], files, 3600.0, warm, target, True, base / "coverage")
+        if first.verdict != "survived":
+            raise SystemExit(f"{module}: the unmutated tests do not pass ({first.verdict})")
+        plan = _plan(first, base / "coverage", target)
+        startup = max(0.0, first.seconds - plan.seconds_of(plan.order))
+        result = ModuleResult(module, round(first.seconds, 1), tests=len(plan.order))
         original = (REPO / module).read_bytes()
         stale = {roots[0] / p.relative_to(REPO) for p in dependents(module)}
+        share_cache = not _has_kernels(stale)
         to_run: list[Mutant] = []
         for m in selected:
             reason = equivalent_reason(m, table)
@@ -516,28 +708,55 @@ def run_module(module: str, selected: list[Mutant], jobs: int, progress: bool) -
                 result.equivalents.append({**_describe(m), "reason": reason})
         free = list(range(jobs))
 
-        def one(m: Mutant) -> tuple[Mutant, str, float]:
-            slot = free.pop()
+        def mutant_run(slot: int, m: Mutant, tests: Sequence[str]) -> Run:
             root = roots[slot]
+            # The timeout: 3x what these tests took unmutated (under coverage), plus 30 s.
+            limit = 3.0 * (startup + plan.seconds_of(tests) if tests else first.seconds) + 30.0
             try:
                 (root / module).write_bytes(apply(m, original))
+                if share_cache:
+                    return _pytest(root, tests or files, limit, warm, root / module, keep=True)
                 cache = base / f"cache-{slot}-{m.index}"
                 _warm_cache(warm, cache, stale)
-                verdict, seconds = _pytest(root, tests, timeout, cache)
+                return _pytest(root, tests or files, limit, cache, root / module)
             finally:
                 (root / module).write_bytes(original)
+
+        def one(m: Mutant) -> tuple[Mutant, Run, bool]:
+            slot = free.pop()
+            try:
+                tests, narrowed = plan.for_mutant(m)
+                run = mutant_run(slot, m, tests)
+                killer = run.killer
+                if run.verdict == "killed" and killer is not None and "::" in killer:
+                    spent = 0.0
+                    if killer not in plan.verified:  # does it pass alone, unmutated?
+                        alone = _pytest(
+                            roots[slot], [killer], 3600.0, warm, roots[slot] / module, True
+                        )
+                        plan.verified[killer] = alone.verdict == "survived"
+                        spent += alone.seconds
+                    if plan.verified[killer]:
+                        plan.kills[killer] = plan.kills.get(killer, 0) + 1
+                    else:  # it fails on its own: judge the mutant on the files, in order
+                        spent += run.seconds
+                        run, narrowed = mutant_run(slot, m, []), False
+                    run.seconds += spent
+            finally:
                 free.append(slot)
-            return m, verdict, seconds
+            return m, run, narrowed
 
         done = 0
         with concurrent.futures.ThreadPoolExecutor(max_workers=jobs) as pool:
             verdicts = map(one, to_run) if jobs == 1 else pool.map(one, to_run)
-            for m, verdict, seconds in verdicts:
+            for m, run, narrowed in verdicts:
                 done += 1
-                result.mutant_s = round(result.mutant_s + seconds, 1)
-                if verdict == "killed":
+                result.narrowed += narrowed
+                result.mutant_s = round(result.mutant_s + run.seconds, 1)
+                result.mutant_cpu_s = round(result.mutant_cpu_s + run.cpu, 1)
+                if run.verdict == "killed":
                     result.killed += 1
-                elif verdict == "survived":
+                elif run.verdict == "survived":
                     result.survived += 1
                     result.survivors.append(_describe(m))
                     if progress:
@@ -552,7 +771,7 @@ def run_module(module: str, selected: list[Mutant], jobs: int, progress: bool) -
                     print(
                         f"\r{module}: {done}/{len(to_run)} killed {result.killed} "
                         f"survived {result.survived} timeout {result.timeout} "
-                        f"({result.mutant_s / done:.0f} s/mutant)",
+                        f"({result.mutant_s / done:.1f} s/mutant)",
                         end="",
                         file=sys.stderr,
                         flush=True,
@@ -642,22 +861,32 @@ def main(argv: list[str] | None = None) -> int:
         "score": killed / (killed + survived) if killed + survived else None,
     }
     if args.json:
-        out = {"modules": [{**dataclasses.asdict(r), "score": r.score} for r in results]}
+        out = {
+            "modules": [
+                {
+                    **dataclasses.asdict(r),
+                    "score": r.score,
+                    "per_mutant_s": r.per_mutant_s,
+                    "per_mutant_cpu_s": r.per_mutant_cpu_s,
+                }
+                for r in results
+            ]
+        }
         print(json.dumps({**out, "total": total}, indent=2))
         return 0
-    rows = [
-        (r.module, f"{r.selected}/{r.mutants}", r.killed, r.survived, r.timeout, r.equivalent,
-         r.score, r.selection)
-        for r in results
-    ]  # fmt: skip
-    rows.append(("total", "", killed, survived, sum(r.timeout for r in results),
-                 sum(r.equivalent for r in results), killed / (killed + survived)
-                 if killed + survived else None, ""))  # fmt: skip
     print(f"{'module':30} {'run':>7} {'killed':>6} {'survived':>8} {'timeout':>7} {'equiv':>5} "
-          f"{'score':>6}  selection")  # fmt: skip
-    for name, run, k, n, t, e, score, how in rows:
-        shown = f"{score:.3f}" if score is not None else "-"
-        print(f"{name:30} {run:>7} {k:6} {n:8} {t:7} {e:5} {shown:>6}  {how}")
+          f"{'score':>6} {'s/mut':>5} {'cpu/mut':>7}  selection")  # fmt: skip
+    for r in results:
+        shown = f"{r.score:.3f}" if r.score is not None else "-"
+        per = f"{r.per_mutant_s:.1f}" if r.per_mutant_s is not None else "-"
+        cpu = f"{r.per_mutant_cpu_s:.1f}" if r.per_mutant_cpu_s is not None else "-"
+        run = f"{r.selected}/{r.mutants}"
+        print(f"{r.module:30} {run:>7} {r.killed:6} {r.survived:8} {r.timeout:7} "
+              f"{r.equivalent:5} {shown:>6} {per:>5} {cpu:>7}  {r.selection}")  # fmt: skip
+    score = total["score"]
+    shown = f"{score:.3f}" if isinstance(score, float) else "-"
+    print(f"{'total':30} {'':>7} {killed:6} {survived:8} {total['timeout']:7} "
+          f"{total['equivalent']:5} {shown:>6}")  # fmt: skip
     for r in results:
         for d in r.survivors:
             print(f"survived {r.module}:{d['index']} line {d['line']} {d['scope']} "
