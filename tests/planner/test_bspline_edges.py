@@ -1,12 +1,16 @@
-"""B-spline batch sampling at its ends (a mutant of host/planner/bspline.py that sampled past
-the parameter range survived the fit tests): ``evaluate_dense`` gives (N - 1)·k + 1 samples
-per curve, from its first point to its last (both pinned by the fit)."""
+"""Edges of host/planner/bspline.py that the fit tests let through (mutants that survived them).
+
+* Batch sampling at its ends: ``evaluate_dense`` gives (N - 1)·k + 1 samples per curve, from
+  its first point to its last (both pinned by the fit).
+* Knot refinement: each round adds one knot per straying span, at its worst point.  The refined
+  fit still meets its tolerance if a round adds more or other knots, so only the knots of one
+  round show it; the residuals come from hand-built cases whose fit is known exactly."""
 
 from __future__ import annotations
 
 import numpy as np
 
-from host.planner.bspline import fit_bspline_batch
+from host.planner.bspline import fit_bspline_batch, fit_bspline_refined
 
 
 def test_dense_samples_cover_each_curve_exactly_once() -> None:
@@ -24,3 +28,43 @@ def test_dense_samples_cover_each_curve_exactly_once() -> None:
     ends = np.append(starts[1:], len(curve)) - 1
     np.testing.assert_allclose(dense[starts], points[[0, 7]], atol=1e-9)
     np.testing.assert_allclose(dense[ends], points[[6, 18]], atol=1e-9)
+
+
+def _straying_curves() -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Three degree-1 curves whose first fit is the x axis: (points, offsets, knot mask, the
+    distances from that fit).
+
+    A: 9 points, knots at u = 0, 4, 8, y antisymmetric about u = 4; x = u lies in the span of
+    the hat functions and the hat at u = 4 weights y_2 and y_6 (also y_1, y_7) alike, so the
+    least-squares control point there is (4, 0).  B: 5 points, knots at its ends only: no free
+    control point, the fit is the chord.  C: like B, its bump below the tolerance."""
+    ya = [0.0, 0.3, 0.5, 0.0, 0.0, 0.0, -0.5, -0.3, 0.0]
+    yb = [0.0, 0.3, 0.5, 0.1, 0.0]
+    yc = [0.0, 0.1, 0.0, 0.0]
+    ys = [ya, yb, yc]
+    points = np.concatenate(
+        [np.column_stack([x0 + np.arange(len(y)), y]) for x0, y in zip((0, 20, 40), ys)]
+    ).astype(np.float64)
+    offsets = np.array([0, 9, 14, 18])
+    mask = np.zeros(18, dtype=bool)
+    mask[[0, 4, 8, 9, 13, 14, 17]] = True
+    return points, offsets, mask, np.abs(np.concatenate(ys))
+
+
+def test_the_hand_built_fit_is_the_x_axis() -> None:
+    points, offsets, mask, dist = _straying_curves()
+    batch, kept = fit_bspline_refined(points, offsets, mask, 1, 0.2, max_rounds=0)
+    assert np.array_equal(kept, mask)
+    curve = np.repeat(np.arange(3), np.diff(offsets))
+    u = (np.arange(18) - offsets[curve]).astype(np.float64)
+    fitted = batch.evaluate(curve, u)
+    np.testing.assert_allclose(fitted[:, 1], 0.0, atol=1e-12)
+    np.testing.assert_allclose(np.hypot(*(fitted - points).T), dist, atol=1e-12)
+
+
+def test_a_refinement_round_adds_one_knot_per_straying_span_at_its_worst_point() -> None:
+    # Distances above 0.2: A's span [0, 4] at u = 1 (0.3) and 2 (0.5), its span [4, 8] at
+    # u = 6 (0.5) and 7 (0.3); B's only span at u = 1 (0.3) and 2 (0.5).  C stays within.
+    points, offsets, mask, _ = _straying_curves()
+    _, kept = fit_bspline_refined(points, offsets, mask, 1, 0.2, max_rounds=1)
+    assert sorted(np.flatnonzero(kept & ~mask)) == [2, 6, 9 + 2]

@@ -380,3 +380,37 @@ def test_stale_ack_is_ignored() -> None:
     bogus = m.Ack(last_seq=100, last_prio_seq=255, executing_index=0, free_slots=9999)
     assert pair.host.receive(framing.encode(bogus), pair.now) == []
     assert pair.host.last_ack == before and pair.host.unacked() == 1
+
+
+def test_a_retransmission_restarts_the_keepalive_interval() -> None:
+    # tick() stamps what it writes with its own time: after a retransmission the link is not
+    # idle, so no keepalive ACK goes with it and the next is due a full ack interval later.
+    pair = Pair()
+    pair.connect()
+    pair.host.send(m.SetPose(1, 2, 3), pair.now)
+    pair.settle(drop_h2d=lambda f: True)
+    t = pair.now + CFG.rto_us  # more than ack_interval_us after the last frame
+    pair.host.tick(t)
+    [retx] = frames_of(pair.host.data_to_send())
+    assert retx.message == m.SetPose(1, 2, 3) and retx.flags & m.Flag.RETX
+    assert pair.host.next_deadline() == t + CFG.ack_interval_us  # < t + rto_us
+
+
+def test_only_a_hello_sets_the_device_s_peer_minor() -> None:
+    pair = Pair(host_version=(1, 0))
+    pair.connect()
+    assert pair.device.peer_minor == 0
+    ack = m.Ack(last_seq=255, last_prio_seq=255, executing_index=m.NO_INDEX, free_slots=0)
+    pair.device.receive(framing.encode(ack, version=(1, 3)), pair.now)  # CONTROL, not HELLO
+    assert pair.device.peer_minor == 0
+    pair.host.receive(framing.encode(m.Hello(7), version=(1, 3)), pair.now)  # a host ignores it
+    assert pair.host.peer_minor is None
+
+
+def test_each_frame_with_a_bad_crc_counts_one_crc_error() -> None:
+    body = cobs.decode(framing.encode(m.Hello(5))[:-1])
+    bad = cobs.encode(body[:-1] + bytes([body[-1] ^ 0x01])) + b"\x00"  # the CRC's last byte
+    link = Link(Role.DEVICE, CFG, identity=IDENTITY)
+    events = link.receive(bad * 3, 0)
+    assert [type(e) for e in events] == [FrameDropped] * 3
+    assert (link.stats.crc_errors, link.stats.frame_errors) == (3, 0)
