@@ -49,6 +49,7 @@ import time
 import tomllib
 from collections.abc import Sequence
 from pathlib import Path
+from typing import TextIO
 
 REPO = Path(__file__).resolve().parent.parent
 EQUIVALENTS = Path(__file__).resolve().parent / "mutation_equivalents.toml"
@@ -621,15 +622,27 @@ class TestPlan:
         return sum(self.seconds[t] for t in tests)
 
 
-def _plan(run: Run, cover: Path, target: Path) -> TestPlan:
-    """The test plan from the unmutated run's report and coverage data."""
-    import coverage  # only needed here; the runs import it through the plugin
+def _python_functions(path: Path) -> bool:
+    """Whether the module defines a function or method that is not a numba kernel (coverage
+    sees only those; a module of kernels alone is not measured: every mutant runs all tests)."""
+    for node in ast.walk(ast.parse(path.read_bytes())):
+        if isinstance(node, ast.FunctionDef | ast.AsyncFunctionDef):
+            names = {ast.unparse(d).split("(")[0] for d in node.decorator_list}
+            if not names & {"njit", "numba.njit", "jit", "numba.jit"}:
+                return True
+    return False
 
-    data = coverage.CoverageData(basename=str(cover))
-    data.read()
+
+def _plan(run: Run, cover: Path | None, target: Path) -> TestPlan:
+    """The test plan from the unmutated run's report and coverage data (if measured)."""
     lines: dict[int, set[str]] = {}
-    for line, contexts in data.contexts_by_lineno(str(target)).items():
-        lines[line] = set(contexts)
+    if cover is not None:
+        import coverage  # only needed here; the runs import it through the plugin
+
+        data = coverage.CoverageData(basename=str(cover))
+        data.read()
+        for line, contexts in data.contexts_by_lineno(str(target)).items():
+            lines[line] = set(contexts)
     order = [t for t in run.tests if "::" in t]
     return TestPlan(order, {t: float(run.tests[t][0]) for t in order}, lines)
 
@@ -689,10 +702,11 @@ def run_module(module: str, selected: list[Mutant], jobs: int, progress: bool) -
         roots = [_copy_repo(base / f"w{k}") for k in range(jobs)]
         warm = base / "cache-base"
         target = roots[0] / module
-        first = _pytest(roots[0], files, 3600.0, warm, target, True, base / "coverage")
+        cover = base / "coverage" if _python_functions(REPO / module) else None
+        first = _pytest(roots[0], files, 3600.0, warm, target, True, cover)
         if first.verdict != "survived":
             raise SystemExit(f"{module}: the unmutated tests do not pass ({first.verdict})")
-        plan = _plan(first, base / "coverage", target)
+        plan = _plan(first, cover, target)
         startup = max(0.0, first.seconds - plan.seconds_of(plan.order))
         result = ModuleResult(module, round(first.seconds, 1), tests=len(plan.order))
         original = (REPO / module).read_bytes()
@@ -835,6 +849,7 @@ def main(argv: list[str] | None = None) -> int:
                       f"{_squash(m.original)!r} -> {_squash(m.replacement)!r}{eq}")  # fmt: skip
         return 0
     progress = sys.stderr.isatty() or args.progress
+    started, cpu_started = time.monotonic(), _children_cpu()
     results = []
     for mod in modules:
         sample = _sample_for(mod, args.sample) if ids is None else None
@@ -859,6 +874,8 @@ def main(argv: list[str] | None = None) -> int:
         "timeout": sum(r.timeout for r in results),
         "equivalent": sum(r.equivalent for r in results),
         "score": killed / (killed + survived) if killed + survived else None,
+        "wall_s": round(time.monotonic() - started, 1),
+        "cpu_s": round(_children_cpu() - cpu_started, 1),
     }
     if args.json:
         out = {
@@ -873,27 +890,36 @@ def main(argv: list[str] | None = None) -> int:
             ]
         }
         print(json.dumps({**out, "total": total}, indent=2))
-        return 0
-    print(f"{'module':30} {'run':>7} {'killed':>6} {'survived':>8} {'timeout':>7} {'equiv':>5} "
-          f"{'score':>6} {'s/mut':>5} {'cpu/mut':>7}  selection")  # fmt: skip
+    _print_table(results, total, sys.stderr if args.json else sys.stdout)
+    return 0
+
+
+def _print_table(results: list[ModuleResult], total: dict[str, object], file: TextIO) -> None:
+    """The figures as a table (on stderr with ``--json``, so that one run gives both)."""
+
+    def out(text: str) -> None:
+        print(text, file=file)
+
+    out(f"{'module':30} {'run':>7} {'killed':>6} {'survived':>8} {'timeout':>7} {'equiv':>5} "
+        f"{'score':>6} {'s/mut':>5} {'cpu/mut':>7}  selection")  # fmt: skip
     for r in results:
         shown = f"{r.score:.3f}" if r.score is not None else "-"
         per = f"{r.per_mutant_s:.1f}" if r.per_mutant_s is not None else "-"
         cpu = f"{r.per_mutant_cpu_s:.1f}" if r.per_mutant_cpu_s is not None else "-"
         run = f"{r.selected}/{r.mutants}"
-        print(f"{r.module:30} {run:>7} {r.killed:6} {r.survived:8} {r.timeout:7} "
-              f"{r.equivalent:5} {shown:>6} {per:>5} {cpu:>7}  {r.selection}")  # fmt: skip
+        out(f"{r.module:30} {run:>7} {r.killed:6} {r.survived:8} {r.timeout:7} "
+            f"{r.equivalent:5} {shown:>6} {per:>5} {cpu:>7}  {r.selection}")  # fmt: skip
     score = total["score"]
     shown = f"{score:.3f}" if isinstance(score, float) else "-"
-    print(f"{'total':30} {'':>7} {killed:6} {survived:8} {total['timeout']:7} "
-          f"{total['equivalent']:5} {shown:>6}")  # fmt: skip
+    took = f"({total['wall_s']} s wall, {total['cpu_s']} s CPU)"
+    out(f"{'total':30} {'':>7} {total['killed']:6} {total['survived']:8} {total['timeout']:7} "
+        f"{total['equivalent']:5} {shown:>6}  {took}")  # fmt: skip
     for r in results:
         for d in r.survivors:
-            print(f"survived {r.module}:{d['index']} line {d['line']} {d['scope']} "
-                  f"{d['operator']}: {d['original']!r} -> {d['replacement']!r}")  # fmt: skip
+            out(f"survived {r.module}:{d['index']} line {d['line']} {d['scope']} "
+                f"{d['operator']}: {d['original']!r} -> {d['replacement']!r}")  # fmt: skip
         for d in r.timeouts:
-            print(f"timeout  {r.module}:{d['index']} line {d['line']} {d['operator']}")
-    return 0
+            out(f"timeout  {r.module}:{d['index']} line {d['line']} {d['operator']}")
 
 
 if __name__ == "__main__":
