@@ -93,6 +93,8 @@ class JobResult:
     completed: bool = False
     stopped_by: str | None = None
     points_executed: int = 0
+    #: the first plan point this client process saw drawn (0, or where a resumed job stood)
+    observed_from_point: int = 0
     start_tick: int | None = None
     done_tick: int | None = None
     wall_s: float = 0.0
@@ -162,6 +164,7 @@ class DrawJob:
         #: "wait" for a STATUS of the running job, "" when dated (or resumed)
         self._start_probe = ""
         self._start_tick: int | None = None
+        self._observed_from = 0  # a resumed job's odometry starts where the device stood
         session.on_event = self._on_event
 
     # ----------------------------------------------------------------- events
@@ -260,6 +263,7 @@ class DrawJob:
             result.stopped_by = self._estop(self._stop_key)
         result.points_executed = self.executed
         result.start_tick = self._start_tick
+        result.observed_from_point = self._observed_from
         result.done_tick = self.done_tick
         result.telemetry = self.telemetry
         result.sim_report = self.report
@@ -328,6 +332,8 @@ class DrawJob:
                 "job whose host stays away): draw again without --resume"
             )
         self._paused = st.state is m.DeviceState.PAUSED
+        # the pen is between points k-1 and k while point k executes
+        self._observed_from = max(st.executing_index - 1, 0)
         self._start_tick = journal.start_tick
         self.streamer.acked_index = journal.acked_index
         self.streamer.rewind(journal.acked_index)

@@ -134,15 +134,23 @@ def add_fidelity(report: Report, plan: Any, ink: list[NDArray[np.float64]]) -> N
 
 
 def set_two_sided(
-    report: Report, ink: list[NDArray[np.float64]], points_mm: Any, pen_down: Any
+    report: Report,
+    ink: list[NDArray[np.float64]],
+    points_mm: Any,
+    pen_down: Any,
+    *,
+    from_point: int = 0,
 ) -> None:
-    """Fill the two-sided error keys of ``report`` from ``ink`` against the plan."""
+    """Fill the two-sided error keys of ``report`` from ``ink`` against the plan, whose
+    points before ``from_point`` were drawn out of the ink's sight (a resumed job)."""
     from firmware_model.metrics import two_sided
 
     strokes = [np.asarray(s, np.float64) for s in ink if len(s)]
-    if not strokes or not len(points_mm):
+    points = np.asarray(points_mm, np.float64)[from_point:]
+    if not strokes or not len(points):
         return
-    a, b = two_sided(strokes, np.asarray(points_mm, np.float64), np.asarray(pen_down, bool))
+    a, b = two_sided(strokes, points, np.asarray(pen_down, bool)[from_point:])
+    report.error_from_point = from_point
     report.ink_to_plan_mm, report.plan_to_ink_mm = a, b
     report.max_error_mm = max(a, b)
 
@@ -183,12 +191,14 @@ def write_outputs(
     true_err = trace_error(trace) if trace is not None else None
     if true_err is not None and not len(true_err[0]):
         true_err = None
+    seen_from = 0
     if trace is not None and "ink_xy_mm" in trace:
         ink, label = trace_ink(trace), "drawn (emulator: true pen path)"
     else:
         ink, label = odo_ink, "drawn (odometry)"
+        seen_from = result.observed_from_point
     add_fidelity(report, plan, ink)
-    set_two_sided(report, ink, plan.points_mm, plan.pen_down)
+    set_two_sided(report, ink, plan.points_mm, plan.pen_down, from_point=seen_from)
     write_report(report, paths["report"])
     err_text = f"max error {report.max_error_mm:.3f} mm" if report.max_error_mm is not None else ""
     status = "complete" if result.completed else f"stopped ({result.stopped_by})"

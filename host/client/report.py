@@ -3,7 +3,9 @@
 Robot time (``duration_s``) is the device's own clock; ``wall_s`` is the host's.
 ``max_error_mm`` is the Hausdorff distance between the ink and the plan (the larger of
 ``ink_to_plan_mm`` and ``plan_to_ink_mm``); ``ek_max_error_mm`` and ``rms_error_mm`` are the
-paper's e(k).  On an emulator the ink is its true pen path and e(k) and ``ink_trace_sha256``
+paper's e(k).  A resumed job's odometry sees only what was drawn after the client re-attached:
+its ``plan_to_ink_mm`` covers the plan from ``error_from_point`` on (``coverage`` still counts
+the whole picture).  On an emulator the ink is its true pen path and e(k) and ``ink_trace_sha256``
 come from its SIM_REPORT; on real hardware both come from odometry telemetry and the digest
 is null.
 """
@@ -38,6 +40,7 @@ class Report:
     max_error_mm: float | None = None  # Hausdorff distance ink <-> plan
     ink_to_plan_mm: float | None = None
     plan_to_ink_mm: float | None = None
+    error_from_point: int = 0  # plan_to_ink_mm covers plan points from here on (resumed job)
     ek_max_error_mm: float | None = None  # the paper's e(k)
     rms_error_mm: float | None = None  # e(k)
     error_source: str = "odometry"  # "sim" (true pen path) or "odometry"

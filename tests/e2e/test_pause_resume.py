@@ -195,5 +195,13 @@ def test_resume_after_sigkill_draws_the_same_ink(
     assert report["completed"] and report["points_executed"] == clean["points"]
     assert report["ink_trace_sha256"] == clean["ink_trace_sha256"]
     assert report["underruns"] == 0
+    # The new process saw the job from where the device stood (in the pen-up dwell), so all
+    # the ink is in its odometry, sampled by the 10 Hz STATUS at 20 mm/s (2 mm apart; 0.4 mm a
+    # point).  Five runs measured ink_to_plan 0.0063-0.0071 mm, once 0.399 (a STATUS part-way
+    # through the tick before a stroke shows the pen down a point early), and plan_to_ink
+    # 1.20-2.40 mm (the ends of a stroke between two STATUS samples), as the kill lands.
+    assert 0 < report["error_from_point"] < DWELL
+    assert report["ink_to_plan_mm"] <= 0.4 + 0.01
+    assert report["plan_to_ink_mm"] <= 2.0 + 0.4 + 0.01
     # a finished job cannot be resumed again (refused before the port is opened)
     assert main([*args[3:], "--resume"]) == 1
