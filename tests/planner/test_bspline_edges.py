@@ -43,7 +43,10 @@ def _straying_curves() -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     yc = [0.0, 0.1, 0.0, 0.0]
     ys = [ya, yb, yc]
     points = np.concatenate(
-        [np.column_stack([x0 + np.arange(len(y)), y]) for x0, y in zip((0, 20, 40), ys)]
+        [
+            np.column_stack([x0 + np.arange(len(y)), y])
+            for x0, y in zip((0, 20, 40), ys, strict=True)
+        ]
     ).astype(np.float64)
     offsets = np.array([0, 9, 14, 18])
     mask = np.zeros(18, dtype=bool)
