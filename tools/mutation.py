@@ -577,6 +577,10 @@ def _pytest(
         return Run("survived", elapsed, seen, cpu)
     if code in (1, 2, 3) or code < 0:  # failed / collection error / exception / signal (a
         return Run("killed", elapsed, seen, cpu)  # jitted kernel out of bounds can segfault)
+    if code == 4 and any(failed for _, failed in seen.values()):
+        # A test file that no longer imports, with node ids given: pytest then also finds
+        # no collector for them and exits 4 ("usage error") instead of 2.
+        return Run("killed", elapsed, seen, cpu)
     raise RuntimeError(f"pytest exited {code} in {root}: {' '.join(cmd[:12])} ...")
 
 
@@ -740,7 +744,10 @@ def run_module(module: str, selected: list[Mutant], jobs: int, progress: bool) -
             slot = free.pop()
             try:
                 tests, narrowed = plan.for_mutant(m)
-                run = mutant_run(slot, m, tests)
+                try:
+                    run = mutant_run(slot, m, tests)
+                except RuntimeError:  # pytest refused the node ids: run the files, in order
+                    run, narrowed = mutant_run(slot, m, []), False
                 killer = run.killer
                 if run.verdict == "killed" and killer is not None and "::" in killer:
                     spent = 0.0
