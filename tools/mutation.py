@@ -666,6 +666,7 @@ class ModuleResult:
     mutant_cpu_s: float = 0.0  # CPU seconds of those runs
     narrowed: int = 0  # mutants run on the tests covering their lines only (not all tests)
     tests: int = 0  # tests of the module (node ids in the unmutated run)
+    killed_by: dict[int, str] = dataclasses.field(default_factory=dict)  # index -> test
     survivors: list[dict[str, object]] = dataclasses.field(default_factory=list)
     timeouts: list[dict[str, object]] = dataclasses.field(default_factory=list)
     equivalents: list[dict[str, object]] = dataclasses.field(default_factory=list)
@@ -777,6 +778,7 @@ def run_module(module: str, selected: list[Mutant], jobs: int, progress: bool) -
                 result.mutant_cpu_s = round(result.mutant_cpu_s + run.cpu, 1)
                 if run.verdict == "killed":
                     result.killed += 1
+                    result.killed_by[m.index] = run.killer or "(no report: the process died)"
                 elif run.verdict == "survived":
                     result.survived += 1
                     result.survivors.append(_describe(m))
@@ -922,6 +924,9 @@ def _print_table(results: list[ModuleResult], total: dict[str, object], file: Te
     out(f"{'total':30} {'':>7} {total['killed']:6} {total['survived']:8} {total['timeout']:7} "
         f"{total['equivalent']:5} {shown:>6}  {took}")  # fmt: skip
     for r in results:
+        if r.selection.startswith("ids "):  # chosen mutants: say which test killed each
+            for index, test in r.killed_by.items():
+                out(f"killed   {r.module}:{index} by {test}")
         for d in r.survivors:
             out(f"survived {r.module}:{d['index']} line {d['line']} {d['scope']} "
                 f"{d['operator']}: {d['original']!r} -> {d['replacement']!r}")  # fmt: skip
