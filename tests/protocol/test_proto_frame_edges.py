@@ -1,6 +1,7 @@
 """Framing at its edges, with frames built by the reference CRC-32 and COBS of proto_reference:
 the size limits of docs/PROTOCOL.md, trailing bytes by version, oversize runs in the stream
-decoder, and the wording of a payload error (mutants that survived the other tests)."""
+decoder, the bound on what it holds, versions across majors and minors, the flags byte, and
+the wording of a payload error (mutants that survived the other tests)."""
 
 from __future__ import annotations
 
@@ -12,7 +13,7 @@ from proto_reference import ref_cobs, ref_cobs_decode, ref_crc32
 
 from protocol import framing
 from protocol import messages as m
-from protocol.errors import EncodeError, FrameSizeError, PayloadError
+from protocol.errors import EncodeError, FrameSizeError, PayloadError, VersionError
 
 DOC = (Path(__file__).resolve().parents[2] / "docs" / "PROTOCOL.md").read_text()
 HELLO = bytes([m.MsgType.HELLO])
@@ -103,3 +104,34 @@ def test_the_nibble_edges_encode_into_the_header_byte() -> None:
     for major, minor in [(0, 0), (0, 15), (15, 0), (15, 15)]:
         wire = framing.encode(m.Hello(1), version=(major, minor))
         assert ref_cobs_decode(wire[:-1])[0] == major * 16 + minor
+
+
+def test_any_minor_of_the_same_major_decodes_whatever_this_side_s_minor() -> None:
+    frame = chunk(0x13, HELLO + b"\x00\x00" + NONCE)  # header byte 0x13: protocol 1.3
+    for version in ((1, 0), (1, 1), (1, 15)):
+        got = framing.decode_frame(frame, version)
+        assert isinstance(got, framing.Frame), (version, got)
+        assert got.message == m.Hello(0x04030201) and (got.major, got.minor) == (1, 3)
+
+
+def test_another_major_is_a_version_error_except_its_version_reject() -> None:
+    other = framing.decode_frame(chunk(0x20, HELLO + b"\x00\x00" + NONCE), (1, 1))
+    assert isinstance(other, VersionError)
+    assert (other.peer_major, other.peer_minor, other.msg_type) == (2, 0, m.MsgType.HELLO)
+    reject = bytes([m.MsgType.VERSION_REJECT, 0, 0, 2, 0, 1, 1])  # major, minor, peer's
+    got = framing.decode_frame(chunk(0x20, reject), (1, 1))
+    assert isinstance(got, framing.Frame) and got.message == m.VersionReject(2, 0, 1, 1)
+
+
+def test_flags_up_to_0xff_encode_and_0x100_is_refused() -> None:
+    frame = framing.decode(framing.encode(m.Estop(), 0, 0xFF, lane=m.Lane.PRIO))
+    assert frame.flags == m.Flag.SEQ | m.Flag.PRIO | m.Flag.RETX  # undefined bits dropped
+    with pytest.raises(EncodeError, match="do not fit a byte"):
+        framing.encode(m.Estop(), 0, 0x100, lane=m.Lane.PRIO)
+
+
+def test_an_unfinished_frame_holds_at_most_one_wire_frame_of_bytes() -> None:
+    decoder = framing.FrameDecoder()
+    decoder.feed(b"\x01" * (2 * framing.MAX_WIRE_FRAME))
+    assert decoder.pending == 2 * framing.MAX_WIRE_FRAME
+    assert len(decoder._buf) == framing.MAX_WIRE_FRAME  # the rest is only counted

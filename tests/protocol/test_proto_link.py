@@ -407,10 +407,29 @@ def test_only_a_hello_sets_the_device_s_peer_minor() -> None:
     assert pair.host.peer_minor is None
 
 
-def test_each_frame_with_a_bad_crc_counts_one_crc_error() -> None:
+def test_each_bad_frame_counts_once_in_its_own_statistic() -> None:
     body = cobs.decode(framing.encode(m.Hello(5))[:-1])
-    bad = cobs.encode(body[:-1] + bytes([body[-1] ^ 0x01])) + b"\x00"  # the CRC's last byte
+    bad_crc = cobs.encode(body[:-1] + bytes([body[-1] ^ 0x01])) + b"\x00"  # the CRC's last byte
+    too_short = cobs.encode(b"\x01") + b"\x00"  # a 1-byte body: a frame size error
+    foreign = framing.encode(m.Hello(5), version=(2, 0))  # another major
     link = Link(Role.DEVICE, CFG, identity=IDENTITY)
-    events = link.receive(bad * 3, 0)
-    assert [type(e) for e in events] == [FrameDropped] * 3
-    assert (link.stats.crc_errors, link.stats.frame_errors) == (3, 0)
+    events = link.receive(bad_crc * 3 + too_short * 2 + foreign * 4, 0)
+    assert [type(e) for e in events] == [FrameDropped] * 5 + [VersionMismatch] * 4
+    stats = link.stats
+    assert (stats.crc_errors, stats.frame_errors, stats.version_errors) == (3, 2, 4)
+    rejects = frames_of(link.data_to_send())
+    assert [f.message for f in rejects] == [m.VersionReject(m.PROTO_MAJOR, m.PROTO_MINOR, 2, 0)] * 4
+
+
+def test_a_credit_ack_is_due_once_free_slots_grew_by_the_credit_step() -> None:
+    device = Link(Role.DEVICE, CFG, identity=IDENTITY)
+    device.receive(framing.encode(m.Hello(9)), 0)
+    device.set_credit(m.NO_INDEX, 100)
+    device.data_to_send()  # HELLO_REPLY and the ACK advertising 100 free slots
+    assert device.credit_due_at() == 100 + CFG.credit_step
+    device.set_credit(m.NO_INDEX, 100 + CFG.credit_step - 1)
+    assert frames_of(device.data_to_send()) == []
+    device.set_credit(m.NO_INDEX, 100 + CFG.credit_step)
+    [ack] = [f.message for f in frames_of(device.data_to_send())]
+    assert isinstance(ack, m.Ack) and ack.free_slots == 100 + CFG.credit_step
+    assert device.credit_due_at() == 100 + 2 * CFG.credit_step
