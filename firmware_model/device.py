@@ -595,12 +595,12 @@ class DeviceCore:
         if n_err:
             self._err_new.append(self._kerr[:n_err].copy())
         n = ticks * (tc // ts)
-        path = self._kpath[:n]
-        cuts = np.flatnonzero(np.diff(path[:, 2])) + 1
+        path = self._kpath[:n].copy()  # one copy, shared by the ink and the record
+        cuts = np.flatnonzero(path[1:, 2] != path[:-1, 2]) + 1
         for a, b in zip([0, *cuts.tolist()], [*cuts.tolist(), n], strict=True):
-            self._ink.add(path[a:b, :2], bool(path[a, 2]))
+            self._ink.add(path[a:b, :2], bool(path[a, 2]), copy=False)
         if self.record:
-            self._path.append(path.copy())
+            self._path.append(path)
             self._rows.append(self._krows[:ticks].copy())
         end = c + (ticks - 1) * tc
         self._cycle = end + last

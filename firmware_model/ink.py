@@ -12,6 +12,7 @@ starts.
 from __future__ import annotations
 
 import hashlib
+from collections.abc import Iterable
 
 import numpy as np
 from numpy.typing import NDArray
@@ -30,11 +31,12 @@ class Ink:
         self._close()
         self._job_first = len(self._done)
 
-    def add(self, xy: NDArray[np.float64], contact: bool) -> None:
-        """Append consecutive samples ``xy`` (n x 2, mm) that share one contact state."""
+    def add(self, xy: NDArray[np.float64], contact: bool, *, copy: bool = True) -> None:
+        """Append consecutive samples ``xy`` (n x 2, mm) that share one contact state
+        (``copy=False``: the caller hands over ``xy`` and never writes to it again)."""
         if contact:
             if len(xy):
-                self._open.append(np.array(xy, dtype=np.float64))
+                self._open.append(np.array(xy, dtype=np.float64, copy=copy or None))
         else:
             self._close()
 
@@ -50,14 +52,19 @@ class Ink:
 
     def digest(self) -> bytes:
         """SHA-256 of the current job's strokes quantised to 1 µm (format in module doc)."""
-        h = hashlib.sha256()
-        for stroke in self.strokes():
-            q = np.floor(stroke * 1000.0 + 0.5).astype("<i4")
-            h.update(b"S")
-            h.update(np.uint32(len(q)).astype("<u4").tobytes())
-            h.update(q.tobytes())
-        return h.digest()
+        return strokes_digest(self.strokes())
 
     def length_mm(self) -> float:
         """Total drawn length of the current job's strokes."""
         return float(sum(np.hypot(*np.diff(s, axis=0).T).sum() for s in self.strokes()))
+
+
+def strokes_digest(strokes: Iterable[NDArray[np.float64]]) -> bytes:
+    """The ink digest (format in the module docstring) of ``strokes`` (each n x 2, mm)."""
+    h = hashlib.sha256()
+    for stroke in strokes:
+        q = np.floor(stroke * 1000.0 + 0.5).astype("<i4")
+        h.update(b"S")
+        h.update(np.uint32(len(q)).astype("<u4").tobytes())
+        h.update(q.tobytes())
+    return h.digest()

@@ -349,6 +349,53 @@ def _sign(x: float) -> float:
 
 
 @njit(cache=True)
+def _karnopp(stuck: bool, drive: float, om: float, t_c: float, t_s: float) -> tuple[float, bool]:
+    """Net torque on a motor shaft and its stick flag: a stuck shaft stays at rest while the
+    drive torque is within the breakaway torque ``t_s``; Coulomb friction ``t_c`` opposes
+    the motion (or, at rest, the drive)."""
+    if stuck:
+        if abs(drive) <= t_s:
+            return 0.0, True
+        return drive - t_c * _sign(drive), False
+    return drive - t_c * _sign(om if om != 0.0 else drive), False
+
+
+@njit(cache=True)
+def _shaft_speed(
+    stuck: bool, om: float, acc: float, net: float, h: float, t_c: float, t_s: float
+) -> tuple[float, bool]:
+    """The shaft speed after a sub-step of ``h`` at angular acceleration ``acc``, and its
+    stick flag: a shaft that stops within the sub-step sticks unless the torque on it
+    breaks it away at once (Karnopp)."""
+    if stuck:
+        return 0.0, True
+    om_new = om + h * acc
+    if om * om_new < 0.0 or (om != 0.0 and om_new == 0.0):
+        return 0.0, abs(net + t_c * _sign(om)) <= t_s
+    return om_new, False
+
+
+@njit(cache=True)
+def _wheel_contact(
+    th: float,
+    psi_old: float,
+    u: float,
+    gear: float,
+    half_band: float,
+    r: float,
+    lim: float,
+    h: float,
+) -> tuple[float, float]:
+    """The wheel angle after the backlash and the contact's ground speed: the wheel follows
+    the gear output through the dead band, the contact follows the wheel surface unless
+    that needs more than the friction-limited speed change ``lim``."""
+    g = th / gear
+    psi = min(max(psi_old, g - half_band), g + half_band)
+    surface = r * (psi - psi_old) / h
+    return psi, min(max(surface, u - lim), u + lim)
+
+
+@njit(cache=True)
 def _real_step(
     ps: NDArray[np.float64],
     fp: NDArray[np.float64],
@@ -358,25 +405,39 @@ def _real_step(
     first2: float,
 ) -> None:
     """One Ts of a non-ideal plant in ``N_SUB`` sub-steps (module docstring); the first
-    sub-step's duties are ``first1``, ``first2`` (the PWM latency's mean duty)."""
+    sub-step's duties are ``first1``, ``first2`` (the PWM latency's mean duty).
+
+    The state lives in scalars over the sub-steps (wheel 0 and 1 side by side, each the
+    same operations in the same order as the other), loaded from ``ps`` once and stored
+    back once."""
     h = fp[FP_H]
     lt = fp[FP_LT]
     d = fp[FP_D]
     gear = fp[FP_GEAR]
     ke = fp[FP_KE]
+    res = fp[FP_RES]
+    ei = fp[FP_EI]
+    visc = fp[FP_VISC]
+    v_per_pwm = fp[FP_V_PER_PWM]
     half_band = 0.5 * fp[FP_BACKLASH]
     t_c = fp[FP_T_COULOMB]
     t_s = fp[FP_T_STATIC]
     f_pen = fp[FP_F_PEN] * ps[PS_CONTACT]
     f_cas = fp[FP_F_CASTER]
+    r0, r1 = fp[FP_R1], fp[FP_R1 + 1]
+    j00, j01, j10, j11 = fp[FP_JINV], fp[FP_JINV + 1], fp[FP_JINV + 2], fp[FP_JINV + 3]
+    lim0, lim1 = fp[FP_AMAX] * h, fp[FP_AMAX + 1] * h
     vs = DRAG_V_MM_S
+    i0, om0, th0 = ps[PS_I], ps[PS_W], ps[PS_TH]
+    i1, om1, th1 = ps[3 + PS_I], ps[3 + PS_W], ps[3 + PS_TH]
+    psi0, psi1 = ps[PS_PSI], ps[PS_PSI + 1]
+    u0, u1 = ps[PS_U], ps[PS_U + 1]
+    stuck0, stuck1 = ps[PS_STUCK] != 0.0, ps[PS_STUCK + 1] != 0.0
     s0 = 0.0
     s1 = 0.0
     for j in range(N_SUB):
         # Drag on the body from the contact speeds (mm/s): the pen tip, at -D along the
         # heading, moves at v along it and -D Ω across it; the caster resists v.
-        u0 = ps[PS_U]
-        u1 = ps[PS_U + 1]
         v = 0.5 * (u0 + u1)
         om_b = (u0 - u1) / (2.0 * lt)
         lat = -d * om_b
@@ -385,63 +446,31 @@ def _real_step(
         torque = d * 1e-3 * f_pen * lat / mag  # (-D e) x (F_lat n), N m
         f_w0 = 0.5 * f_long + torque / (2.0 * lt * 1e-3)
         f_w1 = 0.5 * f_long - torque / (2.0 * lt * 1e-3)
-        net0 = 0.0  # net torque on each motor shaft (scalars: no array per call)
-        net1 = 0.0
-        for w in range(2):
-            k = 3 * w
-            if j == 0:
-                volts = (first1 if w == 0 else first2) * fp[FP_V_PER_PWM]
-            else:
-                volts = (pwm1 if w == 0 else pwm2) * fp[FP_V_PER_PWM]
-            om = ps[k + PS_W]
-            i_inf = (volts - ke * om) / fp[FP_RES]
-            i = i_inf + (ps[k + PS_I] - i_inf) * fp[FP_EI]
-            ps[k + PS_I] = i
-            load = (f_w0 if w == 0 else f_w1) * fp[FP_R1 + w] * 1e-3 / gear
-            drive = ke * i - fp[FP_VISC] * om + load
-            if ps[PS_STUCK + w] != 0.0:
-                if abs(drive) <= t_s:
-                    net = 0.0
-                else:
-                    ps[PS_STUCK + w] = 0.0
-                    net = drive - t_c * _sign(drive)
-            else:
-                net = drive - t_c * _sign(om if om != 0.0 else drive)
-            if w == 0:
-                net0 = net
-            else:
-                net1 = net
-        for w in range(2):
-            k = 3 * w
-            om = ps[k + PS_W]
-            net = net0 if w == 0 else net1
-            if ps[PS_STUCK + w] != 0.0:
-                om_new = 0.0
-            else:
-                acc = fp[FP_JINV + 2 * w] * net0 + fp[FP_JINV + 2 * w + 1] * net1
-                om_new = om + h * acc
-                if om * om_new < 0.0 or (om != 0.0 and om_new == 0.0):
-                    # The shaft stops within the sub-step: it sticks unless the torque on it
-                    # breaks it away at once (Karnopp).
-                    om_new = 0.0
-                    if abs(net + t_c * _sign(om)) <= t_s:
-                        ps[PS_STUCK + w] = 1.0
-            ps[k + PS_TH] += 0.5 * h * (om + om_new)
-            ps[k + PS_W] = om_new
-            # Backlash: the wheel follows the gear output through the dead band.
-            g = ps[k + PS_TH] / gear
-            psi_old = ps[PS_PSI + w]
-            psi = min(max(psi_old, g - half_band), g + half_band)
-            ps[PS_PSI + w] = psi
-            # Traction: the contact follows the wheel surface unless that needs more than
-            # the friction-limited acceleration.
-            surface = fp[FP_R1 + w] * (psi - psi_old) / h
-            lim = fp[FP_AMAX + w] * h
-            u = ps[PS_U + w]
-            u = min(max(surface, u - lim), u + lim)
-            ps[PS_U + w] = u
-            if w == 0:
-                s0 += u * h
-            else:
-                s1 += u * h
+        volts0 = (first1 if j == 0 else pwm1) * v_per_pwm
+        volts1 = (first2 if j == 0 else pwm2) * v_per_pwm
+        # Each motor's current, exact over the sub-step with its speed held.
+        i_inf = (volts0 - ke * om0) / res
+        i0 = i_inf + (i0 - i_inf) * ei
+        i_inf = (volts1 - ke * om1) / res
+        i1 = i_inf + (i1 - i_inf) * ei
+        drive0 = ke * i0 - visc * om0 + f_w0 * r0 * 1e-3 / gear
+        drive1 = ke * i1 - visc * om1 + f_w1 * r1 * 1e-3 / gear
+        net0, stuck0 = _karnopp(stuck0, drive0, om0, t_c, t_s)
+        net1, stuck1 = _karnopp(stuck1, drive1, om1, t_c, t_s)
+        # The shafts, coupled through the reflected body inertia.
+        new0, stuck0 = _shaft_speed(stuck0, om0, j00 * net0 + j01 * net1, net0, h, t_c, t_s)
+        new1, stuck1 = _shaft_speed(stuck1, om1, j10 * net0 + j11 * net1, net1, h, t_c, t_s)
+        th0 += 0.5 * h * (om0 + new0)
+        th1 += 0.5 * h * (om1 + new1)
+        om0, om1 = new0, new1
+        psi0, u0 = _wheel_contact(th0, psi0, u0, gear, half_band, r0, lim0, h)
+        psi1, u1 = _wheel_contact(th1, psi1, u1, gear, half_band, r1, lim1, h)
+        s0 += u0 * h
+        s1 += u1 * h
+    ps[PS_I], ps[PS_W], ps[PS_TH] = i0, om0, th0
+    ps[3 + PS_I], ps[3 + PS_W], ps[3 + PS_TH] = i1, om1, th1
+    ps[PS_PSI], ps[PS_PSI + 1] = psi0, psi1
+    ps[PS_U], ps[PS_U + 1] = u0, u1
+    ps[PS_STUCK] = 1.0 if stuck0 else 0.0
+    ps[PS_STUCK + 1] = 1.0 if stuck1 else 0.0
     _arc(ps, 0.5 * (s0 + s1), (s0 - s1) / (2.0 * lt))

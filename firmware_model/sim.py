@@ -39,6 +39,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from firmware_model.device import TICK_FIELDS, DeviceCore
+from firmware_model.ink import strokes_digest
 from firmware_model.metrics import contact_strokes, path_deviation, two_sided
 from firmware_model.plant_profile import IDEAL_PLANT, PlantProfile
 from firmware_model.profile import DEFAULT_PROFILE, RobotProfile
@@ -78,7 +79,6 @@ class SimResult:
     path_xy: NDArray[np.float64]  # (m, 2)
     path_contact: NDArray[np.bool_]  # (m,)
     ink: tuple[NDArray[np.float64], ...]  # pen-down strokes, mm
-    ink_digest: str  # hex SHA-256, as SIM_REPORT (firmware_model.ink)
     underruns: int
     overflow_flags: int  # 0 unless a checked register overflowed (fixed model)
     dmax_steps: int  # steps shortened by the d_max rule
@@ -97,6 +97,14 @@ class SimResult:
                 h.update(np.ascontiguousarray(a, dtype="<f8").tobytes())
             self._cache["trace"] = h.hexdigest()
         return str(self._cache["trace"])
+
+    @property
+    def ink_digest(self) -> str:
+        """Hex SHA-256 of the ink, as SIM_REPORT (:mod:`firmware_model.ink`): computed on
+        first use, like :attr:`trace_digest`."""
+        if "ink" not in self._cache:
+            self._cache["ink"] = strokes_digest(self.ink).hex()
+        return str(self._cache["ink"])
 
     @property
     def ek_max_mm(self) -> float:
@@ -254,8 +262,9 @@ def _result(
         error[prev + 1] = np.hypot(*(true_xy[prev + 1] - ref_xy[prev]).T)
     cycles, path = core.true_path()
     last = rows[-1, _F["cycle"]] if len(rows) else cycle0
-    keep = (cycles > cycle0) & (cycles <= last)
-    cycles, path = cycles[keep], path[keep]
+    # The samples in (cycle0, last]: a slice, as the cycles increase.
+    a, b = np.searchsorted(cycles, (cycle0, last), side="right").tolist()
+    cycles, path = cycles[a:b], path[a:b]
     status = core.status()
     return SimResult(
         profile=profile,
@@ -280,10 +289,9 @@ def _result(
         pen_down=col("pen_down").astype(bool),
         error_mm=error,
         path_t_s=(cycles - cycle0) / clock,
-        path_xy=path[:, :2].copy(),
+        path_xy=path[:, :2],
         path_contact=path[:, 2] > 0.5,
         ink=tuple(core.ink_strokes()),
-        ink_digest=core.ink_digest().hex(),
         _trace=(rows, path),
         underruns=status.underruns,
         overflow_flags=status.overflow_flags,
