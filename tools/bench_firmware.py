@@ -4,7 +4,8 @@ The drawing is synthetic and deterministic: 4500 Tc points (90 s at Tc = 20 ms) 
 of a wandering Lissajous curve at up to ~70 mm/s, with pen lifts (and their 150 ms servo
 settles) between strokes, about the size and pace of the paper's building picture (section 6:
 2702 points, ~90 s).  Each run is a full :func:`firmware_model.sim.simulate` (fixed-point
-device, plant, recording and digests).  Prints the median of 5 runs after one warm-up run
+device, plant and recording; the trace and ink digests, computed on first use, are timed
+apart).  Prints the median of 5 runs after one warm-up run
 (JIT compile or cache load, timed separately), for the fixed-point device on the ideal and
 the realistic plant (firmware_model/plants) and for the float reference.  Wall time depends
 on machine load: on a shared 2-core machine the figures are pessimistic; the CPU-time figure
@@ -40,7 +41,8 @@ def drawing(n: int = 4500, strokes: int = 30) -> Reference:
 def bench(ref: Reference, runs: int, label: str, **kw: Any) -> None:
     """Print the median realtime factor of ``runs`` simulations after a warm-up, by wall
     clock and by this process's CPU time (less sensitive to other load on the machine), and
-    the time of the run's trace digest (computed on demand, so not part of simulate)."""
+    the time of the run's trace and ink digests (computed on demand, so not part of
+    simulate)."""
     t0 = time.perf_counter()
     first = simulate(ref, **kw)
     warm = time.perf_counter() - t0
@@ -52,7 +54,7 @@ def bench(ref: Reference, runs: int, label: str, **kw: Any) -> None:
         walls.append(time.perf_counter() - t0)
         cpus.append(time.process_time() - c0)
         c0 = time.process_time()
-        assert res.trace_digest == first.trace_digest
+        assert res.trace_digest == first.trace_digest and res.ink_digest == first.ink_digest
         digests.append(time.process_time() - c0)
     wall = statistics.median(walls)
     cpu = statistics.median(cpus)
@@ -61,7 +63,8 @@ def bench(ref: Reference, runs: int, label: str, **kw: Any) -> None:
         f"{label}: {len(ref)} points, {sim_s:.2f} s simulated (done={first.done}), "
         f"warm-up {warm:.2f} s, median of {runs} runs {wall:.3f} s wall / {cpu:.3f} s CPU "
         f"-> {sim_s / wall:.0f}x real time (wall), {sim_s / cpu:.0f}x (CPU); "
-        f"its trace digest {dig * 1e3:.0f} ms CPU ({sim_s / (cpu + dig):.0f}x CPU with it)"
+        f"its trace and ink digests {dig * 1e3:.0f} ms CPU ({sim_s / (cpu + dig):.0f}x CPU with "
+        "them)"
     )
 
 
