@@ -86,25 +86,29 @@ class SerialLine:
             return
         b = self.byte_cycles
         start = max(cycle, self._sender_free)
-        sent = start + self.ready_cycles + b * np.arange(n, dtype=np.int64)
         self._sender_free = start + n * b
         self.bytes_sent += n
         if self.faults is None:
-            out, ready = data, sent
+            # Byte k is ready at start + R + k B, so the floor is one value for all of them.
+            first = max(self._last_arrival + b, start + self.ready_cycles)
+            arrival = first + b * np.arange(n, dtype=np.int64)
+            out = data
         else:
+            sent = start + self.ready_cycles + b * np.arange(n, dtype=np.int64)
             out, src, delay = self.faults.apply(data)
-            ready = sent[src] + delay
-        m = len(out)
-        if m == 0:
-            return
-        steps = b * np.arange(m, dtype=np.int64)
-        floor = np.maximum.accumulate(
-            np.concatenate(([self._last_arrival + b], ready - steps)).astype(np.int64)
-        )[1:]
-        arrival = floor + steps
+            m = len(out)
+            if m == 0:
+                return
+            steps = b * np.arange(m, dtype=np.int64)
+            floor = np.maximum.accumulate(
+                np.concatenate(([self._last_arrival + b], sent[src] + delay - steps)).astype(
+                    np.int64
+                )
+            )[1:]
+            arrival = floor + steps
         self._last_arrival = int(arrival[-1])
         self._queue.append((arrival, bytes(out)))
-        self._pending += m
+        self._pending += len(out)
 
     def inject(self, arrivals: Cycles, data: bytes) -> None:
         """Queue bytes with given, non-decreasing arrival cycles (replay: no sender, no faults)."""
