@@ -8,8 +8,12 @@
    * the emulator over its pty: a drawing of about 60 s of robot time streamed by the
      scripted link-core host, timed by the host from HELLO to DONE;
    * a whole ``omnipen draw PICTURE --speed max`` (a child process) of ``examples/house.png``
-     and of a 315 x 213 px photo (``tools/make_test_pictures.py``'s natural scene), timed as
-     the command reports it (streaming, from the job set-up to DONE) and as a process.
+     and of a 315 x 213 px photo (``tools/make_test_pictures.py``'s natural scene), in two
+     rows: *streaming only*, the wall time the command reports (``report.json``'s
+     ``wall_s``: from the first batch to DONE, after connecting, planning and the job
+     set-up; its CPU time is not measured apart), and the *whole process* (Python start-up,
+     planning, the emulator's start, streaming and the output files), wall and CPU with its
+     emulator child.
 
 2. ``--speed 1``: the device's tick count (from STATUS) against the host's wall clock over
    ``--wall`` seconds (default 10), idle and while drawing.
@@ -149,8 +153,9 @@ def whole_draw(
 
 
 def speed_max(seconds: float, plant: str) -> None:
-    # what, virtual s, wall s, CPU s, and the headless model's factors by wall and by CPU
-    rows: list[tuple[str, float, float, float, float, float]] = []
+    # what, virtual s, wall s, CPU s (None: not measured), the headless model's factors by
+    # wall and by CPU
+    rows: list[tuple[str, float, float, float | None, float, float]] = []
 
     zig = drawing(seconds)
     h_virtual, h_wall, h_cpu = headless(zig, plant)
@@ -168,25 +173,26 @@ def speed_max(seconds: float, plant: str) -> None:
             base = (h_virtual / h_wall, h_virtual / h_cpu)
             what = f"headless model, {picture.name} plan ({len(pts)} points)"
             rows.append((what, h_virtual, h_wall, h_cpu, *base))
-            what = f"omnipen draw {picture.name} --speed max (CPU: process)"
-            rows.append((what, robot_s, wall_s, cpu, *base))
-            print(
-                f"  omnipen draw {picture.name}: {total:.2f} s wall, {cpu:.2f} s CPU with its "
-                "emulator, as a process (start-up, planning, outputs included)"
+            rows.append(
+                (f"omnipen draw {picture.name}: streaming only", robot_s, wall_s, None, *base)
             )
+            what = f"omnipen draw {picture.name}: whole process (CPU: with emulator)"
+            rows.append((what, robot_s, total, cpu, *base))
     print(f"speed max, {plant} plant, side by side (realtime factor = virtual s / wall s, and")
-    print("  / CPU s: less sensitive to the machine's other load; a process's CPU s includes its")
-    print("  start-up and planning, so its CPU factor is pessimistic):")
+    print("  / CPU s: less sensitive to the machine's other load; a whole process's CPU s")
+    print("  includes its start-up, planning and outputs; /headless: the ratio to the headless")
+    print("  model on the same points, in the row above it):")
     print(
         f"  {'what':62s} {'virtual s':>9s} {'wall s':>7s} {'factor':>7s} {'/headless':>9s}"
         f" {'CPU s':>7s} {'factor':>7s} {'/headless':>9s}"
     )
     for what, virtual, wall, cpu, b_wall, b_cpu in rows:
-        f, fc = virtual / wall, virtual / cpu
-        print(
-            f"  {what:62s} {virtual:9.2f} {wall:7.3f} {f:6.0f}x {f / b_wall:9.2f}"
-            f" {cpu:7.3f} {fc:6.0f}x {fc / b_cpu:9.2f}"
-        )
+        f = virtual / wall
+        by_cpu = "-".rjust(7) + " " + "-".rjust(7) + " " + "-".rjust(9)
+        if cpu is not None:
+            fc = virtual / cpu
+            by_cpu = f"{cpu:7.3f} {fc:6.0f}x {fc / b_cpu:9.2f}"
+        print(f"  {what:62s} {virtual:9.2f} {wall:7.3f} {f:6.0f}x {f / b_wall:9.2f} {by_cpu}")
 
 
 def _status(link: Link, port: serial.Serial) -> tuple[int, float]:
