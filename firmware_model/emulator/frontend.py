@@ -221,6 +221,10 @@ class Frontend:
                     "grace_expired": self.runner.gate.expired,
                 },
                 "pacer_slips": self.runner.pacer.slips + self.runner.idle_pacer.slips,
+                # loop iterations (each a poll of the pty) and device steps (each a stretch
+                # the firmware model runs on its own), for tools/emulator_realtime.py
+                "runner_steps": self.runner.stats.steps,
+                "device_steps": dev.steps,
                 "host_overruns": self.port.host_overruns,
                 "host_bytes_lost": self.endpoint.lost,
                 "links_dropped": self.port.links_dropped,
