@@ -3,7 +3,8 @@
 For each listed module the tool enumerates mutants from the module's AST (an operator swapped,
 a comparison's edge moved, a constant off by one, a clamp or round-half-up removed, a state
 write deleted), applies each one to a temporary copy of the repo (never to the working tree)
-and runs only that module's test files there (``MODULES``) with ``pytest -x`` at ``nice 15``.
+and runs there, with ``pytest -x`` at nice 15, the module's tests (``MODULES``) that ran
+the mutated lines in the unmutated run (coverage), cheapest and most-killing first.
 A mutant is *killed* if a test fails, *survived* if all pass, *timeout* if the run exceeds its
 limit.  Mutants listed in tools/mutation_equivalents.toml (equivalent: no test can tell them
 apart, with the reason) are counted as *equivalent* and not run.
@@ -26,8 +27,9 @@ shown apart.
     python tools/mutation.py --list --module firmware_model/luts.py
     python tools/mutation.py --module protocol/link.py --ids 3,17   # re-run chosen mutants
 
-About 20-80 s per mutant on 2 shared cores (a firmware mutant recompiles the kernels that
-depend on it); one run at a time.
+From about 3 s a protocol mutant to 45 s a ctrl_fixed one (wall, 2 shared cores; a firmware
+mutant recompiles the kernels that depend on it); the default samples of all seven modules
+took 27 minutes (docs/TESTING.md).  One run at a time.
 """
 
 from __future__ import annotations
