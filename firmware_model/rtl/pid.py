@@ -5,10 +5,12 @@ speed, integrator, PWM duty: ctrl_layout.ARCH_REGISTERS ``pid_prev``, ``speed``,
 ``pwm``) and the sticky PID overflow flag, all in the model's Q formats (qformats).
 
 Timing.  ``strobe`` is high for one cycle c (the Ts strobe); at its clock edge the unit latches
-both encoder counters and set-points.  It then computes for 15 cycles with one shared
-multiplier (25 x 41 bits: kd·y, kp·e and ki·e of wheel 1, then of wheel 2; products wrapped to
-their declared widths, qformats.PRODUCTS) and commits every register at the edge that ends
-cycle c + L_PID - 1: the new duties are on ``pwm[w]`` from cycle c + L_PID = c + 16 on.
+both encoder counters and set-points.  It then computes for 15 cycles, at most one carry chain
+or one multiplier array a cycle (50 MHz on ECP5), with one shared multiplier (25 x 40 bits,
+operands and product registered: kp·e and ki·e of wheel 1, then of wheel 2, while the speed
+filter runs, then kd·y of both; products wrapped to their declared widths, qformats.PRODUCTS;
+the schedule is in docs/RTL.md) and commits every register at the edge that ends cycle
+c + L_PID - 1: the new duties are on ``pwm[w]`` from cycle c + L_PID = c + 16 on.
 
 ``freeze`` (ESTOP, watchdog, reset; one cycle) sets the previous counts to the present
 counters and clears integrators and speeds, as ``ctrl_fixed.freeze`` does; with ``strobe`` in
@@ -37,8 +39,9 @@ from firmware_model.qformats import (
     SPEED_BITS,
 )
 
-#: Multiplier schedule: cycle after the strobe at which each product's operands are applied.
-_MUL_START = 3
+#: Multiplier schedule: cycle after the strobe at which the first product's operands are
+#: registered (docs/RTL.md, "The PIDs' schedule").
+_MUL_START = 2
 
 
 def wrap(x: Value | ValueCastable, bits: int) -> Value:
@@ -158,50 +161,77 @@ class PidUnit(Elaboratable):
                     e[w].eq(sat(wrap(sp_s[w] - enc_s[w], COUNT_BITS), DCOUNT_BITS)),
                     dm[w].eq(sat(wrap(enc_s[w] - self.prev[w], COUNT_BITS), DCOUNT_BITS)),
                 ]
-        # t = 2: measured speed y (Q16) through y += round((x - y) / 2^shift), checked s40.
+        # t = 2 .. 4: measured speed y (Q16) through y += round((x - y) / 2^shift), checked
+        # s40, one carry chain a cycle: difference, rounding shift, sum and check.
+        speed_s = [Signal(signed(SPEED_BITS), name=f"speed_s{w + 1}") for w in range(2)]
+        diff = [Signal(signed(SPEED_BITS + 1), name=f"fdiff{w + 1}") for w in range(2)]
+        fstep = [Signal(signed(SPEED_BITS + 1), name=f"fstep{w + 1}") for w in range(2)]
         with m.If(t == 2):
             for w in range(2):
-                x = dm[w] << GAIN_FRAC
-                diff = x - self.speed[w]
-                filt = self.speed[w] + self._var_round_shift(m, diff, w)
-                nxt = Mux(self.dshift == 0, x, filt)
+                m.d.sync += [
+                    speed_s[w].eq(self.speed[w]),
+                    diff[w].eq((dm[w] << GAIN_FRAC) - self.speed[w]),
+                ]
+        with m.If(t == 3):
+            m.d.sync += [fstep[w].eq(self._var_round_shift(m, diff[w], w)) for w in range(2)]
+        with m.If(t == 4):
+            for w in range(2):
+                nxt = Mux(self.dshift == 0, dm[w] << GAIN_FRAC, speed_s[w] + fstep[w])
                 big = (nxt > (1 << (SPEED_BITS - 1)) - 1) | (nxt < -(1 << (SPEED_BITS - 1)))
                 m.d.sync += y[w].eq(sat(nxt, SPEED_BITS))
                 with m.If(big):
                     m.d.sync += ovf.eq(1)
-        # t = 3 .. 8: the shared multiplier; t = 4 .. 9 collect its products.
+        # The shared multiplier, pipelined: operands registered at t = 2 .. 7 (kp·e, ki·e of
+        # both wheels while the speed filter runs, then kd·y), product one cycle later,
+        # collected at t = 4 .. 9.
         a_in = Signal(signed(GAIN.bits + 1))
         b_in = Signal(signed(SPEED_BITS))
-        gains = (self.kd, self.kp, self.ki)
-        ops = [(gains[k], (y, e, e)[k][w]) for w in range(2) for k in range(3)]
-        for i, (ga, bv) in enumerate(ops):
+        a_r = Signal(signed(GAIN.bits + 1))
+        b_r = Signal(signed(SPEED_BITS))
+        gains = {"kp": self.kp, "ki": self.ki, "kd": self.kd}
+        order = [("kp", e, p_kp), ("ki", e, p_ki)]
+        ops = [(gains[g], src[w], dst[w]) for w in range(2) for g, src, dst in order]
+        ops += [(self.kd, y[w], p_kd[w]) for w in range(2)]
+        for i, (ga, bv, _) in enumerate(ops):
             with m.If(t == _MUL_START + i):
                 m.d.comb += [a_in.eq(ga), b_in.eq(bv)]
-        m.d.sync += prod.eq(wrap(a_in * b_in, 64))
-        dests = [p for w in range(2) for p in (p_kd[w], p_kp[w], p_ki[w])]
-        for i, dst in enumerate(dests):
-            with m.If(t == _MUL_START + 1 + i):
+        m.d.sync += [a_r.eq(a_in), b_r.eq(b_in), prod.eq(wrap(a_r * b_r, 64))]
+        for i, (_, _, dst) in enumerate(ops):
+            with m.If(t == _MUL_START + 2 + i):
                 m.d.sync += dst.eq(wrap(prod, len(dst)))
-        # t = 10: accumulator, output and conditional integration of both wheels.
-        with m.If(t == _MUL_START + 1 + len(dests)):
-            for w in range(2):
-                dterm = round_shift(p_kd[w], GAIN_FRAC)
-                acc_raw = p_kp[w] + self.integ[w] - dterm
-                lim = (1 << (PID_ACC_BITS - 1)) - 1
-                acc_big = (acc_raw > lim) | (acc_raw < -lim - 1)
-                acc = sat(acc_raw, PID_ACC_BITS)
-                u = round_shift(acc, GAIN_FRAC)
-                pmax = self.pwm_max
-                imax = self.integ_max
-                windup = ((u > pmax) & (e[w] > 0)) | ((u < -pmax) & (e[w] < 0))
+        # t = 10 .. 13: accumulator, output and conditional integration of both wheels.
+        fin = _MUL_START + 2 + len(ops)
+        # Exact widths of kp·e + integ - round(kd·y) and of integ + ki·e (no wrap).
+        raw_bits = max(P_PID_KP, INTEG_BITS, P_PID_KD - GAIN_FRAC + 1) + 2
+        acc_raw = [Signal(signed(raw_bits), name=f"acc_raw{w + 1}") for w in range(2)]
+        isum = [
+            Signal(signed(max(INTEG_BITS, P_PID_KI) + 1), name=f"isum{w + 1}") for w in range(2)
+        ]
+        integ_s = [Signal(signed(INTEG_BITS), name=f"integ_s{w + 1}") for w in range(2)]
+        acc = [Signal(signed(PID_ACC_BITS), name=f"acc{w + 1}") for w in range(2)]
+        u = [Signal(signed(PID_ACC_BITS - GAIN_FRAC + 1), name=f"u{w + 1}") for w in range(2)]
+        lim = (1 << (PID_ACC_BITS - 1)) - 1
+        for w in range(2):
+            with m.If(t == fin):
                 m.d.sync += [
-                    pwm_n[w].eq(sat_sym(u, pmax)),
-                    integ_n[w].eq(
-                        Mux(windup, self.integ[w], sat_sym(self.integ[w] + p_ki[w], imax))
-                    ),
+                    acc_raw[w].eq(p_kp[w] + self.integ[w] - round_shift(p_kd[w], GAIN_FRAC)),
+                    isum[w].eq(self.integ[w] + p_ki[w]),
+                    integ_s[w].eq(self.integ[w]),
                 ]
-                with m.If(acc_big):
+            with m.If(t == fin + 1):
+                m.d.sync += acc[w].eq(sat(acc_raw[w], PID_ACC_BITS))
+                with m.If((acc_raw[w] > lim) | (acc_raw[w] < -lim - 1)):
                     m.d.sync += ovf.eq(1)
+            with m.If(t == fin + 2):
+                m.d.sync += u[w].eq(round_shift(acc[w], GAIN_FRAC))
+            with m.If(t == fin + 3):
+                pmax, imax = self.pwm_max, self.integ_max
+                windup = ((u[w] > pmax) & (e[w] > 0)) | ((u[w] < -pmax) & (e[w] < 0))
+                m.d.sync += [
+                    pwm_n[w].eq(sat_sym(u[w], pmax)),
+                    integ_n[w].eq(Mux(windup, integ_s[w], sat_sym(isum[w], imax))),
+                ]
+        assert fin + 3 < L_PID - 1
 
         # Commit at the edge ending cycle strobe + L_PID - 1.  A freeze while busy wins over the
         # pending prev/speed/integ (the model freezes after the strobe's update); the duty and

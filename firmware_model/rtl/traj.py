@@ -31,12 +31,15 @@ from firmware_model.rtl.traj_ucode import (
     ACC_WIDTH,
     B_SOURCES,
     COUNTER,
+    DIV_LOAD,
     DIV_QBITS,
     FLAGS,
     INPUTS,
+    LUT_GO,
     LUT_OPS,
     MUL_DIGIT,
     MUL_DIGITS,
+    MUL_GO,
     MUL_OPS,
     PREDICATES,
     REGS,
@@ -110,7 +113,8 @@ class TrajUnit(Elaboratable):
         p_dmax, p_clamp = Signal(), Signal()
         sticky = Signal(FLAG_BITS)
 
-        # Operand multiplexers: each over the sources the program uses for it.
+        # Phase 0: the operand multiplexers (each over the sources the program uses for it)
+        # into the operand registers, valid from phase 1 to the micro-op's end.
         def source(name: str) -> Value:
             if name.islower():
                 return rf[REGS[name]]
@@ -121,17 +125,19 @@ class TrajUnit(Elaboratable):
         for operand, names, field in ((opa, A_SOURCES, "a"), (opb, B_SOURCES, "b")):
             values = [source(n) for n in names]
             values += [Const(0)] * ((1 << len(f[field])) - len(values))
-            m.d.comb += operand.eq(Array(values)[f[field]])
+            with m.If(phase == 0):
+                m.d.sync += operand.eq(Array(values)[f[field]])
 
-        # Table look-ups: address from A, data one cycle later, then interpolate.
+        # Table look-ups: address registered at phase 1, words at phase 2 (synchronous read),
+        # their difference and the interpolation fraction at phase 3.
         is_lut, is_asin = _op_in(op, LUT_OPS), op == Op.ASIN
         angle = Signal(32)
-        m.d.comb += angle.eq(
+        m.d.sync += angle.eq(
             opa + Mux(op == Op.COS, QUARTER_TURN, 0) + (1 << (32 - PHASE_BITS - 1))
         )
         ph = angle[32 - PHASE_BITS :]  # rshift_round(θ, 8) mod 2^24
         umag = Signal(UNIT_FRAC + 1)
-        m.d.comb += umag.eq(magnitude(opa)[: UNIT_FRAC + 1])
+        m.d.sync += umag.eq(magnitude(opa)[: UNIT_FRAC + 1])
         ai = umag[_ASIN_INTERP:UNIT_FRAC]
         m.d.comb += [
             srom.addr_a.eq(ph[_INTERP:]),
@@ -139,48 +145,52 @@ class TrajUnit(Elaboratable):
             arom.addr_a.eq(ai),
             arom.addr_b.eq(ai + 1),
         ]
-        rom_a = Mux(is_asin, arom.data_a, srom.data_a)
-        rom_b = Mux(is_asin, arom.data_b, srom.data_b)
-        frac = Mux(is_asin, umag[:_ASIN_INTERP], ph[:_INTERP])
-
-        # Multiplier: MUL/MAC/MSU load at phase 0; look-ups at phase 1 (after the ROM read).
-        is_mul = _op_in(op, MUL_OPS)
-        mul_phase0 = Mux(is_lut, 1, 0)
-        m.d.comb += [
-            mul.a.eq(Mux(is_lut, rom_b - rom_a, opa)),
-            mul.b.eq(Mux(is_lut, frac, opb)),
-            mul.load.eq((is_mul | is_lut) & (phase == mul_phase0)),
-            mul.step.eq((is_mul | is_lut) & (phase > mul_phase0)),
-            div.n.eq(acc),
-            div.d.eq(opb),
-            div.load.eq((op == Op.DIV) & (phase == 0)),
-            div.step.eq((op == Op.DIV) & (phase != 0)),
+        rom_a = Signal(signed(RF_WIDTH))
+        rom_d = Signal(signed(RF_WIDTH))
+        frac = Signal(max(_INTERP, _ASIN_INTERP))
+        m.d.sync += [
+            rom_a.eq(Mux(is_asin, arom.data_a, srom.data_a)),
+            rom_d.eq(Mux(is_asin, arom.data_b - arom.data_a, srom.data_b - srom.data_a)),
+            frac.eq(Mux(is_asin, umag[:_ASIN_INTERP], ph[:_INTERP])),
         ]
 
-        # X: the micro-op's exact result before write-back.
+        # Multiplier: MUL/MAC/MSU on the operands, look-ups on (word difference, fraction);
+        # magnitudes registered every cycle, the first digit product at MUL_GO / LUT_GO.
+        is_mul = _op_in(op, MUL_OPS)
+        m.d.comb += [
+            mul.a.eq(Mux(is_lut, rom_d, opa)),
+            mul.b.eq(Mux(is_lut, frac, opb)),
+            mul.go.eq((is_mul & (phase == MUL_GO)) | (is_lut & (phase == LUT_GO))),
+            div.n.eq(acc),
+            div.d.eq(opb),
+            div.load.eq((op == Op.DIV) & (phase == DIV_LOAD)),
+            div.step.eq((op == Op.DIV) & (phase > DIV_LOAD) & (phase <= DIV_LOAD + DIV_QBITS)),
+        ]
+        # base ± |product|: MUL from 0, MAC/MSU from ACC, look-ups from the table word.
+        base = Signal(signed(ACC_WIDTH))
+        m.d.comb += base.eq(Mux(is_lut, rom_a << _INTERP, Mux(op == Op.MUL, 0, acc)))
+        minus = mul.neg ^ (op == Op.MSU)
+        prod = Signal(signed(ACC_WIDTH))
+        m.d.comb += prod.eq(Mux(minus, base - mul.mag, base + mul.mag))
+
+        # X: the micro-op's exact result, registered every cycle (valid from x_phase + 1).
         x = Signal(signed(ACC_WIDTH))
         with m.Switch(op):
             with m.Case(Op.MOV):
-                m.d.comb += x.eq(opa)
+                m.d.sync += x.eq(opa)
             with m.Case(Op.ADD):
-                m.d.comb += x.eq(opa + opb)
+                m.d.sync += x.eq(opa + opb)
             with m.Case(Op.SUB):
-                m.d.comb += x.eq(opa - opb)
+                m.d.sync += x.eq(opa - opb)
             with m.Case(Op.ADDH):
-                m.d.comb += x.eq(opa + (opb >> 1))
+                m.d.sync += x.eq(opa + (opb >> 1))
             with m.Case(Op.MAX):
                 ma, mb = magnitude(opa), magnitude(opb)
-                m.d.comb += x.eq(Mux(ma > mb, ma, mb))
-            with m.Case(Op.MUL):
-                m.d.comb += x.eq(mul.p)
-            with m.Case(Op.MAC):
-                m.d.comb += x.eq(acc + mul.p)
-            with m.Case(Op.MSU):
-                m.d.comb += x.eq(acc - mul.p)
-            with m.Case(Op.SIN, Op.COS, Op.ASIN):
-                m.d.comb += x.eq((rom_a << _INTERP) + mul.p)
+                m.d.sync += x.eq(Mux(ma > mb, ma, mb))
+            with m.Case(Op.MUL, Op.MAC, Op.MSU, Op.SIN, Op.COS, Op.ASIN):
+                m.d.sync += x.eq(prod)
             with m.Case(Op.DIV):
-                m.d.comb += x.eq(div.q)
+                m.d.sync += x.eq(div.q)
         m.d.comb += [
             post.x.eq(x),
             post.rnd.eq(f["rnd"]),
@@ -191,7 +201,7 @@ class TrajUnit(Elaboratable):
             post.asin_neg.eq(is_asin & (opa < 0)),
         ]
 
-        # Predicate and write-back.
+        # Predicate and write-back (the micro-op's last cycle).
         en = Signal()
         with m.Switch(f["pred"]):
             for code, name in enumerate(PREDICATES):

@@ -1,11 +1,17 @@
 """The trajectory unit's write-back stage: rounding shift, wrap, checks and saturation.
 
-Combinational.  In this order, as ``ctrl_fixed.traj_tick`` applies the helpers of
+In this order, as ``ctrl_fixed.traj_tick`` applies the helpers of
 :mod:`firmware_model.fixedpoint`: an optional check of X to ACC (``_checked(.., ACC_BITS)``),
 ``rshift_round`` by one of :data:`~firmware_model.rtl.traj_ucode.ROUND_SHIFTS`, the arcsine
 override (a quarter turn at ``|u| >= 1``, then the sign), an optional ``wrap_s``/``wrap_u`` to 32
 bits, then an optional ``_checked`` to s24/s26/s32/s33 or ``sat_sym`` to the UNIT range ±2^22.
 ``ovf`` is 1 when a check saturated (the sequencer ORs the micro-op's flag into the sticky flags).
+
+Pipelined for 50 MHz in :data:`~firmware_model.rtl.traj_ucode.POST_STAGES` = 3 stages, two
+registered every cycle (no enable): (1) the ACC check and the rounding add, (2) the shift, the
+arcsine override and the negation, (3) combinational into the register file: wrap, check and
+saturation.  ``y`` and ``ovf`` follow ``x`` two cycles later (the controls ``rnd`` ... ``chk``
+held meanwhile, as a micro-op holds its word).
 """
 
 from __future__ import annotations
@@ -25,12 +31,14 @@ def _limits(bits: int) -> tuple[int, int]:
 
 def _bound(x: Value, lo: int, hi: int) -> Value:
     """The saturation bound on ``x``'s side."""
-    return Mux(x < 0, lo, hi)
+    return Mux(x[-1], lo, hi)
 
 
 def _fits(x: Value, bits: int) -> Value:
-    lo, hi = _limits(bits)
-    return (x >= lo) & (x <= hi)
+    """``x`` is in the signed ``bits``-bit range: its bits from ``bits - 1`` up are all equal
+    (a reduction, no comparator carry chain)."""
+    top = x[bits - 1 :]
+    return top.all() | ~top.any()
 
 
 class PostUnit(Elaboratable):
@@ -49,20 +57,22 @@ class PostUnit(Elaboratable):
 
     def elaborate(self, platform: object) -> Module:
         m = Module()
+        # Stage 1: check to ACC, add half an output LSB (one adder for every shift).
         x1 = Signal(signed(ACC_WIDTH))
         pre_ovf = Signal()
         lo, hi = _limits(ACC_BITS)
         m.d.comb += [pre_ovf.eq(self.preacc & ~_fits(self.x, ACC_BITS)), x1.eq(self.x)]
         with m.If(pre_ovf):
             m.d.comb += x1.eq(_bound(self.x, lo, hi))
-        # One adder for every shift: add half an output LSB, then select the shift (wiring).
         half = Signal(max(ROUND_SHIFTS))
         with m.Switch(self.rnd):
             for code, n in enumerate(ROUND_SHIFTS):
                 with m.Case(code):
                     m.d.comb += half.eq((1 << (n - 1)) if n else 0)
         biased = Signal(signed(ACC_WIDTH + 1))
-        m.d.comb += biased.eq(x1 + half)
+        ovf1 = Signal()
+        m.d.sync += [biased.eq(x1 + half), ovf1.eq(pre_ovf)]
+        # Stage 2: select the shift (wiring), arcsine override and sign.
         rounded = Signal(signed(ACC_WIDTH + 1))
         with m.Switch(self.rnd):
             for code, n in enumerate(ROUND_SHIFTS):
@@ -73,10 +83,9 @@ class PostUnit(Elaboratable):
         with m.If(self.asin_sat):
             m.d.comb += y2.eq(QUARTER_TURN)
         y3 = Signal(signed(ACC_WIDTH + 1))
-        with m.If(self.asin_neg):
-            m.d.comb += y3.eq(-y2)
-        with m.Else():
-            m.d.comb += y3.eq(y2)
+        ovf2 = Signal()
+        m.d.sync += [y3.eq(Mux(self.asin_neg, -y2, y2)), ovf2.eq(ovf1)]
+        # Stage 3: wrap, check and saturate.
         y4 = Signal(signed(ACC_WIDTH + 1))
         with m.Switch(self.wrap):
             for code, w in enumerate(WRAPS):
@@ -104,5 +113,5 @@ class PostUnit(Elaboratable):
                             m.d.comb += self.y.eq(one)
                         with m.Elif(y4 < -one):
                             m.d.comb += self.y.eq(-one)
-        m.d.comb += self.ovf.eq(pre_ovf | chk_ovf)
+        m.d.comb += self.ovf.eq(ovf2 | chk_ovf)
         return m

@@ -69,15 +69,37 @@ MUL_DIGIT = 17
 MUL_DIGITS = 2
 
 
+#: Pipeline of one micro-op (cycles after its first, phase 0; docs/RTL.md "Pipeline"): the
+#: operands are registered at phase 0; the wide result X is registered at :func:`x_phase`;
+#: the write-back stage takes :data:`POST_STAGES` more cycles (check to ACC and rounding add;
+#: shift, arcsine override and negation; wrap, check and the register-file write).
+POST_STAGES = 3
+#: Multiplies: operand magnitudes registered at phase 1, the first digit product at
+#: :data:`MUL_GO`; the product is complete MUL_DIGITS + 1 cycles later.
+MUL_GO = 2
+#: Look-ups: table address registered at phase 1, table words at phase 2 (read at 3), their
+#: difference at phase 3, the multiplier's first digit at :data:`LUT_GO`.
+LUT_GO = 5
+#: Division: the divider loads at phase 1, takes one quotient bit a cycle from phase 2.
+DIV_LOAD = 1
+
+
+def x_phase(op: Op) -> int:
+    """Phase at whose end the micro-op's exact result X is registered."""
+    if op in MUL_OPS:
+        return MUL_GO + MUL_DIGITS + 1
+    if op in LUT_OPS:
+        return LUT_GO + MUL_DIGITS + 1
+    if op == Op.DIV:
+        return DIV_LOAD + DIV_QBITS + 1
+    return 1
+
+
 def op_cycles(op: Op) -> int:
     """Cycles a micro-op occupies (the last one writes back)."""
-    if op in MUL_OPS:
-        return 1 + MUL_DIGITS  # MUL_DIGITS digit products, then the add and write-back
-    if op in LUT_OPS:
-        return 2 + MUL_DIGITS  # ROM read, digit products, interpolate and write back
-    if op == Op.DIV:
-        return 2 + DIV_QBITS  # load, one quotient bit a cycle, write back
-    return 1
+    if op == Op.END:
+        return 1
+    return x_phase(op) + 1 + POST_STAGES
 
 
 #: Round-half-up shifts the post-unit offers (3-bit code = index).

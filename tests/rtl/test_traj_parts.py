@@ -7,7 +7,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from typing import Any
 
-from amaranth import Elaboratable, Signal
+from amaranth import Elaboratable
 from amaranth.sim import Simulator
 from hypothesis import given, settings
 from hypothesis import strategies as st
@@ -31,35 +31,28 @@ from firmware_model.rtl.traj_ucode import (
 _FEW = settings(settings.default, max_examples=max(5, settings.default.max_examples // 8))
 
 
-def run(dut: Elaboratable, bench: Callable[[Any], Any], clock: bool = True) -> None:
+def run(dut: Elaboratable, bench: Callable[[Any], Any]) -> None:
     sim = Simulator(dut)
-    if clock:
-        sim.add_clock(1e-6)
+    sim.add_clock(1e-6)
     sim.add_testbench(bench)
     sim.run()
 
 
-def load_and_step(
-    dut: DigitMultiplier | Divider,
-    ports: tuple[Signal, Signal],
-    cases: list[tuple[int, int]],
-    steps: int,
-    result: Signal,
-) -> list[int]:
-    """Per case: operands on ``ports``, one ``load`` cycle, ``steps`` ``step`` cycles, result."""
+def load_and_step(dut: Divider, cases: list[tuple[int, int]], steps: int) -> list[int]:
+    """Per case: operands on ``n``, ``d``, one ``load`` cycle, ``steps`` ``step`` cycles, ``q``."""
     got: list[int] = []
 
     async def bench(ctx) -> None:  # type: ignore[no-untyped-def]
         for a, b in cases:
-            ctx.set(ports[0], a)
-            ctx.set(ports[1], b)
+            ctx.set(dut.n, a)
+            ctx.set(dut.d, b)
             ctx.set(dut.load, 1)
             await ctx.tick()
             ctx.set(dut.load, 0)
             ctx.set(dut.step, 1)
             await ctx.tick().repeat(steps)
             ctx.set(dut.step, 0)
-            got.append(ctx.get(result))
+            got.append(ctx.get(dut.q))
 
     run(dut, bench)
     return got
@@ -119,9 +112,11 @@ def test_post_unit_matches_fixedpoint_helpers(cases: list[tuple[int, int, int, i
             for sig, v in ((dut.x, x), (dut.rnd, rnd), (dut.preacc, preacc), (dut.wrap, wrap)):
                 ctx.set(sig, v)
             ctx.set(dut.chk, chk)
+            # Two pipeline registers: y and ovf follow x two cycles later.
+            await ctx.tick().repeat(2)
             got.append((ctx.get(dut.y), ctx.get(dut.ovf)))
 
-    run(dut, bench, clock=False)
+    run(dut, bench)
     assert got == [post_reference(*c) for c in cases]
 
 
@@ -142,7 +137,24 @@ _A = 1 << (RF_WIDTH - 1)
 )
 def test_digit_multiplier_is_exact(pairs: list[tuple[int, int]]) -> None:
     dut = DigitMultiplier(RF_WIDTH, MUL_DIGIT, MUL_DIGITS)
-    got = load_and_step(dut, (dut.a, dut.b), pairs, MUL_DIGITS - 1, dut.p)
+    got: list[int] = []
+
+    async def bench(ctx) -> None:  # type: ignore[no-untyped-def]
+        for a, b in pairs:
+            ctx.set(dut.a, a)
+            ctx.set(dut.b, b)
+            await ctx.tick()  # magnitudes registered
+            ctx.set(dut.go, 1)
+            await ctx.tick()
+            ctx.set(dut.go, 0)
+            # Operands changed after go reach the magnitude registers after the last digit
+            # (MUL_DIGITS = 2) and change nothing: the product is held.
+            ctx.set(dut.a, -1)
+            ctx.set(dut.b, -1)
+            await ctx.tick().repeat(MUL_DIGITS)
+            got.append(-ctx.get(dut.mag) if ctx.get(dut.neg) else ctx.get(dut.mag))
+
+    run(dut, bench)
     assert got == [a * b for a, b in pairs]
 
 
@@ -160,5 +172,5 @@ def div_case(draw: st.DrawFn) -> tuple[int, int]:
 @given(st.lists(div_case(), min_size=20, max_size=20))
 def test_divider_truncates_toward_zero(cases: list[tuple[int, int]]) -> None:
     dut = Divider(ACC_WIDTH, RF_WIDTH, DIV_QBITS)
-    got = load_and_step(dut, (dut.n, dut.d), cases, DIV_QBITS, dut.q)
+    got = load_and_step(dut, cases, DIV_QBITS)
     assert got == [div_trunc(n, d) for n, d in cases]
