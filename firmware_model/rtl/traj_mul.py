@@ -38,10 +38,11 @@ class DigitMultiplier(Elaboratable):
         neg_in = Signal()
         m.d.sync += neg_in.eq((self.a < 0) ^ (self.b < 0))
         digits = [mag_b[i * self.digit : (i + 1) * self.digit] for i in range(self.digits)]
-        # cnt: cycles since go (0: idle); the product register takes digit digits-1-cnt.
+        # cnt: cycles since go (0: idle); the product register takes digit digits-1-cnt, the
+        # top digit while idle, so the digit select is a register, not go (a shorter path).
         cnt = Signal(range(self.digits + 1))
         sel = Signal(range(self.digits))
-        m.d.comb += sel.eq(Mux(self.go, self.digits - 1, self.digits - 1 - cnt))
+        m.d.comb += sel.eq(self.digits - 1 - cnt)
         digit = Signal(self.digit)
         with m.Switch(sel):
             for i, d in enumerate(digits):
