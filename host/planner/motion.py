@@ -230,9 +230,13 @@ def plan_path(
     """
     seg = np.hypot(*np.diff(dense, axis=0).T)
     keep = np.concatenate(([True], seg > 1e-12))
-    path = np.ascontiguousarray(dense[keep])
-    if len(path) < 2:
-        return np.zeros((0, 2)), theta0
+    path = np.array(dense[keep], np.float64)
+    if len(path) < 2:  # under a picometre in all: one step there, or none
+        moved = not np.array_equal(dense[-1], dense[0])
+        return np.array(dense[-1:] if moved else np.zeros((0, 2)), np.float64), theta0
+    path[-1] = dense[-1]  # the end point itself, not the last one a picometre before it
+    if len(path) == 2:  # from rest to rest needs a point between (v > 0 somewhere)
+        path = np.array([path[0], 0.5 * (path[0] + path[1]), path[1]])
     seg = np.hypot(*np.diff(path, axis=0).T)
     s = np.concatenate(([0.0], np.cumsum(seg)))
     vlim, kappa = _static_limit(path, limits, speed_mm_s)

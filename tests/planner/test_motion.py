@@ -110,6 +110,31 @@ def test_planned_motion_never_exceeds_a_limit(
     assert theta_end == pytest.approx(th, abs=1e-9)
 
 
+@pytest.mark.parametrize(
+    "end",
+    [(0.0, 2.02278616e-147), (0.0, 0.25), (3.0, 4.0), (0.0, 0.0)],
+    ids=["sub-picometre", "one-short-segment", "one-long-segment", "no-move"],
+)
+def test_a_two_point_path_ends_at_its_end_within_the_limits(end: tuple[float, float]) -> None:
+    """Found by the rotating hypothesis seed (1681963518): a two-point polyline had no point
+    where the speed could rise above 0 (endless sampling, ValueError), and a sub-picometre
+    one ended at its start."""
+    prof = RobotProfile(
+        r_mm=20.0, l_mm=5.0, d_mm=8.0, motor_no_load_rpm=300.0, gear_ratio=5,
+        mech_time_constant_ms=5.0, d_max_mm=1.0, wheel_step_max_rad=0.25,
+    )  # fmt: skip
+    lim = MotionLimits.from_profile(prof, pen_speed_mm_s=0.0)
+    path = np.array([(0.0, 0.0), end])
+    samples, theta_end = plan_path(path, 0.0, lim, lim.pen_speed_mm_s)
+    full = np.vstack([path[:1], samples])
+    assert_within_limits(full, 0.0, lim)
+    assert np.array_equal(full[-1], path[-1])
+    assert (len(samples) == 0) == (end == (0.0, 0.0))
+    ref = oracle_wheel_steps([tuple(p) for p in full], 0.0, lim.d_mm, lim.l_mm, lim.r_mm)
+    th = sum((a - b) * lim.r_mm / (2 * lim.l_mm) for a, b in ref)
+    assert theta_end == pytest.approx(th, abs=1e-9)
+
+
 @settings(max_examples=30, deadline=None)
 @given(
     st.lists(st.tuples(st.floats(-2, 2), st.floats(-2, 2)), min_size=2, max_size=30),
