@@ -123,6 +123,10 @@ def test_space_pauses_and_resumes_with_the_same_ink(
     at = int(client.expect(r"device PAUSED at point (\d+)/").group(1))
     assert dwell.start <= at < dwell.stop - 50  # the pause fell in the pen-up dwell
     client.expect(r"PAUSED \(space: resume\)")  # and the progress bar shows it
+    # Stand paused for a while, as a person would: ~45 ticks (0.3 s of wall time at --speed 3).
+    # A resume typed within one Tc of the pause (a quiet machine answers in a few ms) left the
+    # duration equal to the clean run's (14.94 s both), failing the last assertion.
+    time.sleep(0.3)
     client.type(b" ")
     client.expect(r"device resumed at point")
     assert client.close() == 0
