@@ -102,6 +102,12 @@ MODULES: dict[str, tuple[str, ...]] = {
     ),
 }
 
+#: Modules ``--module`` may name that the default run (issue 14's seven above) leaves out.
+OTHER_MODULES: dict[str, tuple[str, ...]] = {
+    "host/planner/motion.py": ("tests/planner/test_motion.py",),
+    "host/client/outputs.py": ("tests/client/test_report_errors.py",),
+}
+
 #: Helpers whose call can be replaced by one argument: name -> index of the passed-through
 #: argument.  ``sat*``/``wrap*``/``_checked`` remove a clamp or a wrap; ``rshift_round`` is
 #: handled apart (round half up -> floor).
@@ -702,7 +708,7 @@ def _describe(m: Mutant) -> dict[str, object]:
 
 def run_module(module: str, selected: list[Mutant], jobs: int, progress: bool) -> ModuleResult:
     """Run ``selected`` mutants of ``module`` and classify them."""
-    files = tuple(t for t in MODULES[module] if (REPO / t).exists())
+    files = tuple(t for t in {**MODULES, **OTHER_MODULES}[module] if (REPO / t).exists())
     table = load_equivalents()
     with tempfile.TemporaryDirectory(prefix="omnipen-mut-") as tmp:
         base = Path(tmp)
@@ -829,7 +835,10 @@ def _sample_for(module: str, sample: int | None) -> int | None:
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument(
-        "--module", action="append", choices=sorted(MODULES), help="module(s) (default: all)"
+        "--module",
+        action="append",
+        choices=sorted({**MODULES, **OTHER_MODULES}),
+        help="module(s) (default: the seven of MODULES)",
     )
     ap.add_argument("--max-mutants", type=int, default=None, help="first N mutants per module")
     ap.add_argument(

@@ -43,3 +43,10 @@ def test_points_drawn_before_the_ink_was_seen_are_left_out() -> None:
     assert rep.plan_to_ink_mm == pytest.approx(0.0, abs=0.005)  # measured 0.0024
     assert rep.ink_to_plan_mm is not None and rep.plan_to_ink_mm is not None
     assert rep.max_error_mm == max(rep.ink_to_plan_mm, rep.plan_to_ink_mm)
+
+
+def test_no_ink_leaves_the_error_unknown() -> None:
+    pts, pen = _plan()
+    rep = Report()
+    set_two_sided(rep, [], pts, pen)
+    assert rep.max_error_mm is None and rep.ink_to_plan_mm is None and rep.plan_to_ink_mm is None

@@ -111,25 +111,46 @@ def test_planned_motion_never_exceeds_a_limit(
 
 
 @pytest.mark.parametrize(
-    "end",
-    [(0.0, 2.02278616e-147), (0.0, 0.25), (3.0, 4.0), (0.0, 0.0)],
-    ids=["sub-picometre", "one-short-segment", "one-long-segment", "no-move"],
-)
-def test_a_two_point_path_ends_at_its_end_within_the_limits(end: tuple[float, float]) -> None:
+    ("path", "count"),
+    [
+        ([(0.0, 0.0), (0.0, 2.02278616e-147)], 1),
+        ([(0.0, 0.0), (0.0, 0.0), (0.0, 1e-13)], 1),
+        ([(0.0, 0.0), (0.0, 0.25)], None),
+        ([(0.0, 0.0), (3.0, 4.0)], None),
+        ([(0.0, 0.0), (3.0, 4.0), (3.0, 4.0 + 1e-13)], None),
+        ([(0.0, 0.0), (0.0, 0.0)], 0),
+    ],
+    ids=[
+        "sub-picometre", "sub-picometre-after-a-repeat", "one-short-segment",
+        "one-long-segment", "sub-picometre-last-segment", "no-move",
+    ],
+)  # fmt: skip
+def test_a_two_point_path_ends_at_its_end_within_the_limits(
+    path: list[tuple[float, float]], count: int | None
+) -> None:
     """Found by the rotating hypothesis seed (1681963518): a two-point polyline had no point
     where the speed could rise above 0 (endless sampling, ValueError), and a sub-picometre
-    one ended at its start."""
+    one ended at its start.  ``count``: the samples expected (None: as the speed needs); a
+    path under a picometre in all is one step to its end, or none where it ends at its start.
+    """
     prof = RobotProfile(
         r_mm=20.0, l_mm=5.0, d_mm=8.0, motor_no_load_rpm=300.0, gear_ratio=5,
         mech_time_constant_ms=5.0, d_max_mm=1.0, wheel_step_max_rad=0.25,
     )  # fmt: skip
     lim = MotionLimits.from_profile(prof, pen_speed_mm_s=0.0)
-    path = np.array([(0.0, 0.0), end])
-    samples, theta_end = plan_path(path, 0.0, lim, lim.pen_speed_mm_s)
-    full = np.vstack([path[:1], samples])
+    pts = np.array(path)
+    samples, theta_end = plan_path(pts, 0.0, lim, lim.pen_speed_mm_s)
+    full = np.vstack([pts[:1], samples])
     assert_within_limits(full, 0.0, lim)
-    assert np.array_equal(full[-1], path[-1])
-    assert (len(samples) == 0) == (end == (0.0, 0.0))
+    assert np.array_equal(full[-1], pts[-1])
+    assert (len(samples) == 0) == (count == 0)
+    if count is not None:
+        assert len(samples) == count
+    # every path here is straight: the samples stay on the segment from its start to its end
+    a, b = pts[0], pts[-1]
+    d = b - a
+    t = np.clip((full - a) @ d / max(float(d @ d), 1e-300), 0.0, 1.0)
+    assert np.hypot(*(full - (a + t[:, None] * d)).T).max() <= 1e-9
     ref = oracle_wheel_steps([tuple(p) for p in full], 0.0, lim.d_mm, lim.l_mm, lim.r_mm)
     th = sum((a - b) * lim.r_mm / (2 * lim.l_mm) for a, b in ref)
     assert theta_end == pytest.approx(th, abs=1e-9)
