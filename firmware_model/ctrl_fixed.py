@@ -284,7 +284,7 @@ def traj_step(
     return reached
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _pid(cs: NDArray[np.int64], ip: NDArray[np.int64], w: int, enc: int) -> int:
     e = sat_s(wrap_s(cs[CS_SP + w] - enc, COUNT_BITS), DCOUNT_BITS)
     dmeas = sat_s(wrap_s(enc - cs[CS_PREV + w], COUNT_BITS), DCOUNT_BITS)
@@ -311,7 +311,7 @@ def _pid(cs: NDArray[np.int64], ip: NDArray[np.int64], w: int, enc: int) -> int:
     return pwm
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def pid_step(cs: NDArray[np.int64], ip: NDArray[np.int64], e1: int, e2: int) -> None:
     """One Ts on counters (e1, e2): both wheels' PID, new duties in ``cs[CS_PWM + w]``."""
     _pid(cs, ip, 0, e1)
@@ -325,7 +325,7 @@ def export(cs: NDArray[np.int64], row: NDArray[np.int64]) -> None:
         row[j] = cs[ARCH_INDEX[j]]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def tick_run(
     n: int,
     cs: NDArray[np.int64],

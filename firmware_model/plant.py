@@ -291,7 +291,7 @@ def _arc(ps: NDArray[np.float64], ds: float, dyaw: float) -> None:
     ps[PS_YAW] += dyaw
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _advance(
     ps: NDArray[np.float64], fp: NDArray[np.float64], m: int, p1: float, p2: float
 ) -> None:
@@ -325,7 +325,7 @@ def plant_step(ps: NDArray[np.float64], fp: NDArray[np.float64], pwm1: float, pw
     _advance(ps, fp, FP_AD, pwm1, pwm2)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def plant_step_latched(
     ps: NDArray[np.float64],
     fp: NDArray[np.float64],
@@ -395,7 +395,7 @@ def _wheel_contact(
     return psi, min(max(surface, u - lim), u + lim)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _real_step(
     ps: NDArray[np.float64],
     fp: NDArray[np.float64],
