@@ -91,6 +91,7 @@ from firmware_model.plant import (
 from firmware_model.plant_profile import IDEAL_PLANT, PlantProfile
 from firmware_model.profile import DEFAULT_PROFILE, RobotProfile
 from firmware_model.qformats import POS
+from firmware_model.rowlog import RowLog
 from protocol.errors import DeviceStateError
 from protocol.messages import DeviceState, EventKind, FaultReason
 
@@ -226,14 +227,15 @@ class DeviceCore:
         self._reg_cs0: NDArray[Any] | None = None
         self._pre: NDArray[Any] = self._cs.copy()  # trajectory registers before the last Tc
         self._commit_at = 0  # cycle at which the last Tc strobe's results commit
-        self._rows: list[NDArray[np.float64]] = []
+        self._rows = RowLog(len(TICK_FIELDS), 1 << 14 if record else 0)  # one row per Tc tick
         self._fast = fast and fixed and not self.record_registers
         self._kpath = np.zeros((_FAST_TICKS * (self._tc // self._ts), 3))
-        self._krows = np.zeros((_FAST_TICKS if record else 0, fastrun.N_FIELDS))
+        self._no_rows = np.zeros((0, fastrun.N_FIELDS))
+        self._no_regs = np.zeros((0, N_ARCH), dtype=np.int64)
         self._kerr = np.zeros((_FAST_TICKS, 2))
         self._ks = np.zeros(fastrun.KS_SIZE, dtype=np.int64)
         self.fast_ticks = 0  # Tc ticks run by the kernel (the rest went tick by tick)
-        self._path: list[NDArray[np.float64]] = []
+        self._path = RowLog(3, 1 << 18 if record else 0)  # the pen tip (x, y, contact) per Ts
         self._path_cycle0 = self._ts  # one sample per PID tick, at the tick
         self.set_pose(0, 0, 0)
 
@@ -552,8 +554,13 @@ class DeviceCore:
             0,
         )
         buf = self._buffer
+        k = min(k, _FAST_TICKS)
+        n_ts = tc // ts
+        # Recording, the kernel writes the path and rows into the logs themselves.
+        kpath = self._path.reserve(k * n_ts) if self.record else self._kpath
+        krows = self._rows.reserve(k) if self.record else self._no_rows
         ticks = fastrun.run_ticks(
-            min(k, _FAST_TICKS),
+            k,
             c,
             tc,
             ts,
@@ -571,9 +578,10 @@ class DeviceCore:
             buf.level,
             _POS_PER_MM,
             _BAM_PER_RAD,
-            self._kpath,
-            self._krows,
+            kpath,
+            krows,
             self._kerr,
+            self._no_regs,
         )
         if not ticks:
             return False
@@ -594,14 +602,15 @@ class DeviceCore:
         self._executing = executing
         if n_err:
             self._err_new.append(self._kerr[:n_err].copy())
-        n = ticks * (tc // ts)
-        path = self._kpath[:n].copy()  # one copy, shared by the ink and the record
+        n = ticks * n_ts
+        path = kpath[:n]
         cuts = np.flatnonzero(path[1:, 2] != path[:-1, 2]) + 1
         for a, b in zip([0, *cuts.tolist()], [*cuts.tolist(), n], strict=True):
-            self._ink.add(path[a:b, :2], bool(path[a, 2]), copy=False)
+            # The log's filled rows never change: the ink may keep views of them.
+            self._ink.add(path[a:b, :2], bool(path[a, 2]), copy=not self.record)
         if self.record:
-            self._path.append(path)
-            self._rows.append(self._krows[:ticks].copy())
+            self._path.commit(n)
+            self._rows.commit(ticks)
         end = c + (ticks - 1) * tc
         self._cycle = end + last
         self._commit_at = end + min(L_TRAJ, ts)
@@ -610,7 +619,7 @@ class DeviceCore:
 
     def _servo(self, n: int, traj: int, point: _Point | None) -> int:
         """``n`` Ts periods in one kernel call from the strobe at the present cycle."""
-        scratch = self._scratch
+        scratch = self._path.reserve(n) if self.record else self._scratch
         if point is None:
             tx = ty = control = 0
         else:
@@ -634,9 +643,9 @@ class DeviceCore:
                 regs,
             )
         )
-        self._ink.add(scratch[:n, :2], self._contact)
+        self._ink.add(scratch[:n, :2], self._contact, copy=not self.record)
         if self.record:
-            self._path.append(scratch[:n].copy())
+            self._path.commit(n)
         if self.record_registers:
             if not self._reg_ticks:
                 self._reg_cs0 = cs0
@@ -910,15 +919,11 @@ class DeviceCore:
 
     def tick_records(self) -> NDArray[np.float64]:
         """Rows of :data:`TICK_FIELDS` (``record=True`` only), shape (ticks, fields)."""
-        if not self._rows:
-            return np.zeros((0, len(TICK_FIELDS)))
-        return np.concatenate(self._rows)
+        return self._rows.rows()
 
     def true_path(self) -> tuple[NDArray[np.int64], NDArray[np.float64]]:
         """``record=True`` only: PID tick cycles and the pen tip (x_mm, y_mm, contact) at each."""
-        if not self._path:
-            return np.zeros(0, dtype=np.int64), np.zeros((0, 3))
-        data = np.concatenate(self._path)
+        data = self._path.rows()
         cycles = self._path_cycle0 + self._ts * np.arange(len(data), dtype=np.int64)
         return cycles, data
 

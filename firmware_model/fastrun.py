@@ -55,7 +55,7 @@ KS_N_ERR = 10  # out: error samples written
 KS_SIZE = 11
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def run_ticks(
     k_max: int,
     c0: int,
@@ -78,6 +78,7 @@ def run_ticks(
     path: NDArray[np.float64],
     rows: NDArray[np.float64],
     errs: NDArray[np.float64],
+    none: NDArray[np.int64],
 ) -> int:
     """Up to ``k_max`` Tc ticks of a RUNNING device from the Tc strobe ``c0``; returns how
     many ran.
@@ -89,7 +90,6 @@ def run_ticks(
     ``path`` gets the pen samples (x, y, contact) of every Ts strobe, ``rows`` (if it has
     any) one row per tick, ``errs`` the true pen minus the reached point at the tick after.
     """
-    none = np.zeros((0, ARCH_INDEX.size), dtype=np.int64)
     n_ts = tc // ts
     target = ks[KS_TARGET]
     pen_cmd = ks[KS_PEN]
@@ -133,7 +133,8 @@ def run_ticks(
         yaw = ps[PS_YAW]
         w1 = wheel_angle(ps, fp, 0)
         w2 = wheel_angle(ps, fp, 1)
-        pre[:] = cs
+        for i in range(cs.size):  # pre[:] = cs, which would need the NRT
+            pre[i] = cs[i]
         tx = job[point, 0] if point >= 0 else 0
         ty = job[point, 1] if point >= 0 else 0
         control = 1 if point >= 0 else 0

@@ -42,13 +42,13 @@ class Ink:
 
     def _close(self) -> None:
         if self._open:
-            self._done.append(np.concatenate(self._open))
+            self._done.append(_join(self._open))
             self._open = []
 
     def strokes(self, *, all_jobs: bool = False) -> list[NDArray[np.float64]]:
         """The strokes (each n x 2, mm) of the current job, or of every job since boot."""
         done = self._done if all_jobs else self._done[self._job_first :]
-        return [*done, np.concatenate(self._open)] if self._open else list(done)
+        return [*done, _join(self._open)] if self._open else list(done)
 
     def digest(self) -> bytes:
         """SHA-256 of the current job's strokes quantised to 1 µm (format in module doc)."""
@@ -57,6 +57,23 @@ class Ink:
     def length_mm(self) -> float:
         """Total drawn length of the current job's strokes."""
         return float(sum(np.hypot(*np.diff(s, axis=0).T).sum() for s in self.strokes()))
+
+
+def _join(chunks: list[NDArray[np.float64]]) -> NDArray[np.float64]:
+    """The chunks one after the other: a view when each continues the previous one in
+    the same array (a recording device's log, firmware_model.rowlog), else a copy."""
+    first = chunks[0]
+    step = first.strides[0]
+    end = first.__array_interface__["data"][0] + len(first) * step
+    for c in chunks[1:]:
+        same = first.base is not None and c.base is first.base and c.strides == first.strides
+        if not same or c.__array_interface__["data"][0] != end:
+            return np.concatenate(chunks)
+        end += len(c) * step
+    n = sum(len(c) for c in chunks)
+    joined = np.lib.stride_tricks.as_strided(first, (n, first.shape[1]), first.strides)
+    joined.flags.writeable = False
+    return joined
 
 
 def strokes_digest(strokes: Iterable[NDArray[np.float64]]) -> bytes:

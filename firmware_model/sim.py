@@ -244,7 +244,7 @@ def _result(
     done: bool,
 ) -> SimResult:
     rows = core.tick_records()
-    rows = rows[rows[:, _F["cycle"]] > cycle0]
+    rows = rows[np.searchsorted(rows[:, _F["cycle"]], cycle0, side="right") :]  # cycles rise
 
     def col(name: str) -> NDArray[np.float64]:
         return rows[:, _F[name]]
@@ -261,7 +261,7 @@ def _result(
         prev = np.flatnonzero(reached[:-1])
         error[prev + 1] = np.hypot(*(true_xy[prev + 1] - ref_xy[prev]).T)
     cycles, path = core.true_path()
-    last = rows[-1, _F["cycle"]] if len(rows) else cycle0
+    last = int(rows[-1, _F["cycle"]]) if len(rows) else cycle0
     # The samples in (cycle0, last]: a slice, as the cycles increase.
     a, b = np.searchsorted(cycles, (cycle0, last), side="right").tolist()
     cycles, path = cycles[a:b], path[a:b]
