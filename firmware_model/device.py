@@ -605,9 +605,12 @@ class DeviceCore:
         n = ticks * n_ts
         path = kpath[:n]
         cuts = np.flatnonzero(path[1:, 2] != path[:-1, 2]) + 1
+        row0 = len(self._path)
         for a, b in zip([0, *cuts.tolist()], [*cuts.tolist(), n], strict=True):
-            # The log's filled rows never change: the ink may keep views of them.
-            self._ink.add(path[a:b, :2], bool(path[a, 2]), copy=not self.record)
+            if self.record:  # the log's filled rows never change: the ink keeps views
+                self._ink.add_rows(self._path.data, row0 + a, row0 + b, bool(path[a, 2]))
+            else:
+                self._ink.add(path[a:b, :2], bool(path[a, 2]))
         if self.record:
             self._path.commit(n)
             self._rows.commit(ticks)
@@ -643,9 +646,11 @@ class DeviceCore:
                 regs,
             )
         )
-        self._ink.add(scratch[:n, :2], self._contact, copy=not self.record)
         if self.record:
+            self._ink.add_rows(self._path.data, len(self._path), len(self._path) + n, self._contact)
             self._path.commit(n)
+        else:
+            self._ink.add(scratch[:n, :2], self._contact)
         if self.record_registers:
             if not self._reg_ticks:
                 self._reg_cs0 = cs0

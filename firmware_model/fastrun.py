@@ -20,13 +20,14 @@ tracking error, the offset of the true pen from each reached point at the next t
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
 from firmware_model.ctrl_fixed import tick_run
 from firmware_model.ctrl_layout import (
-    ARCH_INDEX,
     CS_DT,
     CS_DX,
     CS_DY,
@@ -38,6 +39,10 @@ from firmware_model.ctrl_layout import (
 )
 from firmware_model.plant import PS_CONTACT, PS_YAW, pen_position, wheel_angle
 
+#: numba's private ``_nrt`` option off: no reference counting in the kernel, whose inlined
+#: per-Ts helpers would otherwise incref and decref their array arguments at every Ts (atomic
+#: calls that cost as much as the plant); it allocates nothing, the caller passes ``none``.
+_NO_NRT: dict[str, Any] = {"_nrt": False}
 #: Columns of a row (the order of firmware_model.device.TICK_FIELDS).
 N_FIELDS = 25
 #: Slots of the kernel's state vector ``ks`` (-1 stands for None / no point).
@@ -55,7 +60,7 @@ KS_N_ERR = 10  # out: error samples written
 KS_SIZE = 11
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, **_NO_NRT)
 def run_ticks(
     k_max: int,
     c0: int,
@@ -88,7 +93,9 @@ def run_ticks(
     job-control state in and out; ``settle`` is the pen-settle time in cycles.  The kernel
     stops before a tick that needs a point when the buffer is empty (UNDERRUN or DONE).
     ``path`` gets the pen samples (x, y, contact) of every Ts strobe, ``rows`` (if it has
-    any) one row per tick, ``errs`` the true pen minus the reached point at the tick after.
+    any) one row per tick, ``errs`` the true pen minus the reached point at the tick after;
+    ``none`` is an empty (0, N_ARCH) int64 array (no register rows: the kernel allocates
+    nothing).
     """
     n_ts = tc // ts
     target = ks[KS_TARGET]

@@ -24,6 +24,8 @@ class Ink:
     def __init__(self) -> None:
         self._done: list[NDArray[np.float64]] = []  # finished strokes, all jobs
         self._open: list[NDArray[np.float64]] = []  # chunks of the stroke being drawn
+        # The open stroke's last chunk as rows start..end of a log (add_rows), not yet a view.
+        self._run: tuple[NDArray[np.float64], int, int] | None = None
         self._job_first = 0  # index in _done of the current job's first stroke
 
     def start_job(self) -> None:
@@ -31,22 +33,44 @@ class Ink:
         self._close()
         self._job_first = len(self._done)
 
-    def add(self, xy: NDArray[np.float64], contact: bool, *, copy: bool = True) -> None:
-        """Append consecutive samples ``xy`` (n x 2, mm) that share one contact state
-        (``copy=False``: the caller hands over ``xy`` and never writes to it again)."""
+    def add(self, xy: NDArray[np.float64], contact: bool) -> None:
+        """Append consecutive samples ``xy`` (n x 2, mm) that share one contact state."""
         if contact:
             if len(xy):
-                self._open.append(np.array(xy, dtype=np.float64, copy=copy or None))
+                self._flush_run()
+                self._open.append(np.array(xy, dtype=np.float64))
         else:
             self._close()
 
+    def add_rows(self, log: NDArray[np.float64], start: int, end: int, contact: bool) -> None:
+        """Append samples ``log[start:end, :2]`` that share one contact state, without a
+        copy: the caller never writes those rows again.  Runs that continue each other in
+        one log join into one view."""
+        if not contact:
+            self._close()
+        elif end > start:
+            run = self._run
+            if run is not None and run[0] is log and run[2] == start:
+                self._run = (log, run[1], end)
+            else:
+                self._flush_run()
+                self._run = (log, start, end)
+
+    def _flush_run(self) -> None:
+        if self._run is not None:
+            log, start, end = self._run
+            self._open.append(log[start:end, :2])
+            self._run = None
+
     def _close(self) -> None:
+        self._flush_run()
         if self._open:
             self._done.append(_join(self._open))
             self._open = []
 
     def strokes(self, *, all_jobs: bool = False) -> list[NDArray[np.float64]]:
         """The strokes (each n x 2, mm) of the current job, or of every job since boot."""
+        self._flush_run()
         done = self._done if all_jobs else self._done[self._job_first :]
         return [*done, _join(self._open)] if self._open else list(done)
 
@@ -60,20 +84,7 @@ class Ink:
 
 
 def _join(chunks: list[NDArray[np.float64]]) -> NDArray[np.float64]:
-    """The chunks one after the other: a view when each continues the previous one in
-    the same array (a recording device's log, firmware_model.rowlog), else a copy."""
-    first = chunks[0]
-    step = first.strides[0]
-    end = first.__array_interface__["data"][0] + len(first) * step
-    for c in chunks[1:]:
-        same = first.base is not None and c.base is first.base and c.strides == first.strides
-        if not same or c.__array_interface__["data"][0] != end:
-            return np.concatenate(chunks)
-        end += len(c) * step
-    n = sum(len(c) for c in chunks)
-    joined = np.lib.stride_tricks.as_strided(first, (n, first.shape[1]), first.strides)
-    joined.flags.writeable = False
-    return joined
+    return chunks[0] if len(chunks) == 1 else np.concatenate(chunks)
 
 
 def strokes_digest(strokes: Iterable[NDArray[np.float64]]) -> bytes:

@@ -43,6 +43,12 @@ class RowLog:
         self.reserve(len(rows))[:] = rows
         self.commit(len(rows))
 
+    @property
+    def data(self) -> NDArray[np.float64]:
+        """The whole present storage: rows ``len(self)`` on are free (a reserved view's
+        rows are ``data[len(self):]``)."""
+        return self._data
+
     def rows(self) -> NDArray[np.float64]:
         """The filled rows, a read-only view (no copy)."""
         view = self._data[: self._n]

@@ -9,7 +9,8 @@ apart).  Prints the median of 5 runs after one warm-up run
 (JIT compile or cache load, timed separately), for the fixed-point device on the ideal and
 the realistic plant (firmware_model/plants) and for the float reference.  Wall time depends
 on machine load: on a shared 2-core machine the figures are pessimistic; the CPU-time figure
-(``time.process_time``) is less so.
+(``time.process_time``) is less so.  The digests (ink: what SIM_REPORT reports; trace:
+every per-tick row and 1 ms sample) show that a speed-up moved no bit.
 
 Usage: ``python tools/bench_firmware.py [--runs N]``.
 """
@@ -64,7 +65,7 @@ def bench(ref: Reference, runs: int, label: str, **kw: Any) -> None:
         f"warm-up {warm:.2f} s, median of {runs} runs {wall:.3f} s wall / {cpu:.3f} s CPU "
         f"-> {sim_s / wall:.0f}x real time (wall), {sim_s / cpu:.0f}x (CPU); "
         f"its trace and ink digests {dig * 1e3:.0f} ms CPU ({sim_s / (cpu + dig):.0f}x CPU with "
-        "them)"
+        f"them); ink digest {first.ink_digest}, trace digest {first.trace_digest}"
     )
 
 

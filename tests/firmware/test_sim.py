@@ -10,6 +10,7 @@ import pytest
 
 from firmware_model.ink import Ink
 from firmware_model.reference import Reference, circle, square
+from firmware_model.rowlog import RowLog
 from firmware_model.sim import simulate
 from protocol.errors import ConfigError
 
@@ -70,3 +71,33 @@ def test_ink_digest_format() -> None:
     assert len(ink.strokes()) == 2
     ink.start_job()
     assert ink.strokes() == [] and len(ink.strokes(all_jobs=True)) == 2
+
+
+def test_ink_rows_join_as_copies_do() -> None:
+    # Runs of one log that continue each other make one stroke (a view); a gap, another
+    # log or a pen-up splits them, exactly as the same samples added as copies would.
+    rng = np.random.default_rng(3)
+    log_a, log_b = rng.normal(size=(40, 3)), rng.normal(size=(10, 3))
+    runs = [(log_a, 0, 5, True), (log_a, 5, 12, True), (log_a, 12, 13, False)]
+    runs += [(log_a, 13, 20, True), (log_a, 21, 30, True), (log_b, 0, 4, True)]
+    runs += [(log_b, 4, 4, True), (log_b, 4, 10, True)]
+    by_rows, by_copies = Ink(), Ink()
+    for log, a, b, contact in runs:
+        by_rows.add_rows(log, a, b, contact)
+        by_copies.add(log[a:b, :2], contact)
+    strokes = by_rows.strokes()
+    assert [len(s) for s in strokes] == [12, 26]
+    assert by_rows.digest() == by_copies.digest()
+    assert np.shares_memory(strokes[0], log_a)
+
+
+def test_rowlog_keeps_rows_across_growth() -> None:
+    log = RowLog(3, 2)
+    log.append(np.ones((2, 3)))
+    view = log.reserve(5)
+    view[:] = 2.0
+    log.commit(4)  # the fifth reserved row stays free
+    log.append(np.full((1, 3), 3.0))
+    rows = log.rows()
+    assert rows.tolist() == [[1.0] * 3] * 2 + [[2.0] * 3] * 4 + [[3.0] * 3]
+    assert not rows.flags.writeable
