@@ -368,9 +368,10 @@ class DeviceCore:
         if not n:
             return self._buffer.take(first_index, 0, end_of_job)
         try:
-            raw = np.array(points, dtype=np.int64).reshape(n, 3)
+            raw = np.asarray(points, dtype=np.int64).reshape(n, 3)
             xy = raw[:, :2]
-            small = xy.min() > -(1 << 40) and xy.max() < 1 << 40  # the shift cannot overflow
+            lo, hi = int(xy.min()), int(xy.max())
+            small = lo > -(1 << 40) and hi < 1 << 40  # the shift cannot overflow
         except OverflowError:
             small = False
         if not small:  # Python ints of any size, one by one
@@ -389,7 +390,7 @@ class DeviceCore:
             if self.fixed:
                 pos = xy << POS.frac
                 conv[:, :2] = pos
-                if pos.min() < _POS_MIN or pos.max() > _POS_MAX:
+                if lo << POS.frac < _POS_MIN or hi << POS.frac > _POS_MAX:
                     self._cs[CS_FLAGS] |= ctrl_fixed.FLAG_TARGET
                     conv[:, :2] = np.clip(pos, _POS_MIN, _POS_MAX)
         conv[:, 2] = conv[:, 2] != 0
@@ -398,8 +399,10 @@ class DeviceCore:
         if taken:
             if len(self._job) < first_new + taken:
                 size = max(2 * len(self._job), first_new + taken)
-                self._job = np.resize(self._job, (size, 3))
-                self._job_mm = np.resize(self._job_mm, (size, 2))
+                job, job_mm = np.zeros((size, 3), dtype=np.int64), np.zeros((size, 2))
+                job[:first_new] = self._job[:first_new]
+                job_mm[:first_new] = self._job_mm[:first_new]
+                self._job, self._job_mm = job, job_mm
             src = first_new - first_index
             self._job[first_new : first_new + taken] = conv[src : src + taken]
             self._job_mm[first_new : first_new + taken] = mm[src : src + taken]
