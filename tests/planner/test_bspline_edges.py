@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from host.planner.bspline import fit_bspline_batch, fit_bspline_refined
+from host.planner.bspline import _new_knots, fit_bspline_batch, fit_bspline_refined
 
 
 def test_dense_samples_cover_each_curve_exactly_once() -> None:
@@ -71,3 +71,15 @@ def test_a_refinement_round_adds_one_knot_per_straying_span_at_its_worst_point()
     points, offsets, mask, _ = _straying_curves()
     _, kept = fit_bspline_refined(points, offsets, mask, 1, 0.2, max_rounds=1)
     assert sorted(np.flatnonzero(kept & ~mask)) == [2, 6, 9 + 2]
+
+
+def test_a_stuck_knot_splits_the_nearest_splittable_span_up_to_the_curves_last() -> None:
+    # Knots at 0, 1, 2, 6 of one curve of 7 points; the worst point 1 is itself a knot in a
+    # span of length 1, and so is its left neighbour [0, 1].  The only span that can take a
+    # knot is the curve's last, [2, 6], whose midpoint is 4; on the mirror image the first.
+    curve = np.zeros(7, dtype=np.int64)
+    resid = np.zeros(7)
+    mask = np.zeros(7, dtype=bool)
+    mask[[0, 1, 2, 6]] = True
+    assert _new_knots(mask, curve, resid, np.array([1])).tolist() == [4]
+    assert _new_knots(mask[::-1].copy(), curve, resid, np.array([5])).tolist() == [2]
