@@ -88,6 +88,7 @@ MODULES: dict[str, tuple[str, ...]] = {
     ),
     "firmware_model/ctrl_fixed.py": (
         "tests/firmware/test_ctrl_edges.py",
+        "tests/firmware/test_ctrl_registers.py",
         "tests/firmware/test_pid.py",
         "tests/firmware/test_pid_clamp.py",
         "tests/firmware/test_latency.py",
