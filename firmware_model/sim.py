@@ -250,7 +250,9 @@ def _result(
         return rows[:, _F[name]]
 
     def pair(a: str, b: str) -> NDArray[np.float64]:
-        return np.column_stack([col(a), col(b)])
+        i = _F[a]  # TICK_FIELDS keeps each pair side by side: one strided copy
+        assert _F[b] == i + 1
+        return rows[:, i : i + 2].copy()
 
     clock = float(profile.clock_hz)
     reached = col("reached").astype(bool)
@@ -288,7 +290,7 @@ def _result(
         reached=reached,
         pen_down=col("pen_down").astype(bool),
         error_mm=error,
-        path_t_s=(cycles - cycle0) / clock,
+        path_t_s=np.subtract(cycles, cycle0, dtype=np.float64) / clock,
         path_xy=path[:, :2],
         path_contact=path[:, 2] > 0.5,
         ink=tuple(core.ink_strokes()),
