@@ -92,26 +92,63 @@ def two_sided(
     return directed_max(dense, target), directed_max(target, dense)
 
 
-def directed_max(src: NDArray[np.float64], dst: NDArray[np.float64], step: int = 64) -> float:
+def _runs(pts: NDArray[np.float64], step: int) -> tuple[NDArray[np.bool_], NDArray[np.intp]]:
+    """Cut ``pts`` into runs of at most ``step`` consecutive, closely spaced points:
+    (is the first point of a run, index of its run's first point) per point."""
+    n = len(pts)
+    gaps = np.hypot(*np.diff(pts, axis=0).T)
+    near = 10.0 * float(np.median(gaps)) if len(gaps) else 0.0
+    starts = np.arange(n) % step == 0
+    starts[1:] |= gaps > near
+    first = np.maximum.accumulate(np.where(starts, np.arange(n), 0))
+    return starts, first
+
+
+def directed_max(
+    src: NDArray[np.float64], dst: NDArray[np.float64], step: int = 64, src_step: int = 16
+) -> float:
     """``max over src of the distance to the nearest point of dst`` (both non-empty), exactly
     ``cKDTree(dst).query(src)[0].max()``, without querying every point against all of ``dst``.
 
     Densely sampled curves far apart make each full query slow (every sample within the
-    nearest distance is a candidate).  So ``dst`` is cut into runs of at most ``step``
-    consecutive, closely spaced points; a query against the runs' first points gives an upper
-    bound ``U`` per point of ``src``, and ``U - slack`` a lower bound (``slack``: the farthest
-    any point of ``dst`` lies from its run's first point).  Only the points whose ``U``
-    reaches the largest lower bound can hold the maximum; those get the full query.
+    nearest distance is a candidate).  So both are cut into runs of closely spaced points
+    (:func:`_runs`).  A query against ``dst``'s runs' first points gives an upper bound ``U``
+    per point (``U - slack`` a lower bound, ``slack``: the farthest any point of ``dst`` lies
+    from its run's first point).  The full query of the few ``src`` run heads with the
+    largest ``U`` gives a lower bound ``low`` of the maximum; a ``src`` run whose head has
+    ``U + radius < low`` (``radius``: the run's farthest point from its head) cannot hold
+    it, nor can a point of the other runs with ``U < low``.  The rest get the full query,
+    against a tree of the runs of ``dst`` near them (:func:`_nearest`).
     """
-    n = len(dst)
-    gaps = np.hypot(*np.diff(dst, axis=0).T)
-    near = 10.0 * float(np.median(gaps)) if len(gaps) else 0.0
-    starts = np.arange(n) % step == 0
-    starts[1:] |= gaps > near
-    rep = np.maximum.accumulate(np.where(starts, np.arange(n), 0))
-    slack = float(np.hypot(*(dst - dst[rep]).T).max())
-    upper, _ = cKDTree(dst[starts]).query(src)
-    top = float(upper.max())
-    keep = upper >= top - slack - 1e-9 * (1.0 + top)  # margin for the distances' rounding
-    exact, _ = cKDTree(dst).query(src[keep])
-    return float(exact.max())
+    starts, first = _runs(dst, step)
+    slack = float(np.hypot(*(dst - dst[first]).T).max())
+    coarse = cKDTree(dst[starts])
+    heads, head_of = _runs(src, src_step)
+    run = np.cumsum(heads) - 1  # run number of each point of src
+    radius = np.zeros(int(heads.sum()))
+    np.maximum.at(radius, run, np.hypot(*(src - src[head_of]).T))
+    upper_head, _ = coarse.query(src[heads])
+    likely = src[heads][np.argsort(upper_head)[-4:]]
+    low = max(_nearest(likely, dst, starts, coarse, slack).max(), upper_head.max() - slack)
+    margin = 1e-9 * (1.0 + low)  # for the distances' rounding
+    cand = src[(upper_head + radius >= low - margin)[run]]
+    upper, _ = coarse.query(cand)
+    cand = cand[upper >= low - margin]
+    return float(_nearest(cand, dst, starts, coarse, slack).max())
+
+
+def _nearest(
+    pts: NDArray[np.float64],
+    dst: NDArray[np.float64],
+    starts: NDArray[np.bool_],
+    coarse: cKDTree,
+    slack: float,
+) -> NDArray[np.float64]:
+    """``cKDTree(dst).query(pts)[0]``, from a tree of only the runs of ``dst`` (see
+    :func:`directed_max`) that can hold a nearest point: those whose first point lies within
+    ``U + slack`` of a point of ``pts`` (``U``: its distance to the nearest first point)."""
+    upper, _ = coarse.query(pts)
+    reach = upper * (1 + 1e-9) + slack + 1e-9
+    near = np.unique(np.concatenate(coarse.query_ball_point(pts, reach)).astype(np.intp))
+    dist, _ = cKDTree(dst[np.isin(np.cumsum(starts) - 1, near)]).query(pts)
+    return np.asarray(dist)

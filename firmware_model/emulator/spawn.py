@@ -134,7 +134,66 @@ def emulator_args(
     return args
 
 
-def spawn(
+class StartingEmulator:
+    """An emulator child that was started and may not have opened its pty yet.
+
+    Made by :func:`start`; :meth:`ready` waits for its ready file.  A caller starts the child
+    first and does other work (planning a picture) while the child imports and compiles,
+    then asks for the port.  :meth:`stop` (or ``with``) kills a child nobody waited for.
+    """
+
+    def __init__(
+        self, proc: subprocess.Popen[bytes], workdir: Path, startup_timeout: float
+    ) -> None:
+        self._proc = proc
+        self.workdir = workdir
+        self._deadline = time.monotonic() + startup_timeout
+        self._started: EmulatorProcess | None = None
+
+    def ready(self) -> EmulatorProcess:
+        """Wait until the child's pty is open; :class:`PortError` if it failed to start."""
+        if self._started is not None:
+            return self._started
+        proc, workdir = self._proc, self.workdir
+        ready_file = workdir / "ready.json"
+        while not ready_file.exists():
+            if proc.poll() is not None or time.monotonic() > self._deadline:
+                self._discard()
+                text = (workdir / "emulator.log").read_text(errors="replace").strip()
+                last = text.splitlines()[-1] if text else "no output"
+                shutil.rmtree(workdir, ignore_errors=True)
+                raise PortError(f"emulator did not start: {last}")
+            time.sleep(0.01)
+        ready = json.loads(ready_file.read_text(encoding="utf-8"))
+        self._started = EmulatorProcess(proc, workdir, ready)
+        return self._started
+
+    def _discard(self) -> None:
+        with contextlib.suppress(ProcessLookupError):
+            self._proc.kill()
+        self._proc.wait()
+
+    def stop(self) -> None:
+        """Stop the child: as :meth:`EmulatorProcess.stop` once ready, else kill it."""
+        if self._started is not None:
+            self._started.stop()
+        elif self._proc.poll() is None or self.workdir.exists():
+            self._discard()
+            shutil.rmtree(self.workdir, ignore_errors=True)
+
+    def __enter__(self) -> StartingEmulator:
+        return self
+
+    def __exit__(
+        self,
+        exc_type: type[BaseException] | None,
+        exc: BaseException | None,
+        tb: TracebackType | None,
+    ) -> None:
+        self.stop()
+
+
+def start(
     *,
     speed: float | str = "max",
     faults: str = "",
@@ -151,12 +210,10 @@ def spawn(
     plant_seed: int | None = None,
     extra_args: Sequence[str] = (),
     startup_timeout: float = 60.0,
-) -> EmulatorProcess:
-    """Start ``python -m firmware_model.emulator`` and wait until its pty is open.
+) -> StartingEmulator:
+    """Start ``python -m firmware_model.emulator`` without waiting for it (see :func:`spawn`).
 
-    ``link`` defaults to a symlink in a private temporary directory, so ``.port`` is stable
-    across :meth:`EmulatorProcess.drop_link`.  Raises :class:`PortError` if the child fails
-    to start (with the last line it printed).
+    ``startup_timeout`` counts from now.
     """
     workdir = Path(tempfile.mkdtemp(prefix="omnipen-emu-"))
     link = link if link is not None else workdir / "omnipen0"
@@ -175,8 +232,12 @@ def spawn(
         plant=plant,
         plant_seed=plant_seed,
     )
-    ready_file = workdir / "ready.json"
-    args += ["--ready-file", str(ready_file), "--summary", str(workdir / "summary.json")]
+    args += [
+        "--ready-file",
+        str(workdir / "ready.json"),
+        "--summary",
+        str(workdir / "summary.json"),
+    ]
     args += list(extra_args)
     log = (workdir / "emulator.log").open("wb")
     proc = subprocess.Popen(
@@ -187,16 +248,14 @@ def spawn(
         start_new_session=True,
     )
     log.close()
-    deadline = time.monotonic() + startup_timeout
-    while not ready_file.exists():
-        if proc.poll() is not None or time.monotonic() > deadline:
-            with contextlib.suppress(ProcessLookupError):
-                proc.kill()
-            proc.wait()
-            text = (workdir / "emulator.log").read_text(errors="replace").strip()
-            last = text.splitlines()[-1] if text else "no output"
-            shutil.rmtree(workdir, ignore_errors=True)
-            raise PortError(f"emulator did not start: {last}")
-        time.sleep(0.01)
-    ready = json.loads(ready_file.read_text(encoding="utf-8"))
-    return EmulatorProcess(proc, workdir, ready)
+    return StartingEmulator(proc, workdir, startup_timeout)
+
+
+def spawn(**options: Any) -> EmulatorProcess:
+    """Start ``python -m firmware_model.emulator`` and wait until its pty is open.
+
+    Takes :func:`start`'s keyword arguments.  ``link`` defaults to a symlink in a private
+    temporary directory, so ``.port`` is stable across :meth:`EmulatorProcess.drop_link`.
+    Raises :class:`PortError` if the child fails to start (with the last line it printed).
+    """
+    return start(**options).ready()

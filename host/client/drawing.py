@@ -15,7 +15,7 @@ import math
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import IO, Any
+from typing import IO, TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -29,6 +29,9 @@ from host.client.robot import RobotSettings
 from host.client.session import Session
 from protocol.errors import ConfigError
 from protocol.events import LinkConfig
+
+if TYPE_CHECKING:
+    from firmware_model.emulator.spawn import StartingEmulator
 
 EMU = "emu"
 
@@ -88,17 +91,12 @@ class DrawOutcome:
     emulator_summary: dict[str, Any] = field(default_factory=dict)
 
 
-@contextlib.contextmanager
-def emulator_port(
-    request: DrawRequest, trace: Path
-) -> Iterator[tuple[str, Callable[[], dict[str, Any]]]]:
-    """The port to open, and a function that stops the emulator (if we started one)."""
-    if request.port != EMU:
-        yield request.port, dict
-        return
-    from firmware_model.emulator.spawn import spawn
+def start_emulator(request: DrawRequest, trace: Path) -> StartingEmulator:
+    """Start the emulator child for ``request`` (``port == "emu"``) without waiting for it,
+    so that it imports and compiles while this process goes on (plans the picture)."""
+    from firmware_model.emulator.spawn import start
 
-    emu = spawn(
+    return start(
         speed=request.speed,
         faults=request.faults,
         seed=request.seed,
@@ -107,10 +105,22 @@ def emulator_port(
         plant_seed=request.plant_seed,
         extra_args=request.emulator_args,
     )
-    try:
+
+
+@contextlib.contextmanager
+def emulator_port(
+    request: DrawRequest, trace: Path, starting: StartingEmulator | None = None
+) -> Iterator[tuple[str, Callable[[], dict[str, Any]]]]:
+    """The port to open, and a function that stops the emulator (if we started one).
+
+    ``starting``: the emulator :func:`start_emulator` started for this request, if any.
+    """
+    if request.port != EMU:
+        yield request.port, dict
+        return
+    with starting or start_emulator(request, trace) as child:
+        emu = child.ready()
         yield emu.port, emu.stop
-    finally:
-        emu.stop()
 
 
 def _journal_to_resume(request: DrawRequest, path: Path) -> Journal:
@@ -131,16 +141,30 @@ def _journal_to_resume(request: DrawRequest, path: Path) -> Journal:
     return journal
 
 
-def draw(request: DrawRequest, *, say: Callable[[str], None] = print) -> DrawOutcome:
-    """Draw ``request.plan`` and write plan.svg, drawn.png, error.png and report.json."""
+def trace_file(request: DrawRequest) -> Path:
+    """Where the emulator we start for ``request`` writes its trace archive."""
+    return Path(request.out_dir) / "trace.npz"
+
+
+def draw(
+    request: DrawRequest,
+    *,
+    say: Callable[[str], None] = print,
+    emulator: StartingEmulator | None = None,
+) -> DrawOutcome:
+    """Draw ``request.plan`` and write plan.svg, drawn.png, error.png and report.json.
+
+    ``emulator``: the child :func:`start_emulator` started for ``request`` (so it could start
+    while the picture was planned); by default ``port == "emu"`` starts one here.
+    """
     out = Path(request.out_dir)
     plan = request.plan
     resume = None
     if request.resume:
         resume = _journal_to_resume(request, out / JOURNAL)
     out.mkdir(parents=True, exist_ok=True)
-    trace_path = out / "trace.npz"
-    trace_path.unlink(missing_ok=True)
+    trace_path = trace_file(request)
+    trace_path.unlink(missing_ok=True)  # an emulator started early writes it only at exit
     options = JobOptions(
         theta0_rad=math.radians(request.theta0_deg),
         restart_on_reboot=request.restart_on_reboot,
@@ -152,7 +176,7 @@ def draw(request: DrawRequest, *, say: Callable[[str], None] = print) -> DrawOut
         resume=resume,
     )
     summary: dict[str, Any] = {}
-    with emulator_port(request, trace_path) as (port, stop), Keyboard() as keys:
+    with emulator_port(request, trace_path, emulator) as (port, stop), Keyboard() as keys:
         if request.keyboard and keys.active:
             options = dataclasses.replace(options, read_keys=keys.keys)
             say("keys: space or p pauses and resumes, q stops")

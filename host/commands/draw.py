@@ -50,6 +50,7 @@ Examples:
 from __future__ import annotations
 
 import argparse
+import contextlib
 import dataclasses
 import sys
 from pathlib import Path
@@ -148,8 +149,7 @@ def load_input(args: argparse.Namespace) -> Any:
     path: Path = args.input
     if is_camera(path):
         return plan_input(str(path), plan_config(args), input_options(args))
-    if not path.exists():
-        raise ConfigError(f"{path}: no such file")
+    check_input_exists(path)
     if path.suffix.lower() in PLAN_SUFFIXES:
         given = plan_options_given(args)
         if given:
@@ -158,6 +158,14 @@ def load_input(args: argparse.Namespace) -> Any:
         return check_wire_range(load_plan(path), str(path))
     config = plan_config(args)
     return plan_input(path, config, input_options(args))
+
+
+def check_input_exists(path: Path) -> None:
+    """A missing INPUT file is a one-line error (before any emulator is started)."""
+    from host.planner.inputs import is_camera
+
+    if not is_camera(path) and not path.exists():
+        raise ConfigError(f"{path}: no such file")
 
 
 def print_plan(plan: Any, port: str, speed: str) -> None:
@@ -191,15 +199,14 @@ def check_port_options(
 
 
 def run(args: argparse.Namespace) -> int:
-    from host.client.drawing import DrawRequest
+    from host.client.drawing import DrawRequest, start_emulator, trace_file
     from host.client.robot import load_robot_settings
 
     check_port_options(args.port, args.speed, args.faults, args.plant, args.plant_seed)
-    plan = load_input(args)
-    print_plan(plan, args.port, args.speed)
+    check_input_exists(args.input)
     out = args.out or Path("omnipen-out") / args.input.stem
     request = DrawRequest(
-        plan=plan,
+        plan=None,
         port=args.port,
         out_dir=out,
         input_name=args.input.name,
@@ -219,14 +226,23 @@ def run(args: argparse.Namespace) -> int:
         from protocol.events import LinkConfig
 
         request = dataclasses.replace(request, link=LinkConfig(rto_us=round(args.rto_ms * 1000)))
-    return execute(request)
+    with contextlib.ExitStack() as stack:
+        # The emulator child imports and compiles while this process plans the picture.
+        emulator = None
+        if request.port == EMU and not request.resume:
+            emulator = stack.enter_context(start_emulator(request, trace_file(request)))
+        plan = load_input(args)
+        print_plan(plan, args.port, args.speed)
+        return execute(dataclasses.replace(request, plan=plan), emulator=emulator)
 
 
-def execute(request: Any, command: str = "omnipen draw") -> int:
-    """Draw ``request`` (a DrawRequest), print the outcome; the exit code (130: stopped)."""
+def execute(request: Any, command: str = "omnipen draw", emulator: Any = None) -> int:
+    """Draw ``request`` (a DrawRequest), print the outcome; the exit code (130: stopped).
+
+    ``emulator``: an emulator child already started for it (see ``drawing.draw``)."""
     from host.client.drawing import draw
 
-    outcome = draw(request)
+    outcome = draw(request, emulator=emulator)
     rep = outcome.report
     err = "n/a" if rep.max_error_mm is None else f"{rep.max_error_mm:.3f}"
     rms = "n/a" if rep.rms_error_mm is None else f"{rep.rms_error_mm:.3f}"
