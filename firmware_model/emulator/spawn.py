@@ -147,7 +147,7 @@ class StartingEmulator:
     ) -> None:
         self._proc = proc
         self.workdir = workdir
-        self._deadline = time.monotonic() + startup_timeout
+        self._timeout = startup_timeout
         self._started: EmulatorProcess | None = None
 
     def ready(self) -> EmulatorProcess:
@@ -156,8 +156,9 @@ class StartingEmulator:
             return self._started
         proc, workdir = self._proc, self.workdir
         ready_file = workdir / "ready.json"
+        deadline = time.monotonic() + self._timeout
         while not ready_file.exists():
-            if proc.poll() is not None or time.monotonic() > self._deadline:
+            if proc.poll() is not None or time.monotonic() > deadline:
                 self._discard()
                 text = (workdir / "emulator.log").read_text(errors="replace").strip()
                 last = text.splitlines()[-1] if text else "no output"
@@ -213,7 +214,7 @@ def start(
 ) -> StartingEmulator:
     """Start ``python -m firmware_model.emulator`` without waiting for it (see :func:`spawn`).
 
-    ``startup_timeout`` counts from now.
+    ``startup_timeout`` counts from the call of :meth:`StartingEmulator.ready`.
     """
     workdir = Path(tempfile.mkdtemp(prefix="omnipen-emu-"))
     link = link if link is not None else workdir / "omnipen0"

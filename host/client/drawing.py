@@ -19,6 +19,7 @@ from typing import IO, TYPE_CHECKING, Any
 
 import numpy as np
 
+from host.client.figure_process import render_here
 from host.client.job import DrawJob, JobOptions, JobResult
 from host.client.journal import FILENAME as JOURNAL
 from host.client.journal import Journal, plan_digest, read_journal
@@ -32,6 +33,7 @@ from protocol.events import LinkConfig
 
 if TYPE_CHECKING:
     from firmware_model.emulator.spawn import StartingEmulator
+    from host.client.figure_process import FigureProcess
 
 EMU = "emu"
 
@@ -79,6 +81,7 @@ class DrawRequest:
     on_progress: Callable[[int], None] | None = None  # executed points, every I/O round
     keyboard: bool = False  # space/p pause and resume, q stops (when stdin is a terminal)
     resume: bool = False  # continue the job of the journal in out_dir (a new host process)
+    figures: bool = True  # write drawn.png and error.png
 
 
 @dataclass
@@ -151,11 +154,13 @@ def draw(
     *,
     say: Callable[[str], None] = print,
     emulator: StartingEmulator | None = None,
+    figures: FigureProcess | None = None,
 ) -> DrawOutcome:
     """Draw ``request.plan`` and write plan.svg, drawn.png, error.png and report.json.
 
     ``emulator``: the child :func:`start_emulator` started for ``request`` (so it could start
     while the picture was planned); by default ``port == "emu"`` starts one here.
+    ``figures``: a child process that renders drawn.png and error.png (default: this one).
     """
     out = Path(request.out_dir)
     plan = request.plan
@@ -195,6 +200,8 @@ def draw(
         input_name=request.input_name,
         port=request.port,
         trace=trace,
+        figures=request.figures,
+        render=figures.render if figures is not None else render_here,
     )
     if trace is not None:
         paths["trace"] = trace_path

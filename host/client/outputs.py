@@ -16,14 +16,14 @@ larger of ``ink_to_plan_mm`` and ``plan_to_ink_mm`` (:func:`firmware_model.metri
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
-from host.client.figures import render_drawn, render_error
+from host.client.figure_process import Job, render_here
 from host.client.job import JobResult
 from host.client.report import Report, write_report
 
@@ -163,18 +163,22 @@ def write_outputs(
     input_name: str,
     port: str,
     trace: Arrays | None = None,
+    figures: bool = True,
+    render: Callable[[Sequence[Job]], None] = render_here,
 ) -> tuple[Report, dict[str, Path]]:
-    """Write the four outputs into ``out_dir``; returns the report and the paths."""
+    """Write the four outputs into ``out_dir``; returns the report and the paths.
+
+    ``figures=False`` leaves out drawn.png and error.png; ``render`` draws them (default: in
+    this process; :class:`~host.client.figure_process.FigureProcess` in a child).
+    """
     from host.planner.svg import write_svg
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    paths = {
-        "plan": out / "plan.svg",
-        "drawn": out / "drawn.png",
-        "error": out / "error.png",
-        "report": out / "report.json",
-    }
+    paths = {"plan": out / "plan.svg"}
+    if figures:
+        paths.update(drawn=out / "drawn.png", error=out / "error.png")
+    paths["report"] = out / "report.json"
     write_svg(plan, paths["plan"])
     tel = result.telemetry
     tick, odo_err = tel.tracking_error(plan.points_mm)
@@ -200,40 +204,61 @@ def write_outputs(
     add_fidelity(report, plan, ink)
     set_two_sided(report, ink, plan.points_mm, plan.pen_down, from_point=seen_from)
     write_report(report, paths["report"])
+    if figures:
+        series = _error_series(result, true_err, tick, odo_err)
+        render(_figure_jobs(paths, plan, result, report, input_name, (ink, label), series))
+    return report, paths
+
+
+ErrorSeries = tuple[Any, Any, Any, Any, str]  # t_s, error_mm, theta_rad, pen_down, source
+
+
+def _error_series(
+    result: JobResult, true_err: Any, tick: NDArray[Any], odo_err: NDArray[np.float64]
+) -> ErrorSeries:
+    """error.png's curves: the emulator's true error if known, else odometry's."""
+    if true_err is not None:
+        t, e, yaw, pen = true_err
+        t = t - t[0] if len(t) else t
+        return t, e, yaw, pen, "true pen tip vs reference (emulator)"
+    t0 = result.start_tick or 0
+    a = result.telemetry.arrays()
+    keep = np.isin(a["tick"], tick)
+    yaw = a["theta_rad"][keep] if keep.any() else None
+    return (tick - t0) * result.device.tc_s, odo_err, yaw, None, "odometry vs reference segment"
+
+
+def _figure_jobs(
+    paths: Mapping[str, Path],
+    plan: Any,
+    result: JobResult,
+    report: Report,
+    input_name: str,
+    ink: tuple[list[NDArray[np.float64]], str],
+    series: ErrorSeries,
+) -> list[Job]:
+    """The arguments of drawn.png's and error.png's renderers (``ink``: strokes and label)."""
     err_text = f"max error {report.max_error_mm:.3f} mm" if report.max_error_mm is not None else ""
     status = "complete" if result.completed else f"stopped ({result.stopped_by})"
-    render_drawn(
-        paths["drawn"],
-        plan.points_mm,
-        plan.pen_down,
-        ink,
+    drawn = dict(
+        path=paths["drawn"],
+        plan_xy=plan.points_mm,
+        plan_pen=plan.pen_down,
+        ink=ink[0],
         title=(
             f"{input_name}: {status}, {result.points_executed}/{result.points} points, "
             f"{report.ink_length_mm:.0f} mm ink, {err_text}"
         ),
-        ink_label=label,
+        ink_label=ink[1],
         y_down=False,
     )
-    yaw: NDArray[np.float64] | None
-    pen: NDArray[np.bool_] | None = None
-    if true_err is not None:
-        t, e, yaw, pen = true_err
-        t = t - t[0] if len(t) else t
-        source = "true pen tip vs reference (emulator)"
-    else:
-        t0 = result.start_tick or 0
-        t = (tick - t0) * result.device.tc_s
-        e = odo_err
-        a = tel.arrays()
-        keep = np.isin(a["tick"], tick)
-        yaw = a["theta_rad"][keep] if keep.any() else None
-        source = "odometry vs reference segment"
-    render_error(
-        paths["error"],
-        t,
-        e,
-        yaw,
+    t, e, yaw, pen, source = series
+    error = dict(
+        path=paths["error"],
+        t_s=t,
+        error_mm=e,
+        theta_rad=yaw,
         title=f"tracking error, {source}; report: {err_text} ({report.error_source})",
         pen_down=pen,
     )
-    return report, paths
+    return [("render_drawn", drawn), ("render_error", error)]

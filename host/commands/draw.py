@@ -17,6 +17,7 @@ Outputs in --out DIR (default omnipen-out/<INPUT name>):
   plan.svg      the planned strokes (solid) and pen-up moves (dotted)
   drawn.png     what was drawn (emulator: its true pen path; a robot: odometry) over the plan
   error.png     tracking error and yaw angle against robot time (cf. the paper's Fig. 7b)
+                (--no-figures: neither png, for a quicker run)
   report.json   duration_s (robot time), wall_s, points, ink/travel length, max/RMS error,
                 frames sent/retransmitted, CRC errors, underruns, ink_trace_sha256 (emulator)
   trace.npz     (emulator only) the emulator's per-tick trace
@@ -111,6 +112,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     parser.add_argument(
+        "--no-figures", action="store_true", help="write no drawn.png and error.png (faster)"
+    )
+    parser.add_argument(
         "--robot",
         type=Path,
         metavar="TOML",
@@ -200,6 +204,7 @@ def check_port_options(
 
 def run(args: argparse.Namespace) -> int:
     from host.client.drawing import DrawRequest, start_emulator, trace_file
+    from host.client.figure_process import FigureProcess
     from host.client.robot import load_robot_settings
 
     check_port_options(args.port, args.speed, args.faults, args.plant, args.plant_seed)
@@ -221,28 +226,35 @@ def run(args: argparse.Namespace) -> int:
         robot=load_robot_settings(args.robot) if args.robot else None,
         keyboard=True,
         resume=args.resume,
+        figures=not args.no_figures,
     )
     if args.rto_ms is not None:
         from protocol.events import LinkConfig
 
         request = dataclasses.replace(request, link=LinkConfig(rto_us=round(args.rto_ms * 1000)))
     with contextlib.ExitStack() as stack:
-        # The emulator child imports and compiles while this process plans the picture.
-        emulator = None
+        # The emulator child, and the child that renders the figures, import and compile
+        # while this process plans the picture.
+        emulator = figures = None
         if request.port == EMU and not request.resume:
             emulator = stack.enter_context(start_emulator(request, trace_file(request)))
+        if request.figures:
+            figures = stack.enter_context(FigureProcess())
         plan = load_input(args)
         print_plan(plan, args.port, args.speed)
-        return execute(dataclasses.replace(request, plan=plan), emulator=emulator)
+        request = dataclasses.replace(request, plan=plan)
+        return execute(request, emulator=emulator, figures=figures)
 
 
-def execute(request: Any, command: str = "omnipen draw", emulator: Any = None) -> int:
+def execute(
+    request: Any, command: str = "omnipen draw", emulator: Any = None, figures: Any = None
+) -> int:
     """Draw ``request`` (a DrawRequest), print the outcome; the exit code (130: stopped).
 
-    ``emulator``: an emulator child already started for it (see ``drawing.draw``)."""
+    ``emulator``, ``figures``: child processes already started for it (``drawing.draw``)."""
     from host.client.drawing import draw
 
-    outcome = draw(request, emulator=emulator)
+    outcome = draw(request, emulator=emulator, figures=figures)
     rep = outcome.report
     err = "n/a" if rep.max_error_mm is None else f"{rep.max_error_mm:.3f}"
     rms = "n/a" if rep.rms_error_mm is None else f"{rep.rms_error_mm:.3f}"
