@@ -61,7 +61,8 @@ def timed(owner, name, phase, first_only=False):
 import host.commands.draw as d
 import host.client.drawing as dr
 import host.client.job as job
-import firmware_model.emulator.spawn as sp
+import importlib
+sp = importlib.import_module("firmware_model.emulator.spawn")
 timed(d, "load_input", "plan")
 timed(sp, "spawn", "emu wait")
 if hasattr(sp, "StartingEmulator"):

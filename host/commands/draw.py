@@ -153,23 +153,27 @@ def load_input(args: argparse.Namespace) -> Any:
     path: Path = args.input
     if is_camera(path):
         return plan_input(str(path), plan_config(args), input_options(args))
-    check_input_exists(path)
+    check_input(args)
     if path.suffix.lower() in PLAN_SUFFIXES:
-        given = plan_options_given(args)
-        if given:
-            flags = ", ".join(given)
-            raise ConfigError(f"{flags}: planning options apply to a picture, not a plan file")
         return check_wire_range(load_plan(path), str(path))
     config = plan_config(args)
     return plan_input(path, config, input_options(args))
 
 
-def check_input_exists(path: Path) -> None:
-    """A missing INPUT file is a one-line error (before any emulator is started)."""
+def check_input(args: argparse.Namespace) -> None:
+    """The one-line errors found without reading INPUT (before any emulator is started): a
+    missing file, planning options given with a plan file."""
     from host.planner.inputs import is_camera
 
-    if not is_camera(path) and not path.exists():
+    path: Path = args.input
+    if is_camera(path):
+        return
+    if not path.exists():
         raise ConfigError(f"{path}: no such file")
+    given = plan_options_given(args) if path.suffix.lower() in PLAN_SUFFIXES else []
+    if given:
+        flags = ", ".join(given)
+        raise ConfigError(f"{flags}: planning options apply to a picture, not a plan file")
 
 
 def print_plan(plan: Any, port: str, speed: str) -> None:
@@ -208,7 +212,7 @@ def run(args: argparse.Namespace) -> int:
     from host.client.robot import load_robot_settings
 
     check_port_options(args.port, args.speed, args.faults, args.plant, args.plant_seed)
-    check_input_exists(args.input)
+    check_input(args)
     out = args.out or Path("omnipen-out") / args.input.stem
     request = DrawRequest(
         plan=None,
@@ -238,7 +242,7 @@ def run(args: argparse.Namespace) -> int:
         emulator = figures = None
         if request.port == EMU and not request.resume:
             emulator = stack.enter_context(start_emulator(request, trace_file(request)))
-        if request.figures:
+        if request.figures and "matplotlib.figure" not in sys.modules:  # else no import to hide
             figures = stack.enter_context(FigureProcess())
         plan = load_input(args)
         print_plan(plan, args.port, args.speed)
