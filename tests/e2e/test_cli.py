@@ -18,6 +18,7 @@ import sys
 import threading
 from collections.abc import Iterator
 from pathlib import Path
+from typing import Any
 
 import pytest
 
@@ -310,3 +311,35 @@ def test_draw_input_errors(
     assert code == 1, err
     line = one_line_error(subprocess.CompletedProcess([], code, "", err))
     assert line.startswith("omnipen draw: error: ") and expected in line
+
+
+def test_a_plan_error_after_the_emulator_started_leaves_no_emulator(
+    bad_inputs: Path,
+    tmp_path: Path,
+    capsys: pytest.CaptureFixture[str],
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """The emulator child starts before planning (so it starts while the host plans); a
+    picture that fails to plan is still a one-line error, and the child is gone: it has
+    exited and its private directory was removed."""
+    import importlib
+
+    from host.cli import main
+
+    spawn_module = importlib.import_module("firmware_model.emulator.spawn")  # not the function
+
+    started: list[Any] = []
+
+    def start(**options: Any) -> Any:
+        started.append(real_start(**options))
+        return started[-1]
+
+    real_start = spawn_module.start
+    monkeypatch.setattr(spawn_module, "start", start)
+    code = main(["draw", str(bad_inputs / "broken.svg"), "--out", str(tmp_path / "out")])
+    err = capsys.readouterr().err
+    assert code == 1, err
+    line = one_line_error(subprocess.CompletedProcess([], code, "", err))
+    assert line.startswith(f"omnipen draw: error: {bad_inputs / 'broken.svg'}: not a readable SVG")
+    assert len(started) == 1
+    assert started[0]._proc.poll() is not None and not started[0].workdir.exists()

@@ -84,6 +84,17 @@ def test_clean_drawing_writes_the_four_outputs_and_meets_the_targets(
     assert rep["duration_s"] == pytest.approx(rep["estimated_duration_s"], abs=0.5 * plan.tc_s)
 
 
+def test_no_figures_writes_the_other_outputs_and_the_same_ink(
+    clean_run: Run, plan_file: Path, tmp_path: Path, emulator_only: None
+) -> None:
+    run = draw_cli(plan_file, tmp_path, *port_args("emu"), "--no-figures")
+    assert run.code == 0
+    names = sorted(p.name for p in tmp_path.iterdir())
+    assert names == ["job.json", "plan.svg", "report.json", "trace.npz"]
+    assert run.report["ink_trace_sha256"] == clean_run.report["ink_trace_sha256"]
+    assert run.report["max_error_mm"] == clean_run.report["max_error_mm"]
+
+
 def test_drawn_ink_matches_the_plan_within_half_a_millimetre(
     clean_run: Run, plan: Any, emulator_only: None
 ) -> None:
