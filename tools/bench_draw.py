@@ -118,7 +118,9 @@ def run_once(repo: Path, picture: Path, out: Path) -> dict[str, float]:
     wall = time.perf_counter() - t
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
     if done.returncode != 0:
-        raise SystemExit(f"draw failed ({done.returncode}): {done.stderr.strip()[-400:]}")
+        lines = done.stderr.strip().splitlines() or ["no output"]
+        print(f"  draw failed after {wall:.1f} s wall (exit {done.returncode}): {lines[-1]}")
+        return {"wall": wall}
     row: dict[str, float] = json.loads(times_file.read_text())
     row["wall"] = wall
     row["cpu"] = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)

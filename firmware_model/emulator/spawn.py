@@ -134,6 +134,13 @@ def emulator_args(
     return args
 
 
+#: How long :meth:`StartingEmulator.ready` waits for a live child's pty.  A first run after an
+#: install compiles the firmware model's numba kernels: on a loaded 2-core machine a fresh
+#: checkout's first ``omnipen draw`` failed with "emulator did not start" after the former
+#: 60 s.  A child that dies is noticed at once whatever this is.
+STARTUP_TIMEOUT_S = 300.0
+
+
 class StartingEmulator:
     """An emulator child that was started and may not have opened its pty yet.
 
@@ -210,7 +217,7 @@ def start(
     plant: str | Path | None = None,
     plant_seed: int | None = None,
     extra_args: Sequence[str] = (),
-    startup_timeout: float = 60.0,
+    startup_timeout: float = STARTUP_TIMEOUT_S,
 ) -> StartingEmulator:
     """Start ``python -m firmware_model.emulator`` without waiting for it (see :func:`spawn`).
 
