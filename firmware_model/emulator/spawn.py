@@ -32,12 +32,30 @@ import time
 from collections.abc import Sequence
 from pathlib import Path
 from types import TracebackType
-from typing import Any
+from typing import Any, Self
 
 from protocol.errors import PortError
 
 
-class EmulatorProcess:
+class _Stoppable:
+    """``with`` calls :meth:`stop` at the end."""
+
+    def stop(self) -> Any:
+        raise NotImplementedError
+
+    def __enter__(self) -> Self:
+        return self
+
+    def __exit__(
+        self,
+        exc_type: type[BaseException] | None,
+        exc: BaseException | None,
+        tb: TracebackType | None,
+    ) -> None:
+        self.stop()
+
+
+class EmulatorProcess(_Stoppable):
     """A running emulator child process."""
 
     def __init__(self, proc: subprocess.Popen[bytes], workdir: Path, ready: dict[str, Any]) -> None:
@@ -82,17 +100,6 @@ class EmulatorProcess:
                 self.log_text = self.log.read_text(errors="replace")
             shutil.rmtree(self.workdir, ignore_errors=True)
         return self.summary
-
-    def __enter__(self) -> EmulatorProcess:
-        return self
-
-    def __exit__(
-        self,
-        exc_type: type[BaseException] | None,
-        exc: BaseException | None,
-        tb: TracebackType | None,
-    ) -> None:
-        self.stop()
 
 
 def emulator_args(
@@ -141,7 +148,7 @@ def emulator_args(
 STARTUP_TIMEOUT_S = 300.0
 
 
-class StartingEmulator:
+class StartingEmulator(_Stoppable):
     """An emulator child that was started and may not have opened its pty yet.
 
     Made by :func:`start`; :meth:`ready` waits for its ready file.  A caller starts the child
@@ -188,17 +195,6 @@ class StartingEmulator:
         elif self._proc.poll() is None or self.workdir.exists():
             self._discard()
             shutil.rmtree(self.workdir, ignore_errors=True)
-
-    def __enter__(self) -> StartingEmulator:
-        return self
-
-    def __exit__(
-        self,
-        exc_type: type[BaseException] | None,
-        exc: BaseException | None,
-        tb: TracebackType | None,
-    ) -> None:
-        self.stop()
 
 
 def start(
