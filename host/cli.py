@@ -14,6 +14,7 @@ import os
 import sys
 from collections.abc import Sequence
 from types import ModuleType
+from typing import Any
 
 from protocol.errors import OmnipenError
 
@@ -25,6 +26,20 @@ def _load(name: str) -> ModuleType:
     return importlib.import_module(f"host.commands.{name}")
 
 
+class _Version(argparse.Action):
+    """``--version``, looked up only when asked for (the metadata scan costs every command)."""
+
+    def __call__(self, parser: argparse.ArgumentParser, *args: Any) -> None:
+        from importlib.metadata import PackageNotFoundError, version
+
+        try:
+            ver = version("omnipen")
+        except PackageNotFoundError:  # running from a source tree without installing
+            ver = "unknown"
+        print(f"omnipen {ver}")
+        parser.exit()
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The top-level parser with one sub-parser per entry of :data:`COMMANDS`."""
     parser = argparse.ArgumentParser(
@@ -34,13 +49,7 @@ def build_parser() -> argparse.ArgumentParser:
             "differential-drive robot, real (over a serial port) or emulated."
         ),
     )
-    from importlib.metadata import PackageNotFoundError, version
-
-    try:
-        ver = version("omnipen")
-    except PackageNotFoundError:  # running from a source tree without installing
-        ver = "unknown"
-    parser.add_argument("--version", action="version", version=f"omnipen {ver}")
+    parser.add_argument("--version", action=_Version, nargs=0, help="show the version and exit")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     for name in COMMANDS:
         mod = _load(name)
