@@ -2,6 +2,6 @@
 
 from __future__ import annotations
 
-from host.cli import main
+from host.cli import exit_now, main
 
-raise SystemExit(main())
+exit_now(main())

@@ -8,6 +8,7 @@ import heavy libraries inside ``run`` so that ``omnipen --help`` stays fast.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import importlib
 import io
 import os
@@ -64,6 +65,21 @@ def build_parser() -> argparse.ArgumentParser:
         mod.add_arguments(p)
         p.set_defaults(_run=mod.run)
     return parser
+
+
+def exit_now(code: int) -> None:
+    """End the process with ``code`` once stdout and stderr are flushed, without the
+    interpreter's teardown: with numba and LLVM loaded it took about 1 s after the last line
+    (every file a command writes is closed when it returns; nothing registers atexit work)."""
+    for stream in (sys.stdout, sys.stderr):
+        with contextlib.suppress(OSError, ValueError):
+            stream.flush()
+    os._exit(code)
+
+
+def console() -> None:
+    """The ``omnipen`` console script: :func:`main`, then :func:`exit_now`."""
+    exit_now(main())
 
 
 def main(argv: Sequence[str] | None = None) -> int:

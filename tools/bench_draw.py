@@ -11,7 +11,8 @@ host's wall time went:
 * ``stream``: the drawing job (handshake, streaming, DONE);
 * ``stop``: stopping the emulator (it writes its trace);
 * ``outputs``: report and figures (``write_outputs``);
-* ``other``: the rest (Python start, the CLI's imports, argument parsing, exit).
+* ``other``: the rest of the command (the CLI's imports, argument parsing, printing);
+* ``start+exit``: the interpreter's start and the process's end (teardown, if any).
 
 ``--cold`` deletes the checkout's numba cache files before the first run of each input, so
 run 1 is a first run after an install and the next ones are what users usually see.
@@ -38,9 +39,10 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 
 #: Runs the CLI in the child with timers around the phases' functions (names that exist on
-#: older checkouts too); writes {phase: wall s} as JSON to $BENCH_DRAW_TIMES at exit.
+#: older checkouts too); writes {phase: wall s} as JSON to $BENCH_DRAW_TIMES when the command
+#: returns, then ends the process as that checkout's ``python -m host`` does.
 WRAPPER = r"""
-import atexit, functools, json, os, sys, time
+import functools, json, os, sys, time
 T0 = time.perf_counter()
 times = {}
 
@@ -71,14 +73,15 @@ timed(job.DrawJob, "run", "stream")
 timed(sp.EmulatorProcess, "stop", "stop", first_only=True)
 timed(dr, "write_outputs", "outputs")
 
-@atexit.register
-def _dump():
-    times["host"] = time.perf_counter() - T0
-    with open(os.environ["BENCH_DRAW_TIMES"], "w") as f:
-        json.dump(times, f)
-
-from host.cli import main
-sys.exit(main(sys.argv[1:]))
+import host.cli
+code = host.cli.main(sys.argv[1:])
+times["host"] = time.perf_counter() - T0
+with open(os.environ["BENCH_DRAW_TIMES"], "w") as f:
+    json.dump(times, f)
+exit_now = getattr(host.cli, "exit_now", None)  # as the checkout's python -m host ends
+if exit_now is not None:
+    exit_now(code)
+sys.exit(code)
 """
 
 PHASES = ("plan", "emu wait", "stream", "stop", "outputs")
@@ -124,7 +127,9 @@ def run_once(repo: Path, picture: Path, out: Path) -> dict[str, float]:
     row: dict[str, float] = json.loads(times_file.read_text())
     row["wall"] = wall
     row["cpu"] = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
-    row["other"] = row.pop("host") - sum(row.get(p, 0.0) for p in PHASES)
+    host = row.pop("host")
+    row["other"] = host - sum(row.get(p, 0.0) for p in PHASES)
+    row["start+exit"] = wall - host
     return row
 
 
@@ -138,7 +143,7 @@ def main(argv: list[str] | None = None) -> int:
     )
     args = parser.parse_args(argv)
     repo = args.repo.resolve()
-    cols = ("wall", "cpu", *PHASES, "other")
+    cols = ("wall", "cpu", *PHASES, "other", "start+exit")
     print(f"checkout {repo}; load average {os.getloadavg()[0]:.2f} at start")
     print(f"{'input':<10} {'run':<9}" + "".join(f"{c:>9}" for c in cols))
     with tempfile.TemporaryDirectory(prefix="bench-draw-") as tmp:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 
 from firmware_model.emulator.cli import add_arguments, run
@@ -24,4 +25,10 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    code = main()
+    # The outputs (trace, paper, record, summary) are written and closed by now; skip the
+    # interpreter's teardown of numba and LLVM, which took about 1 s that a drawing host
+    # waits for in EmulatorProcess.stop.
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(code)

@@ -115,4 +115,5 @@ def main(stdin: IO[bytes], stdout: IO[bytes]) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main(sys.stdin.buffer, sys.stdout.buffer))
+    code = main(sys.stdin.buffer, sys.stdout.buffer)
+    os._exit(code)  # answered and flushed: the host need not wait for matplotlib's teardown
