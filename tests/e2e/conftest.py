@@ -17,9 +17,14 @@ import cv2
 import numpy as np
 import pytest
 
+import host.client.figures  # noqa: F401  (see below)
 from host.cli import main
 from host.planner import PlanConfig, load_plan, save_plan
 from host.planner.pipeline import plan_image
+
+# matplotlib imported once per test process: the in-process draws below render their figures
+# here instead of starting a figure child each (omnipen draw's way of hiding the import, which
+# tests/e2e/test_figure_process.py checks).
 
 
 def small_picture() -> np.ndarray:
