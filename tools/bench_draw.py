@@ -12,7 +12,7 @@ host's wall time went:
 * ``stop``: stopping the emulator (it writes its trace);
 * ``outputs``: report and figures (``write_outputs``);
 * ``other``: the rest of the command (the CLI's imports, argument parsing, printing);
-* ``start+exit``: the interpreter's start and the process's end (teardown, if any).
+* ``start/end``: the interpreter's start and the process's end (teardown, if any).
 
 ``--cold`` deletes the checkout's numba cache files before the first run of each input, so
 run 1 is a first run after an install and the next ones are what users usually see.
@@ -129,7 +129,7 @@ def run_once(repo: Path, picture: Path, out: Path) -> dict[str, float]:
     row["cpu"] = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
     host = row.pop("host")
     row["other"] = host - sum(row.get(p, 0.0) for p in PHASES)
-    row["start+exit"] = wall - host
+    row["start/end"] = wall - host
     return row
 
 
@@ -143,7 +143,7 @@ def main(argv: list[str] | None = None) -> int:
     )
     args = parser.parse_args(argv)
     repo = args.repo.resolve()
-    cols = ("wall", "cpu", *PHASES, "other", "start+exit")
+    cols = ("wall", "cpu", *PHASES, "other", "start/end")
     print(f"checkout {repo}; load average {os.getloadavg()[0]:.2f} at start")
     print(f"{'input':<10} {'run':<9}" + "".join(f"{c:>9}" for c in cols))
     with tempfile.TemporaryDirectory(prefix="bench-draw-") as tmp:
