@@ -8,12 +8,14 @@ import heavy libraries inside ``run`` so that ``omnipen --help`` stays fast.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import importlib
 import io
 import os
 import sys
 from collections.abc import Sequence
 from types import ModuleType
+from typing import Any
 
 from protocol.errors import OmnipenError
 
@@ -25,6 +27,20 @@ def _load(name: str) -> ModuleType:
     return importlib.import_module(f"host.commands.{name}")
 
 
+class _Version(argparse.Action):
+    """``--version``, looked up only when asked for (the metadata scan costs every command)."""
+
+    def __call__(self, parser: argparse.ArgumentParser, *args: Any) -> None:
+        from importlib.metadata import PackageNotFoundError, version
+
+        try:
+            ver = version("omnipen")
+        except PackageNotFoundError:  # running from a source tree without installing
+            ver = "unknown"
+        print(f"omnipen {ver}")
+        parser.exit()
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The top-level parser with one sub-parser per entry of :data:`COMMANDS`."""
     parser = argparse.ArgumentParser(
@@ -34,13 +50,7 @@ def build_parser() -> argparse.ArgumentParser:
             "differential-drive robot, real (over a serial port) or emulated."
         ),
     )
-    from importlib.metadata import PackageNotFoundError, version
-
-    try:
-        ver = version("omnipen")
-    except PackageNotFoundError:  # running from a source tree without installing
-        ver = "unknown"
-    parser.add_argument("--version", action="version", version=f"omnipen {ver}")
+    parser.add_argument("--version", action=_Version, nargs=0, help="show the version and exit")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     for name in COMMANDS:
         mod = _load(name)
@@ -55,6 +65,21 @@ def build_parser() -> argparse.ArgumentParser:
         mod.add_arguments(p)
         p.set_defaults(_run=mod.run)
     return parser
+
+
+def exit_now(code: int) -> None:
+    """End the process with ``code`` once stdout and stderr are flushed, without the
+    interpreter's teardown: with numba and LLVM loaded it took about 1 s after the last line
+    (every file a command writes is closed when it returns; nothing registers atexit work)."""
+    for stream in (sys.stdout, sys.stderr):
+        with contextlib.suppress(OSError, ValueError):
+            stream.flush()
+    os._exit(code)
+
+
+def console() -> None:
+    """The ``omnipen`` console script: :func:`main`, then :func:`exit_now`."""
+    exit_now(main())
 
 
 def main(argv: Sequence[str] | None = None) -> int:
