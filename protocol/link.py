@@ -199,8 +199,15 @@ class Link:
         return events
 
     def data_to_send(self) -> bytes:
-        """Drain the bytes to write to the port (frames, then any pending ACK)."""
+        """Drain the bytes to write to the port: frames and any pending ACK.  The host puts
+        its ACK first (it frees the device's send window, so behind a burst of batches it
+        would arrive that burst's line time late); the device puts it last, behind a
+        HELLO_REPLY (the host applies ACKs only in an open session)."""
         if self._ack_due and self.state is LinkState.OPEN:
+            frames = b""
+            if self.role is Role.HOST:
+                frames = bytes(self._out)
+                self._out.clear()
             self._write(
                 m.Ack(
                     last_seq=self._rx[m.Lane.BULK].last_seq,
@@ -209,6 +216,7 @@ class Link:
                     free_slots=self._free_slots,
                 )
             )
+            self._out += frames
             self.stats.acks_sent += 1
             self._advertised_free = self._free_slots
         self._ack_due = False
@@ -224,6 +232,14 @@ class Link:
         if self.state is LinkState.OPEN:
             times.extend(t for tx in self._tx.values() if (t := tx.deadline()) is not None)
             times.append(self._last_tx_us + self.config.ack_interval_us)
+        return min(times) if times else None
+
+    def retransmit_deadline(self) -> int | None:
+        """The earliest time (µs) at which a lane retransmits for want of an ACK, or None
+        (nothing in flight, or no session)."""
+        if self.state is not LinkState.OPEN:
+            return None
+        times = [t for tx in self._tx.values() if (t := tx.deadline()) is not None]
         return min(times) if times else None
 
     # ----------------------------------------------------------------- queries

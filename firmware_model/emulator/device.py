@@ -384,6 +384,23 @@ class EmulatedDevice:
         the host having sent more, or None.  See :mod:`firmware_model.emulator.hold`."""
         return self.core.host_deadlines(self.now)
 
+    def answer_due(self) -> int | None:
+        """The first cycle at which the device acts on an answer from the host not having
+        arrived, or None if it owes the host nothing: a lane's retransmission timeout, or an
+        unsolicited STATUS that a full send window would make it skip."""
+        due = self.link.retransmit_deadline()
+        at = None if due is None else self.timing.cycle_of_us(due)
+        nxt = self._next_status
+        if nxt is not None and self.link.unacked() >= max(1, self.link.config.window - 1):
+            at = nxt if at is None else min(at, nxt)
+        return at
+
+    @property
+    def answered_frames(self) -> int:
+        """Frames sent that the host answers (every frame but the device's own ACKs)."""
+        s = self.link.stats
+        return s.frames_sent - s.acks_sent
+
     def line_busy_until(self) -> int | None:
         """Cycle of the last byte now in flight in either direction, or None if both idle."""
         ends = [c for c in (self.rx.last_arrival(), self.tx.last_arrival()) if c is not None]

@@ -225,6 +225,10 @@ class Frontend:
                 # the firmware model runs on its own), for tools/emulator_realtime.py
                 "runner_steps": self.runner.stats.steps,
                 "device_steps": dev.steps,
+                # waits at --speed max for the host's answer (ACK) before the device would
+                # retransmit or skip a STATUS, and those that ended without one
+                "answer_waits": self.runner.stats.answer_waits,
+                "answer_timeouts": self.runner.stats.answer_timeouts,
                 "host_overruns": self.port.host_overruns,
                 "host_bytes_lost": self.endpoint.lost,
                 "links_dropped": self.port.links_dropped,

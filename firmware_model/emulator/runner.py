@@ -43,6 +43,12 @@ WAIT_QUANTUM_S = 0.002
 #: arrival cycle, so its answers (ACKs that free the device's send window for the next
 #: STATUS) are not delayed in virtual time by the speed-up.
 MAX_SLICE_TICKS = 50
+#: Line time (in bytes) left for the host's answer before the device would act on its
+#: absence (retransmit, or skip a STATUS): one batch frame and an ACK fit.
+ANSWER_MARGIN_BYTES = 64
+#: Longest wall-clock wait for that answer; a host that does not answer in time is not
+#: waited for again until it writes.
+ANSWER_WAIT_S = 0.05
 #: Host bytes read only while fewer than this many wait on the virtual line (back-pressure:
 #: a host writing faster than the baud rate blocks, as on a real port, instead of queueing
 #: seconds of line time).
@@ -81,6 +87,8 @@ class RunnerStats:
     wall_waits: int = 0
     host_bytes: int = 0
     device_bytes: int = 0
+    answer_waits: int = 0  # steps spent waiting for the host's answer (ACK) at --speed max
+    answer_timeouts: int = 0  # waits that ended without one
 
 
 class Runner:
@@ -104,6 +112,10 @@ class Runner:
         self.stats = RunnerStats()
         self._mode: Mode | None = None
         self._slice = MAX_SLICE_TICKS * device.timing.tc_cycles
+        self._answer_margin = ANSWER_MARGIN_BYTES * device.timing.byte_cycles
+        self._answer_since: float | None = None
+        self._answer_cycle = -1
+        self._answer_waived = False
         self.pacer.anchor(device.now)
 
     def _set_mode(self, mode: Mode) -> None:
@@ -125,6 +137,7 @@ class Runner:
         data = ep.read() if dev.rx.pending() < RX_BACKLOG else b""
         if data:
             self.stats.host_bytes += len(data)
+            self._answer_waived = False
             self.gate.host_wrote()
             dev.host_write(data)
         rx_end = dev.rx.last_arrival()
@@ -149,11 +162,20 @@ class Runner:
                 limit = min(limit, until)
             if gate.limit is not None:
                 limit = min(limit, gate.limit)
+            if not gate.held and self._answer_stop(limit) <= dev.now:
+                # Everything the device sent is the host's now; virtual time waits on the
+                # wall clock for its answer (see ANSWER_WAIT_S).
+                self._flush(early=True)
+                self._set_mode(Mode.HELD)
+                self.stats.wall_waits += 1
+                self.stats.answer_waits += 1
+                ep.wait(self._answer_left())
+                return
             if gate.held:  # bytes to the host are handed over at once: stop at the first
                 dev.run_until(limit, until_output=True)
             else:
                 self._run_free(limit)
-            self._flush(early=gate.held)
+            self._flush(early=True)
             ep.wait(0.0)
             return
         self._set_mode(Mode.PACED)
@@ -178,18 +200,42 @@ class Runner:
         self.stats.wall_waits += 1
         ep.wait(max(0.0, timeout))
 
+    def _answer_stop(self, limit: int) -> int:
+        """How far (at most ``limit``) virtual time may run before the host has answered
+        what the device sent: to ``ANSWER_MARGIN_BYTES`` of line time before the device
+        would act on the answer's absence (:meth:`EmulatedDevice.answer_due`); while host
+        bytes are on the line, to their arrival (and not to the deadline itself)."""
+        dev = self.device
+        due = None if self._answer_waived else dev.answer_due()
+        if due is None:
+            self._answer_since = None
+            return limit
+        rx_end = dev.rx.last_arrival()
+        if rx_end is not None and rx_end > dev.now:
+            return min(limit, rx_end, max(dev.now + 1, due - 1))
+        return min(limit, due - 1 - self._answer_margin)
+
     def _run_free(self, limit: int) -> None:
-        """Run towards ``limit``, ending when the first bytes the device sends on the way
-        have reached the host (and further bytes sent meanwhile with them)."""
+        """Run towards ``limit``, not into the answer margin of what the device sends on
+        the way (each frame it sends may start a retransmission timer)."""
         dev = self.device
         while dev.now < limit:
-            arrival = dev.tx.last_arrival()
-            if arrival is None:
-                dev.run_until(limit, until_output=True)
-            elif arrival > dev.now:
-                dev.run_until(min(limit, arrival))
-            else:
-                return  # arrived: the flush that follows hands them over
+            stop = self._answer_stop(limit)
+            if stop <= dev.now:
+                return
+            dev.run_until(stop, until_output=True)
+
+    def _answer_left(self) -> float:
+        """Wall seconds left to wait for the host's answer; starts the wait if needed."""
+        w = self.endpoint.now()
+        if self._answer_since is None or self._answer_cycle != self.device.now:
+            self._answer_since, self._answer_cycle = w, self.device.now
+        left = ANSWER_WAIT_S - (w - self._answer_since)
+        if left <= 0:
+            self._answer_waived = True  # until the host writes again
+            self.stats.answer_timeouts += 1
+            return 0.0
+        return left
 
     def _flush(self, *, early: bool = False) -> None:
         out = self.device.host_read(early=early)

@@ -165,6 +165,8 @@ class ScriptedHost:
             if out:
                 port.write(out)
             data = port.read(max(1, port.in_waiting))
+            if data and port.in_waiting:  # the first byte woke us: take the rest with it
+                data += port.read(port.in_waiting)
             now = clock()
             if data:
                 self.receive(data, now)

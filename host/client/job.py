@@ -408,7 +408,7 @@ class DrawJob:
         rtx = s.link.stats.retransmits
         while self.done_tick is None:
             try:
-                s.pump()
+                s.pump(flush=False)  # the ACK goes out with the batches below, in one write
                 if s.link.stats.retransmits != rtx:
                     rtx = s.link.stats.retransmits
                     self.streamer.on_timeout()

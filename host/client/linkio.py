@@ -48,8 +48,12 @@ class LinkIO:
     def now(self) -> int:
         return now_us(self.clock)
 
-    def pump(self) -> list[LinkEvent]:
-        """One I/O round: read (≤ the port timeout), receive, tick, write; returns events."""
+    def pump(self, *, flush: bool = True) -> list[LinkEvent]:
+        """One I/O round: read (≤ the port timeout), receive, tick, write; returns events.
+
+        With ``flush=False`` nothing is written yet: a caller that answers with more frames
+        (the next batches) writes them in one go with the ACK, so the device has the
+        whole answer at once."""
         try:
             data = self.port.read(max(1, self.port.in_waiting))
             if data and self.port.in_waiting:
@@ -62,7 +66,8 @@ class LinkIO:
             self.bytes_in += len(data)
             events += self.link.receive(data, t)
         events += self.link.tick(t)
-        self.flush()
+        if flush:
+            self.flush()
         return events
 
     def flush(self) -> None:

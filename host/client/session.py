@@ -219,9 +219,10 @@ class Session:
         """Write what the link has queued (after :meth:`Link.send` calls made directly)."""
         self._require_io().flush()
 
-    def pump(self) -> None:
-        """One I/O round; every event goes to ``on_event``.  May raise PortHangup."""
-        for ev in self._require_io().pump():
+    def pump(self, *, flush: bool = True) -> None:
+        """One I/O round; every event goes to ``on_event``.  May raise PortHangup.  With
+        ``flush=False`` the caller writes (:meth:`flush`) after queueing its answer."""
+        for ev in self._require_io().pump(flush=flush):
             self._dispatch(ev)
 
     def wait_until(self, done: Callable[[], bool], timeout_s: float, what: str) -> None:
