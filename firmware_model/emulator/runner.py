@@ -13,9 +13,14 @@ a pty.  One :meth:`Runner.step`:
    * ``--speed 1`` or ``N``: to the :class:`~firmware_model.emulator.pacing.Pacer` target,
      ``cycle0 + (wall - wall0) * 50 MHz * N``;
    * ``--speed max``: as far as the device can be computed in one slice while it is busy
-     (drawing) or host bytes are on their way to it; when it is idle, paused or finished
-     and the host is quiet, it is paced at 1x, so telemetry keeps its nominal rate and an
-     idle emulator does not spin;
+     (drawing) or host bytes are on their way to it, but not into the *answer margin*: a
+     frame the device sends unacknowledged starts a retransmission timer, and a STATUS
+     due with a full send window would be skipped (:meth:`EmulatedDevice.answer_due`), so
+     virtual time stops :data:`ANSWER_MARGIN_BYTES` of line time before that cycle, hands
+     every device byte to the host and waits on the wall clock for its answer (at most
+     :data:`ANSWER_WAIT_S`); when the device is idle, paused or finished and the host is
+     quiet, it is paced at 1x, so telemetry keeps its nominal rate and an idle emulator
+     does not spin;
    * in every mode, never past the hold limit of
      :class:`~firmware_model.emulator.hold.HoldGate` (off by default at speed 1);
 
@@ -38,13 +43,10 @@ from firmware_model.emulator.pacing import Pacer
 
 #: Longest wall-clock wait per step while virtual time is paced (bounds output latency).
 WAIT_QUANTUM_S = 0.002
-#: Longest run at --speed max without looking at the host, in Tc ticks.  A run also ends
-#: when the device's first bytes of the run reach the host: the host hears them at their
-#: arrival cycle, so its answers (ACKs that free the device's send window for the next
-#: STATUS) are not delayed in virtual time by the speed-up.
+#: Longest run at --speed max without looking at the host, in Tc ticks.
 MAX_SLICE_TICKS = 50
 #: Line time (in bytes) left for the host's answer before the device would act on its
-#: absence (retransmit, or skip a STATUS): one batch frame and an ACK fit.
+#: absence (retransmit, or skip a STATUS): the host writes its ACK (under 20 bytes) first.
 ANSWER_MARGIN_BYTES = 64
 #: Longest wall-clock wait for that answer; a host that does not answer in time is not
 #: waited for again until it writes.
