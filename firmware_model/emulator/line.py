@@ -24,6 +24,8 @@ from numpy.typing import NDArray
 from firmware_model.emulator.faults import FaultInjector
 
 Cycles = NDArray[np.int64]
+_NO_CYCLES: Cycles = np.zeros(0, dtype=np.int64)
+_NO_CYCLES.flags.writeable = False
 
 
 class SerialLine:
@@ -125,6 +127,8 @@ class SerialLine:
 
     def pop_until(self, cycle: int) -> tuple[Cycles, bytes]:
         """Remove and return the bytes that have arrived by ``cycle`` (inclusive)."""
+        if not self._queue or self._queue[0][0][self._head] > cycle:
+            return _NO_CYCLES, b""  # the common case: nothing due (every device step)
         cycles: list[Cycles] = []
         chunks: list[bytes] = []
         while self._queue:
@@ -141,8 +145,6 @@ class SerialLine:
             else:
                 self._head = end
                 break
-        if not chunks:
-            return np.zeros(0, dtype=np.int64), b""
         if len(chunks) == 1:
             return cycles[0], chunks[0]
         return np.concatenate(cycles), b"".join(chunks)
