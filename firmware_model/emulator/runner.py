@@ -118,6 +118,8 @@ class Runner:
         self._answer_since: float | None = None
         self._answer_cycle = -1
         self._answer_waived = False
+        self._answered = False  # the host wrote since device bytes were last handed over
+        self._due_flushed: int | None = None  # answer_due() when they were
         self.pacer.anchor(device.now)
 
     def _set_mode(self, mode: Mode) -> None:
@@ -140,6 +142,7 @@ class Runner:
         if data:
             self.stats.host_bytes += len(data)
             self._answer_waived = False
+            self._answered = True
             self.gate.host_wrote()
             dev.host_write(data)
         rx_end = dev.rx.last_arrival()
@@ -215,6 +218,10 @@ class Runner:
         rx_end = dev.rx.last_arrival()
         if rx_end is not None and rx_end > dev.now:
             return min(limit, rx_end, max(dev.now + 1, due - 1))
+        if self._answered and due == self._due_flushed:
+            # The host answered, and its answer did not move the deadline (lost or damaged
+            # on the line): it will not answer again unprompted, so the device retransmits.
+            return min(limit, due)
         return min(limit, due - 1 - self._answer_margin)
 
     def _run_free(self, limit: int) -> None:
@@ -242,5 +249,7 @@ class Runner:
     def _flush(self, *, early: bool = False) -> None:
         out = self.device.host_read(early=early)
         if out:
+            self._due_flushed = self.device.answer_due()
+            self._answered = False
             self.stats.device_bytes += len(out)
             self.endpoint.write(out)
