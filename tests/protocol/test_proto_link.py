@@ -433,3 +433,34 @@ def test_a_credit_ack_is_due_once_free_slots_grew_by_the_credit_step() -> None:
     [ack] = [f.message for f in frames_of(device.data_to_send())]
     assert isinstance(ack, m.Ack) and ack.free_slots == 100 + CFG.credit_step
     assert device.credit_due_at() == 100 + 2 * CFG.credit_step
+
+
+def test_the_host_writes_its_ack_ahead_of_its_frames_and_the_device_behind() -> None:
+    pair = Pair()
+    pair.connect()
+    pair.device.send(m.Event(m.EventKind.DONE, 0, 3, 40), pair.now)
+    pair.host.receive(pair.device.data_to_send(), pair.now)  # the host owes an ACK now
+    pair.host.send(m.StatusRequest(), pair.now)
+    pair.host.send(m.TrajectoryBatch(0, (m.Point(1, 2, True),), True), pair.now)
+    sent = [f.message for f in frames_of(pair.host.data_to_send())]
+    assert [type(x) for x in sent] == [m.Ack, m.StatusRequest, m.TrajectoryBatch]
+    pair.device.receive(framing.encode(m.StatusRequest(), 0, lane=m.Lane.PRIO), pair.now)
+    pair.device.send(m.Event(m.EventKind.DONE, 0, 3, 41), pair.now)
+    sent = [f.message for f in frames_of(pair.device.data_to_send())]
+    assert [type(x) for x in sent] == [m.Event, m.Ack]
+
+
+def test_the_retransmit_deadline_is_the_oldest_unacked_frame_s_timeout() -> None:
+    pair = Pair()
+    assert pair.host.retransmit_deadline() is None  # no session
+    pair.connect()
+    assert pair.host.retransmit_deadline() is None  # nothing in flight
+    t0 = pair.now
+    pair.host.send(m.StatusRequest(), t0)  # PRIO
+    pair.host.send(m.SetPose(0, 0, 0), t0 + 7)  # BULK, later
+    assert pair.host.retransmit_deadline() == t0 + CFG.rto_us
+    # the keepalive is not a retransmission: next_deadline is earlier
+    assert pair.host.next_deadline() == t0 + 7 + CFG.ack_interval_us < t0 + CFG.rto_us
+    pair.device.receive(pair.host.data_to_send(), t0 + 10)
+    pair.host.receive(pair.device.data_to_send(), t0 + 10)  # both acknowledged
+    assert pair.host.retransmit_deadline() is None
