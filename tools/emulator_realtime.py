@@ -92,7 +92,9 @@ def over_pty(pts: list[m.Point], plant: str) -> tuple[float, float, float]:
         f"held {s['hold']['hold_wall_s']:.2f} s wall, underrun/watchdog events "
         f"{sum(e['kind'] in ('underrun', 'watchdog') for e in s['events'])}; CPU: emulator "
         f"{s['cpu_s']:.2f} s (whole run), host {host_cpu:.2f} s; {s['runner_steps']} polls of "
-        f"the pty, {s['device_steps']} device steps, {s['link']['frames_sent']} frames sent "
+        f"the pty ({s['answer_waits']} of them waits for the host's answer, "
+        f"{s['answer_timeouts']} in vain), {s['device_steps']} device steps, "
+        f"{s['link']['frames_sent']} frames sent ({s['link']['retransmits']} retransmitted) "
         f"and {s['link']['frames_received']} received by the device"
     )
     return virtual, wall, s["cpu_s"] + host_cpu
