@@ -442,8 +442,9 @@ def test_the_host_writes_its_ack_ahead_of_its_frames_and_the_device_behind() -> 
     pair.host.receive(pair.device.data_to_send(), pair.now)  # the host owes an ACK now
     pair.host.send(m.StatusRequest(), pair.now)
     pair.host.send(m.TrajectoryBatch(0, (m.Point(1, 2, True),), True), pair.now)
-    sent = [f.message for f in frames_of(pair.host.data_to_send())]
-    assert [type(x) for x in sent] == [m.Ack, m.StatusRequest, m.TrajectoryBatch]
+    frames = frames_of(pair.host.data_to_send())
+    assert [type(f.message) for f in frames] == [m.Ack, m.StatusRequest, m.TrajectoryBatch]
+    assert not any(f.flags & m.Flag.RETX for f in frames)  # first transmissions
     pair.device.receive(framing.encode(m.StatusRequest(), 0, lane=m.Lane.PRIO), pair.now)
     pair.device.send(m.Event(m.EventKind.DONE, 0, 3, 41), pair.now)
     sent = [f.message for f in frames_of(pair.device.data_to_send())]
