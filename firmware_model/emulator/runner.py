@@ -13,9 +13,14 @@ a pty.  One :meth:`Runner.step`:
    * ``--speed 1`` or ``N``: to the :class:`~firmware_model.emulator.pacing.Pacer` target,
      ``cycle0 + (wall - wall0) * 50 MHz * N``;
    * ``--speed max``: as far as the device can be computed in one slice while it is busy
-     (drawing) or host bytes are on their way to it; when it is idle, paused or finished
-     and the host is quiet, it is paced at 1x, so telemetry keeps its nominal rate and an
-     idle emulator does not spin;
+     (drawing) or host bytes are on their way to it, but not into the *answer margin*: a
+     frame the device sends unacknowledged starts a retransmission timer, and a STATUS
+     due with a full send window would be skipped (:meth:`EmulatedDevice.answer_due`), so
+     virtual time stops :data:`ANSWER_MARGIN_BYTES` of line time before that cycle, hands
+     every device byte to the host and waits on the wall clock for its answer (at most
+     :data:`ANSWER_WAIT_S`); when the device is idle, paused or finished and the host is
+     quiet, it is paced at 1x, so telemetry keeps its nominal rate and an idle emulator
+     does not spin;
    * in every mode, never past the hold limit of
      :class:`~firmware_model.emulator.hold.HoldGate` (off by default at speed 1);
 
@@ -38,11 +43,14 @@ from firmware_model.emulator.pacing import Pacer
 
 #: Longest wall-clock wait per step while virtual time is paced (bounds output latency).
 WAIT_QUANTUM_S = 0.002
-#: Longest run at --speed max without looking at the host, in Tc ticks.  A run also ends
-#: when the device's first bytes of the run reach the host: the host hears them at their
-#: arrival cycle, so its answers (ACKs that free the device's send window for the next
-#: STATUS) are not delayed in virtual time by the speed-up.
+#: Longest run at --speed max without looking at the host, in Tc ticks.
 MAX_SLICE_TICKS = 50
+#: Line time (in bytes) left for the host's answer before the device would act on its
+#: absence (retransmit, or skip a STATUS): the host writes its ACK (under 20 bytes) first.
+ANSWER_MARGIN_BYTES = 64
+#: Longest wall-clock wait for that answer; a host that does not answer in time is not
+#: waited for again until it writes.
+ANSWER_WAIT_S = 0.05
 #: Host bytes read only while fewer than this many wait on the virtual line (back-pressure:
 #: a host writing faster than the baud rate blocks, as on a real port, instead of queueing
 #: seconds of line time).
@@ -81,6 +89,8 @@ class RunnerStats:
     wall_waits: int = 0
     host_bytes: int = 0
     device_bytes: int = 0
+    answer_waits: int = 0  # steps spent waiting for the host's answer (ACK) at --speed max
+    answer_timeouts: int = 0  # waits that ended without one
 
 
 class Runner:
@@ -104,6 +114,12 @@ class Runner:
         self.stats = RunnerStats()
         self._mode: Mode | None = None
         self._slice = MAX_SLICE_TICKS * device.timing.tc_cycles
+        self._answer_margin = ANSWER_MARGIN_BYTES * device.timing.byte_cycles
+        self._answer_since: float | None = None
+        self._answer_cycle = -1
+        self._answer_waived = False
+        self._answered = False  # the host wrote since device bytes were last handed over
+        self._due_flushed: int | None = None  # answer_due() when they were
         self.pacer.anchor(device.now)
 
     def _set_mode(self, mode: Mode) -> None:
@@ -125,6 +141,8 @@ class Runner:
         data = ep.read() if dev.rx.pending() < RX_BACKLOG else b""
         if data:
             self.stats.host_bytes += len(data)
+            self._answer_waived = False
+            self._answered = True
             self.gate.host_wrote()
             dev.host_write(data)
         rx_end = dev.rx.last_arrival()
@@ -149,11 +167,20 @@ class Runner:
                 limit = min(limit, until)
             if gate.limit is not None:
                 limit = min(limit, gate.limit)
+            if not gate.held and self._answer_stop(limit) <= dev.now:
+                # Everything the device sent is the host's now; virtual time waits on the
+                # wall clock for its answer (see ANSWER_WAIT_S).
+                self._flush(early=True)
+                self._set_mode(Mode.HELD)
+                self.stats.wall_waits += 1
+                self.stats.answer_waits += 1
+                ep.wait(self._answer_left())
+                return
             if gate.held:  # bytes to the host are handed over at once: stop at the first
                 dev.run_until(limit, until_output=True)
             else:
                 self._run_free(limit)
-            self._flush(early=gate.held)
+            self._flush(early=True)
             ep.wait(0.0)
             return
         self._set_mode(Mode.PACED)
@@ -178,21 +205,51 @@ class Runner:
         self.stats.wall_waits += 1
         ep.wait(max(0.0, timeout))
 
+    def _answer_stop(self, limit: int) -> int:
+        """How far (at most ``limit``) virtual time may run before the host has answered
+        what the device sent: to ``ANSWER_MARGIN_BYTES`` of line time before the device
+        would act on the answer's absence (:meth:`EmulatedDevice.answer_due`); while host
+        bytes are on the line, to their arrival (and not to the deadline itself)."""
+        dev = self.device
+        due = None if self._answer_waived else dev.answer_due()
+        if due is None:
+            self._answer_since = None
+            return limit
+        rx_end = dev.rx.last_arrival()
+        if rx_end is not None and rx_end > dev.now:
+            return min(limit, rx_end, max(dev.now + 1, due - 1))
+        if self._answered and due == self._due_flushed:
+            # The host answered, and its answer did not move the deadline (lost or damaged
+            # on the line): it will not answer again unprompted, so the device retransmits.
+            return min(limit, due)
+        return min(limit, due - 1 - self._answer_margin)
+
     def _run_free(self, limit: int) -> None:
-        """Run towards ``limit``, ending when the first bytes the device sends on the way
-        have reached the host (and further bytes sent meanwhile with them)."""
+        """Run towards ``limit``, not into the answer margin of what the device sends on
+        the way (each frame it sends may start a retransmission timer)."""
         dev = self.device
         while dev.now < limit:
-            arrival = dev.tx.last_arrival()
-            if arrival is None:
-                dev.run_until(limit, until_output=True)
-            elif arrival > dev.now:
-                dev.run_until(min(limit, arrival))
-            else:
-                return  # arrived: the flush that follows hands them over
+            stop = self._answer_stop(limit)
+            if stop <= dev.now:
+                return
+            dev.run_until(stop, until_output=True)
+
+    def _answer_left(self) -> float:
+        """Wall seconds left to wait for the host's answer; starts the wait if needed."""
+        w = self.endpoint.now()
+        if self._answer_since is None or self._answer_cycle != self.device.now:
+            self._answer_since, self._answer_cycle = w, self.device.now
+        left = ANSWER_WAIT_S - (w - self._answer_since)
+        if left <= 0:
+            self._answer_waived = True  # until the host writes again
+            self.stats.answer_timeouts += 1
+            return 0.0
+        return left
 
     def _flush(self, *, early: bool = False) -> None:
         out = self.device.host_read(early=early)
         if out:
+            self._due_flushed = self.device.answer_due()
+            self._answered = False
             self.stats.device_bytes += len(out)
             self.endpoint.write(out)
