@@ -18,6 +18,7 @@ are skipped silently.
 
 from __future__ import annotations
 
+import operator
 import zlib
 from dataclasses import dataclass
 
@@ -81,27 +82,49 @@ class Frame:
 
     @property
     def lane(self) -> m.Lane:
-        return lane_of_flags(self.flags)
+        return _LANE_OF[self.flags]
+
+
+# Enum members as module constants: ``m.Lane.CONTROL`` costs a quarter of a microsecond
+# (EnumType defines __getattr__, which takes every class attribute lookup off C's fast path).
+_CONTROL, _BULK, _PRIO_LANE = m.Lane.CONTROL, m.Lane.BULK, m.Lane.PRIO
 
 
 def lane_of_flags(flags: int) -> m.Lane:
     """The lane named by the SEQ and PRIO bits; SEQ clear means CONTROL."""
     if not flags & _SEQ:
-        return m.Lane.CONTROL
-    return m.Lane.PRIO if flags & _PRIO else m.Lane.BULK
+        return _CONTROL
+    return _PRIO_LANE if flags & _PRIO else _BULK
 
 
 def lane_flags(lane: m.Lane) -> m.Flag:
     """The SEQ/PRIO bits for ``lane``."""
-    if lane is m.Lane.CONTROL:
+    if lane is _CONTROL:
         return m.Flag(0)
-    if lane is m.Lane.BULK:
+    if lane is _BULK:
         return m.Flag.SEQ
     return m.Flag.SEQ | m.Flag.PRIO
 
 
 _LANE_FLAGS = {lane: int(lane_flags(lane)) for lane in m.Lane}
+_LANE_OF = [lane_of_flags(v) for v in range(256)]  # lane_of_flags, on plain ints
 _CLASSES = {int(t): cls for t, cls in m.MESSAGE_CLASSES.items()}
+_new = object.__new__
+
+
+def _frame(message: m.Message, seq: int, flags: int, major: int, minor: int) -> Frame:
+    """``Frame(message, seq, m.Flag(flags), major, minor)``, without the frozen dataclass's
+    five ``object.__setattr__`` calls (Frame has no ``__post_init__``)."""
+    frame = _new(Frame)
+    d = frame.__dict__
+    d["message"], d["seq"], d["flags"], d["major"], d["minor"] = (
+        message,
+        seq,
+        _FLAGS[flags],
+        major,
+        minor,
+    )
+    return frame
 
 
 def encode(
@@ -119,13 +142,14 @@ def encode(
     be 0 on the CONTROL lane.  Raises :class:`~protocol.errors.EncodeError` for a field out
     of range or a wrong lane.
     """
+    flags = operator.index(flags)  # an IntFlag's operators cost microseconds; an int's do not
     if lane is None:
         lane = lane_of_flags(flags) if flags & _SEQ else m.default_lane(message)
     if lane not in type(message).LANES:
         raise EncodeError(f"{type(message).__name__} cannot travel on the {lane.value} lane")
     if flags & _LANE_BITS and lane_of_flags(flags) is not lane:
         raise EncodeError(f"flags 0x{flags:02x} contradict the {lane.value} lane")
-    if not 0 <= seq <= 255 or (lane is m.Lane.CONTROL and seq != 0):
+    if not 0 <= seq <= 255 or (lane is _CONTROL and seq != 0):
         raise EncodeError(f"seq {seq} invalid on the {lane.value} lane")
     if not 0 <= flags <= 255:
         raise EncodeError(f"flags {flags} do not fit a byte")
@@ -221,7 +245,7 @@ def _decode_payload(
     # A newer minor may append fields; the same or an older one must not.
     if rest and (major, minor) <= (version[0], version[1]):
         return _payload_error(f"{cls.__name__} payload has {rest} trailing bytes", code, seq, flags)
-    return Frame(message, seq, _FLAGS[flags], major, minor)
+    return _frame(message, seq, flags, major, minor)
 
 
 def decode(wire: bytes, version: tuple[int, int] = (m.PROTO_MAJOR, m.PROTO_MINOR)) -> Frame:
@@ -254,11 +278,18 @@ class FrameDecoder:
         return len(self._buf) + self._overflow
 
     def feed(self, data: bytes) -> list[DecodeResult]:
-        out: list[DecodeResult] = []
         pieces = bytes(data).split(DELIMITER)
-        for piece in pieces[:-1]:
-            out.extend(self._complete(piece))
-        self._hold(pieces[-1])
+        last = pieces.pop()
+        out: list[DecodeResult] = []
+        if pieces:
+            if self._buf:  # (an overflow implies a full buffer)
+                out += self._complete(pieces[0])
+                pieces[0] = b""
+            version = self.version
+            # With nothing held, a piece is the whole chunk: decode_frame reports an
+            # oversized one exactly as _complete would.
+            out += [decode_frame(piece, version) for piece in pieces if piece]
+        self._hold(last)
         return out
 
     def _hold(self, piece: bytes) -> None:

@@ -62,6 +62,10 @@ class Lane(enum.Enum):
     BULK = "bulk"
     PRIO = "prio"
 
+    # Members are singletons compared by identity: hash them by identity too, in C, not by
+    # Enum.__hash__'s Python-level hash(name) (the link core looks lanes up per frame).
+    __hash__ = object.__hash__
+
 
 class Flag(enum.IntFlag):
     """Header flags byte.  Bits 3-7 are reserved: sent as 0, ignored on receipt."""
@@ -426,10 +430,18 @@ MESSAGE_CLASSES: dict[MsgType, type[Message]] = {
 PRIORITY_TYPES = frozenset(t for t, c in MESSAGE_CLASSES.items() if Lane.PRIO in c.LANES)
 
 
-def default_lane(message: Message) -> Lane:
-    """The lane a message travels on unless the sender chooses another allowed one."""
-    lanes = type(message).LANES
+def _first_lane(cls: type[Message]) -> Lane:
     for lane in (Lane.PRIO, Lane.BULK, Lane.CONTROL):
-        if lane in lanes:
+        if lane in cls.LANES:
             return lane
-    raise AssertionError(lanes)  # pragma: no cover - every class lists a lane
+    raise AssertionError(cls.LANES)  # pragma: no cover - every class lists a lane
+
+
+_DEFAULT_LANES = {cls: _first_lane(cls) for cls in MESSAGE_CLASSES.values()}
+
+
+def default_lane(message: Message) -> Lane:
+    """The lane a message travels on unless the sender chooses another allowed one: PRIO,
+    else BULK, else CONTROL, the first its class allows."""
+    lane = _DEFAULT_LANES.get(type(message))
+    return lane if lane is not None else _first_lane(type(message))

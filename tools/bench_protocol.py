@@ -24,6 +24,8 @@ Usage: ``python tools/bench_protocol.py [--repeat N] [--no-drawing]``.
 from __future__ import annotations
 
 import argparse
+import dataclasses
+import itertools
 import sys
 import time
 from collections.abc import Callable
@@ -90,21 +92,25 @@ def codec_row(name: str, msg: m.Message, seq: int, lane: m.Lane, repeat: int) ->
     code = int(msg.TYPE)
     assert framing.decode(wire).message == msg
     n = 3000
-    enc = per_call(lambda: framing.encode(msg, seq, lane=lane), n, repeat)
+    # Two equal objects in turn: encoding one object twice in a row costs less (the link's
+    # second encode of a queued message, figured apart).
+    twins = itertools.cycle([msg, dataclasses.replace(msg)])
+    enc = per_call(lambda: framing.encode(next(twins), seq, lane=lane), n, repeat)
+    again = per_call(lambda: framing.encode(msg, seq, lane=lane), n, repeat)
     dec = per_call(lambda: framing.decode_frame(chunk), n, repeat)
     crc = framing.zlib.crc32
     cobs_crc = per_call(
         lambda: (framing.cobs.encode(body), framing.cobs.decode(chunk), crc(inner)), n, repeat
     )
-    pay = per_call(lambda: (encode_payload(msg), decode_payload(code, payload)), n, repeat)
+    pay = per_call(lambda: (encode_payload(next(twins)), decode_payload(code, payload)), n, repeat)
     print(
         f"  {name:<20} {len(wire):>3} B  {enc:6.1f}  {dec:6.1f}  {enc + dec:6.1f} |"
-        f"  {cobs_crc:6.1f}        {pay:6.1f}"
+        f"  {cobs_crc:6.1f}        {pay:6.1f}     | {again:6.1f}"
     )
 
 
 def codec_rows(repeat: int) -> None:
-    print(f"{HEAD:<31}encode  decode   e+d   | COBS+CRC  payload codec")
+    print(f"{HEAD:<31}encode  decode   e+d   | COBS+CRC  payload codec | encode again")
     traffic: tuple[tuple[m.Message, int, m.Lane], ...] = (
         (BATCH, 1, m.Lane.BULK),
         (STATUS, 2, m.Lane.BULK),
