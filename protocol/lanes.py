@@ -10,6 +10,7 @@ from __future__ import annotations
 import enum
 from collections import deque
 from dataclasses import dataclass
+from itertools import islice
 
 from protocol import messages as m
 
@@ -19,7 +20,7 @@ def seq_add(seq: int, n: int) -> int:
     return (seq + n) & 0xFF
 
 
-@dataclass
+@dataclass(slots=True)
 class Outgoing:
     """One message of a sender lane, with its sequence number."""
 
@@ -33,7 +34,9 @@ class TxLane:
     """Sender half: queue, window, cumulative ACK, retransmission timer.
 
     Messages beyond the window wait in the same queue (their seq is already assigned; it is
-    at most ``window - 1`` ahead of the oldest unacked one by the time it is sent).
+    at most ``window - 1`` ahead of the oldest unacked one by the time it is sent).  The
+    transmitted entries are always a prefix of the queue (sent in order, acked from the
+    front, retransmitted together), so the lane counts them instead of scanning.
     """
 
     def __init__(self, window: int, rto_us: int) -> None:
@@ -48,34 +51,32 @@ class TxLane:
         self.queue: deque[Outgoing] = deque()
         self.timer_start: int | None = None
         self.retries = 0
+        self._sent = 0  # the queue's first _sent entries were transmitted
+        self._points = 0  # trajectory points in the queue
 
     def push(self, message: m.Message) -> Outgoing:
         points = len(message.points) if isinstance(message, m.TrajectoryBatch) else 0
         item = Outgoing(self.next_seq, message, points)
-        self.next_seq = seq_add(self.next_seq, 1)
+        self.next_seq = (self.next_seq + 1) & 0xFF
         self.queue.append(item)
+        self._points += points
         return item
 
     @property
     def in_flight(self) -> int:
         """Transmitted, not yet acknowledged."""
-        n = 0
-        for item in self.queue:
-            if item.sent_at is None:
-                break
-            n += 1
-        return n
+        return self._sent
 
     def due(self, now_us: int) -> list[Outgoing]:
         """Queue entries that the window now admits for their first transmission."""
-        out: list[Outgoing] = []
-        for i, item in enumerate(self.queue):
-            if i >= self.window:
-                break
-            if item.sent_at is None:
-                item.sent_at = now_us
-                out.append(item)
-        if out and self.timer_start is None:
+        end = min(self.window, len(self.queue))
+        if self._sent >= end:
+            return []
+        out = list(islice(self.queue, self._sent, end))
+        for item in out:
+            item.sent_at = now_us
+        self._sent = end
+        if self.timer_start is None:
             self.timer_start = now_us
         return out
 
@@ -86,12 +87,15 @@ class TxLane:
         n = (last_seq - self.last_acked) & 0xFF
         if n == 0:
             return []
-        if n > self.in_flight:
+        if n > self._sent:
             return None
-        done = [self.queue.popleft() for _ in range(n)]
+        pop = self.queue.popleft
+        done = [pop() for _ in range(n)]
+        self._sent -= n
+        self._points -= sum(item.points for item in done)
         self.last_acked = last_seq
         self.retries = 0
-        self.timer_start = now_us if self.in_flight else None
+        self.timer_start = now_us if self._sent else None
         return done
 
     def deadline(self) -> int | None:
@@ -102,7 +106,7 @@ class TxLane:
         deadline = self.deadline()
         if deadline is None or now_us < deadline:
             return []
-        items = [item for item in self.queue if item.sent_at is not None]
+        items = list(islice(self.queue, self._sent))
         for item in items:
             item.sent_at = now_us
         self.timer_start = now_us
@@ -112,7 +116,7 @@ class TxLane:
     @property
     def queued_points(self) -> int:
         """Trajectory points in every message not yet acknowledged (sent or waiting)."""
-        return sum(item.points for item in self.queue)
+        return self._points
 
 
 class Arrival(enum.Enum):
@@ -121,6 +125,10 @@ class Arrival(enum.Enum):
     NEW = "new"
     DUPLICATE = "duplicate"
     AHEAD = "ahead"  # a frame before it was lost; discarded, the sender goes back
+
+
+# As module constants: EnumType.__getattr__ makes ``Arrival.NEW`` a slow lookup.
+_NEW, _DUPLICATE, _AHEAD = Arrival.NEW, Arrival.DUPLICATE, Arrival.AHEAD
 
 
 class RxLane:
@@ -140,12 +148,12 @@ class RxLane:
     def classify(self, seq: int) -> Arrival:
         d = (seq - self.expected) & 0xFF
         if d == 0:
-            return Arrival.NEW
-        return Arrival.DUPLICATE if d >= 128 else Arrival.AHEAD
+            return _NEW
+        return _DUPLICATE if d >= 128 else _AHEAD
 
     def accept(self, seq: int) -> Arrival:
         """Classify ``seq`` and, if it is the next one, consume it."""
         arrival = self.classify(seq)
-        if arrival is Arrival.NEW:
-            self.expected = seq_add(self.expected, 1)
+        if arrival is _NEW:
+            self.expected = (self.expected + 1) & 0xFF
         return arrival

@@ -17,6 +17,10 @@ def pose(i: int) -> m.SetPose:
     return m.SetPose(i, -i, i)
 
 
+def batch(k: int) -> m.TrajectoryBatch:
+    return m.TrajectoryBatch(k, tuple(m.Point(k, j, True) for j in range(k % 3)))
+
+
 def sender(window: int, pushed: int, start_seq: int = 0) -> TxLane:
     """A lane whose first pushed message gets ``start_seq`` (as after ``start_seq`` acked
     messages), with ``pushed`` messages queued and the window's worth sent at t=0."""
@@ -178,13 +182,14 @@ def test_sender_matches_an_unwrapped_counter_oracle(
     window: int, ops: list[tuple[str, int]], start: int
 ) -> None:
     """Against absolute counters: ``acked`` <= ``sent`` <= ``pushed`` (never wrapped); an ACK
-    naming absolute frame ``a`` acks ``a + 1 - acked`` frames iff ``acked <= a + 1 <= sent``."""
+    naming absolute frame ``a`` acks ``a + 1 - acked`` frames iff ``acked <= a + 1 <= sent``.
+    Absolute frame ``k`` is a batch of ``k % 3`` points (flow control counts them)."""
     lane = sender(window, 0, start_seq=start)
     acked = sent = pushed = start
     for now, (op, arg) in enumerate(ops, start=1):
         if op == "push":
             for _ in range(arg):
-                assert lane.push(pose(pushed)).seq == pushed & 0xFF
+                assert lane.push(batch(pushed)).seq == pushed & 0xFF
                 pushed += 1
         elif op == "due":
             out = lane.due(now)
@@ -208,3 +213,6 @@ def test_sender_matches_an_unwrapped_counter_oracle(
         assert lane.in_flight == sent - acked
         assert len(lane.queue) == pushed - acked
         assert lane.last_acked == (acked - 1) & 0xFF
+        assert lane.queued_points == sum(k % 3 for k in range(acked, pushed))
+        transmitted = [o.sent_at is not None for o in lane.queue]
+        assert transmitted == [True] * (sent - acked) + [False] * (pushed - sent)
