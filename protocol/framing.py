@@ -229,7 +229,7 @@ def _decode_payload(
     cls = _CLASSES.get(code)
     if cls is None:
         return _payload_error(f"unknown message type 0x{code:02x}", code, seq, flags)
-    lane = lane_of_flags(flags)
+    lane = _LANE_OF[flags]
     if lane not in cls.LANES:
         return _payload_error(f"{cls.__name__} on the {lane.value} lane", code, seq, flags)
     fast = decode_payload(code, inner[HEADER_SIZE:])

@@ -9,6 +9,7 @@ import re
 from pathlib import Path
 
 import pytest
+from construct import ChecksumError
 from proto_reference import ref_cobs, ref_cobs_decode, ref_crc32
 
 from protocol import framing
@@ -135,3 +136,36 @@ def test_an_unfinished_frame_holds_at_most_one_wire_frame_of_bytes() -> None:
     decoder.feed(b"\x01" * (2 * framing.MAX_WIRE_FRAME))
     assert decoder.pending == 2 * framing.MAX_WIRE_FRAME
     assert len(decoder._buf) == framing.MAX_WIRE_FRAME  # the rest is only counted
+
+
+def test_an_unfinished_frame_fed_in_pieces_is_held_to_the_same_bound() -> None:
+    decoder = framing.FrameDecoder()
+    for _ in range(3):
+        decoder.feed(b"\x01" * 200)  # the held bytes' room shrinks with what is held
+        assert len(decoder._buf) == min(decoder.pending, framing.MAX_WIRE_FRAME)
+    assert decoder.pending == 600
+    [too_long] = decoder.feed(b"\x01\x00")
+    assert isinstance(too_long, FrameSizeError) and "601 encoded bytes" in str(too_long)
+
+
+def test_prio_without_seq_is_dropped_on_encode_and_refused_on_decode() -> None:
+    # Encoding: PRIO alone names no lane (SEQ clear: CONTROL) and is not sent.
+    frame = framing.decode(framing.encode(m.Hello(1), 0, int(m.Flag.PRIO)))
+    assert frame.flags == m.Flag(0) and frame.lane is m.Lane.CONTROL
+    # Decoding: an intact frame that says so is a payload error, whatever its type allows.
+    for flags in (0x02, 0x06, 0xFA):
+        got = framing.decode_frame(chunk(m.PROTO_MAJOR << 4, HELLO + bytes([0, flags]) + NONCE))
+        assert isinstance(got, PayloadError) and "PRIO without SEQ" in str(got), flags
+        assert (got.msg_type, got.seq, got.flags) == (m.MsgType.HELLO, 0, flags)
+
+
+def test_the_sealed_layout_is_what_encode_seals() -> None:
+    # framing.SEALED is the construct statement of the CRC trailer: it builds the same
+    # bytes as encode, parses them back, and refuses a flipped bit.
+    wire = framing.encode(m.Ack(3, 255, -1, 9))
+    body = ref_cobs_decode(wire[:-1])
+    inner = body[: -framing.CRC_SIZE]
+    assert framing.SEALED.build({"body": inner, "crc": None}, body_len=len(inner)) == body
+    assert framing.SEALED.parse(body, body_len=len(inner)).body == inner
+    with pytest.raises(ChecksumError):
+        framing.SEALED.parse(body[:-1] + bytes([body[-1] ^ 1]), body_len=len(inner))
