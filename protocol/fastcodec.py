@@ -313,11 +313,11 @@ _UNPACK = {
     for code, layout in PAYLOADS.items()
     if layout.cls in RECORDS
 }
-_ARRAYS = frozenset(cls for cls, codec in RECORDS.items() if codec.record.array is not None)
+_ARRAYS = {cls: c.record.array[0] for cls, c in RECORDS.items() if c.record.array is not None}
 # The last message encoded and its payload: the link core encodes each sequenced message
 # once when it is queued (to refuse a bad one early) and again when it goes out.  Every
 # message is frozen, so the same object gives the same bytes; a batch counts only if its
-# points are a tuple (a list could have changed).
+# array (the points) is a tuple (a list could have changed).
 _last: tuple[object, bytes] = (None, b"")
 
 
@@ -342,7 +342,8 @@ def encode_payload(message: m.Message) -> bytes | None:
         AttributeError,
     ):
         return None
-    if type(message) not in _ARRAYS or type(message.points) is tuple:  # type: ignore[union-attr]
+    array = _ARRAYS.get(type(message))
+    if array is None or type(getattr(message, array)) is tuple:
         _last = (message, payload)
     return payload
 
