@@ -166,6 +166,47 @@ def test_the_sealed_layout_is_what_encode_seals() -> None:
     body = ref_cobs_decode(wire[:-1])
     inner = body[: -framing.CRC_SIZE]
     assert framing.SEALED.build({"body": inner, "crc": None}, body_len=len(inner)) == body
-    assert framing.SEALED.parse(body, body_len=len(inner)).body == inner
+    sealed = framing.SEALED.parse(body, body_len=len(inner))
+    assert (sealed.body, sealed.crc) == (inner, ref_crc32(inner))
     with pytest.raises(ChecksumError):
         framing.SEALED.parse(body[:-1] + bytes([body[-1] ^ 1]), body_len=len(inner))
+
+
+def test_errors_name_this_side_s_major_and_trailing_bytes_count_against_its_minor() -> None:
+    # This side at 1.0 (not the default 1.1, whose two numbers are equal).
+    other = framing.decode_frame(chunk(0x20, HELLO + b"\x00\x00" + NONCE), (1, 0))
+    assert isinstance(other, VersionError) and str(other).endswith("this side speaks 1.x")
+    other = framing.decode_frame(chunk(0x00, HELLO + b"\x00\x00" + NONCE), (1, 0))
+    assert isinstance(other, VersionError) and str(other).endswith("this side speaks 1.x")
+    longer = chunk(0x10, HELLO + b"\x00\x00" + NONCE + b"\x09")  # a 1.0 frame, one more byte
+    same = framing.decode_frame(longer, (1, 0))
+    assert isinstance(same, PayloadError) and "1 trailing bytes" in str(same)
+
+
+def test_a_non_ascii_firmware_id_is_a_one_line_payload_error() -> None:
+    reply = m.HelloReply(1, 1, 5, "emu", 7, m.Capability.SIM, 256, 20000, 1, 2, 3, 4)
+    body = ref_cobs_decode(framing.encode(reply)[:-1])[: -framing.CRC_SIZE]
+    name = body.rindex(b"emu")
+    bad = body[:name] + b"\xffmu" + body[name + 3 :]  # not ASCII
+    got = framing.decode_frame(ref_cobs(bad + ref_crc32(bad).to_bytes(4, "little")))
+    assert isinstance(got, PayloadError), got
+    assert str(got) == "HelloReply payload: cannot use encoding 'ascii' to decode b'\\xffmu'"
+
+
+@pytest.mark.parametrize(
+    ("body", "text"),
+    [  # header (version, type, seq, flags) + payload
+        (
+            bytes([0x11, m.MsgType.STATUS, 0, 1, 0, 0, 0, 0, 9]) + bytes(47),
+            "Status payload: 9 is not a DeviceState",
+        ),
+        (
+            bytes([0x11, m.MsgType.TRAJECTORY_BATCH, 0, 1]) + bytes(5) + b"\x11" + bytes(153),
+            "TrajectoryBatch payload: count 17 > 16",
+        ),
+    ],
+    ids=["unknown enum code", "count over its bound"],
+)
+def test_a_construct_refusal_is_named_by_its_last_line(body: bytes, text: str) -> None:
+    got = framing.decode_frame(ref_cobs(body + ref_crc32(body).to_bytes(4, "little")))
+    assert isinstance(got, PayloadError) and str(got) == text
