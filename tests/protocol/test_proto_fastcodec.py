@@ -140,7 +140,7 @@ def test_frames_match_the_construct_framing(
     assert wire == bytes(cobs.encode(sealed)) + framing.DELIMITER
     frame = framing.decode_frame(wire[:-1], (major, minor))
     assert isinstance(frame, framing.Frame)
-    assert frame == framing.Frame(message, seq, m.Flag(header_flags), major, minor)
+    assert _same(frame, framing.Frame(message, seq, m.Flag(header_flags), major, minor))
     parsed = HEADER.parse(body)
     assert (frame.major, frame.minor) == (parsed.version.major, parsed.version.minor)
 
