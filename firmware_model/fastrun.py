@@ -20,13 +20,14 @@ tracking error, the offset of the true pen from each reached point at the next t
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
 from firmware_model.ctrl_fixed import tick_run
 from firmware_model.ctrl_layout import (
-    ARCH_INDEX,
     CS_DT,
     CS_DX,
     CS_DY,
@@ -38,6 +39,10 @@ from firmware_model.ctrl_layout import (
 )
 from firmware_model.plant import PS_CONTACT, PS_YAW, pen_position, wheel_angle
 
+#: numba's private ``_nrt`` option off: no reference counting in the kernel, whose inlined
+#: per-Ts helpers would otherwise incref and decref their array arguments at every Ts (atomic
+#: calls that cost as much as the plant); it allocates nothing, the caller passes ``none``.
+_NO_NRT: dict[str, Any] = {"_nrt": False}
 #: Columns of a row (the order of firmware_model.device.TICK_FIELDS).
 N_FIELDS = 25
 #: Slots of the kernel's state vector ``ks`` (-1 stands for None / no point).
@@ -55,7 +60,7 @@ KS_N_ERR = 10  # out: error samples written
 KS_SIZE = 11
 
 
-@njit(cache=True)
+@njit(cache=True, **_NO_NRT)
 def run_ticks(
     k_max: int,
     c0: int,
@@ -78,6 +83,7 @@ def run_ticks(
     path: NDArray[np.float64],
     rows: NDArray[np.float64],
     errs: NDArray[np.float64],
+    none: NDArray[np.int64],
 ) -> int:
     """Up to ``k_max`` Tc ticks of a RUNNING device from the Tc strobe ``c0``; returns how
     many ran.
@@ -87,9 +93,10 @@ def run_ticks(
     job-control state in and out; ``settle`` is the pen-settle time in cycles.  The kernel
     stops before a tick that needs a point when the buffer is empty (UNDERRUN or DONE).
     ``path`` gets the pen samples (x, y, contact) of every Ts strobe, ``rows`` (if it has
-    any) one row per tick, ``errs`` the true pen minus the reached point at the tick after.
+    any) one row per tick, ``errs`` the true pen minus the reached point at the tick after;
+    ``none`` is an empty (0, N_ARCH) int64 array (no register rows: the kernel allocates
+    nothing).
     """
-    none = np.zeros((0, ARCH_INDEX.size), dtype=np.int64)
     n_ts = tc // ts
     target = ks[KS_TARGET]
     pen_cmd = ks[KS_PEN]
@@ -133,7 +140,8 @@ def run_ticks(
         yaw = ps[PS_YAW]
         w1 = wheel_angle(ps, fp, 0)
         w2 = wheel_angle(ps, fp, 1)
-        pre[:] = cs
+        for i in range(cs.size):  # pre[:] = cs, which would need the NRT
+            pre[i] = cs[i]
         tx = job[point, 0] if point >= 0 else 0
         ty = job[point, 1] if point >= 0 else 0
         control = 1 if point >= 0 else 0

@@ -244,13 +244,15 @@ def _result(
     done: bool,
 ) -> SimResult:
     rows = core.tick_records()
-    rows = rows[rows[:, _F["cycle"]] > cycle0]
+    rows = rows[np.searchsorted(rows[:, _F["cycle"]], cycle0, side="right") :]  # cycles rise
 
     def col(name: str) -> NDArray[np.float64]:
         return rows[:, _F[name]]
 
     def pair(a: str, b: str) -> NDArray[np.float64]:
-        return np.column_stack([col(a), col(b)])
+        i = _F[a]  # TICK_FIELDS keeps each pair side by side: one strided copy
+        assert _F[b] == i + 1
+        return rows[:, i : i + 2].copy()
 
     clock = float(profile.clock_hz)
     reached = col("reached").astype(bool)
@@ -261,7 +263,7 @@ def _result(
         prev = np.flatnonzero(reached[:-1])
         error[prev + 1] = np.hypot(*(true_xy[prev + 1] - ref_xy[prev]).T)
     cycles, path = core.true_path()
-    last = rows[-1, _F["cycle"]] if len(rows) else cycle0
+    last = int(rows[-1, _F["cycle"]]) if len(rows) else cycle0
     # The samples in (cycle0, last]: a slice, as the cycles increase.
     a, b = np.searchsorted(cycles, (cycle0, last), side="right").tolist()
     cycles, path = cycles[a:b], path[a:b]
@@ -288,7 +290,7 @@ def _result(
         reached=reached,
         pen_down=col("pen_down").astype(bool),
         error_mm=error,
-        path_t_s=(cycles - cycle0) / clock,
+        path_t_s=np.subtract(cycles, cycle0, dtype=np.float64) / clock,
         path_xy=path[:, :2],
         path_contact=path[:, 2] > 0.5,
         ink=tuple(core.ink_strokes()),
