@@ -145,6 +145,23 @@ def test_repeated_hello_does_not_reset_the_session() -> None:
     assert pair.delivered() == [m.SetPose(1, 2, 3), m.SetPose(4, 5, 6)]
 
 
+def test_a_hello_with_a_new_nonce_on_an_open_session_starts_a_new_one() -> None:
+    # A new host process (another nonce) while the device's session is open: both lanes
+    # restart, so the new host's first frame (seq 0 again) is delivered, not a duplicate.
+    pair = Pair()
+    pair.connect()
+    pair.host.send(m.SetPose(1, 2, 3), pair.now)
+    pair.settle()
+    pair.host = Link(Role.HOST, CFG)
+    pair.host.connect(pair.now, nonce=0xBEEF)
+    pair.settle()
+    assert pair.host.state is LinkState.OPEN
+    assert pair.device_events[-1] == SessionOpened(m.Hello(0xBEEF), new=True)
+    pair.host.send(m.SetPose(4, 5, 6), pair.now)
+    pair.settle()
+    assert pair.delivered() == [m.SetPose(1, 2, 3), m.SetPose(4, 5, 6)]
+
+
 @pytest.mark.parametrize(("host_v", "device_v"), [((1, 0), (1, 7)), ((1, 7), (1, 0))])
 def test_same_major_any_minor_interoperates(
     host_v: tuple[int, int], device_v: tuple[int, int]
