@@ -59,7 +59,9 @@ class Ink:
     def _flush_run(self) -> None:
         if self._run is not None:
             log, start, end = self._run
-            self._open.append(log[start:end, :2])
+            view = log[start:end, :2]
+            view.flags.writeable = False  # a view of the device's path record: read only
+            self._open.append(view)
             self._run = None
 
     def _close(self) -> None:

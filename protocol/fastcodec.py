@@ -355,5 +355,5 @@ def decode_payload(code: int, payload: bytes) -> tuple[m.Message, int] | None:
         return None
     try:
         return unpack(payload)
-    except (ValueError, TypeError, KeyError, IndexError, struct.error):
+    except (ValueError, TypeError, KeyError, IndexError, AttributeError, struct.error):
         return None

@@ -230,7 +230,8 @@ class Link:
         if (hello_due := self.next_hello_us()) is not None:
             times.append(hello_due)
         if self.state is LinkState.OPEN:
-            times.extend(t for tx in self._tx.values() if (t := tx.deadline()) is not None)
+            if (retransmit := self.retransmit_deadline()) is not None:
+                times.append(retransmit)
             times.append(self._last_tx_us + self.config.ack_interval_us)
         return min(times) if times else None
 

@@ -395,12 +395,6 @@ class EmulatedDevice:
             at = nxt if at is None else min(at, nxt)
         return at
 
-    @property
-    def answered_frames(self) -> int:
-        """Frames sent that the host answers (every frame but the device's own ACKs)."""
-        s = self.link.stats
-        return s.frames_sent - s.acks_sent
-
     def line_busy_until(self) -> int | None:
         """Cycle of the last byte now in flight in either direction, or None if both idle."""
         ends = [c for c in (self.rx.last_arrival(), self.tx.last_arrival()) if c is not None]

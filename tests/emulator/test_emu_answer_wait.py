@@ -27,7 +27,7 @@ def _device() -> EmulatedDevice:
     return EmulatedDevice(DeviceConfig(), core=FakeCore(capacity=256))
 
 
-def test_a_prompt_host_gets_every_status_and_nothing_is_retransmitted() -> None:
+def test_a_prompt_host_gets_every_status_and_only_the_job_start_is_retransmitted() -> None:
     pts = zigzag(20)  # about 13 s of drawing
     clean = cosimulate(_device(), ScriptedHost(pts), speed=None)
     run = run_two_clocks(_device(), ScriptedHost(pts), rate=200.0)
@@ -35,7 +35,7 @@ def test_a_prompt_host_gets_every_status_and_nothing_is_retransmitted() -> None:
     assert run.finished and [e["kind"] for e in dev.event_log] == ["done"]
     # measured 2 (main: 0 here, 15 at rate=1000 with 5 STATUS skipped), both at the job's
     # start, where the host's first batches (576 bytes) were on the line ahead of its ACK
-    assert dev.link.stats.retransmits <= 2
+    assert dev.link.stats.retransmits == 2
     assert dev.counters.status_sent == dev.now // STATUS_PERIOD
     assert stats.answer_timeouts == 0 and stats.answer_waits > 0
     assert dev.core.ink_digest() == clean.device.core.ink_digest()

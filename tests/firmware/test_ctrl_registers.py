@@ -7,7 +7,8 @@ registers themselves show it.
 * Eq. (11)'s numerator is rounded half up before the reciprocal multiply
   (docs/FIXED_POINT.md: ``u = rshift_round(rshift_round(num, 16) · INV_D, 28)``), and the
   step's Δx, Δy registers hold the target difference.  The oracle is that formula in plain
-  Python integers on the LUTs (which are checked exhaustively in test_luts.py).
+  Python integers on the LUTs and ``rshift_round`` (checked exhaustively in test_luts.py and
+  against exact fractions in test_fixedpoint.py).
 * ``freeze`` (ESTOP, reset) clears both wheels' integrators and speed filters, nothing else.
 * ``servo_run`` (PID and plant, no Tc strobe) leaves odometry and the law untouched.
 """
@@ -35,6 +36,7 @@ from firmware_model.ctrl_layout import (
     CS_SP,
     CS_TH,
 )
+from firmware_model.fixedpoint import rshift_round
 from firmware_model.luts import asin_unit, cos_angle, sin_angle
 from firmware_model.params import IP_DMAX, IP_INV_D, fixed_params
 from firmware_model.plant import PS_TH, encoder, new_plant_state, plant_params
@@ -52,10 +54,6 @@ def law_step(th: int, tx: int, ty: int, ip: np.ndarray = IP) -> np.ndarray:
     cs[CS_TH] = th
     ctrl_fixed.traj_step(cs, ip, 0, 0, tx, ty, 1)
     return cs
-
-
-def _round(x: int, n: int) -> int:
-    return (x + (1 << (n - 1))) >> n
 
 
 DMAX = int(IP[IP_DMAX])
@@ -81,7 +79,7 @@ def test_eq11_rounds_its_numerator_half_up_and_keeps_the_target_difference(
     assert (cs[CS_DX], cs[CS_DY]) == (dx, dy)
     s, c = sin_angle(th), cos_angle(th)
     num = dx * s - dy * c
-    u = _round(_round(num, 16) * int(IP[IP_INV_D]), 28)
+    u = rshift_round(rshift_round(num, 16) * int(IP[IP_INV_D]), 28)
     one = 1 << UNIT_FRAC
     u = max(-one, min(one, u))
     assert cs[CS_DOMEGA] == asin_unit(u)

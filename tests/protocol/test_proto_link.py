@@ -468,6 +468,21 @@ def test_the_host_writes_its_ack_ahead_of_its_frames_and_the_device_behind() -> 
     assert [type(x) for x in sent] == [m.Event, m.Ack]
 
 
+def test_next_deadline_is_a_retransmission_due_before_the_keepalive() -> None:
+    # A frame lost at t0 (no ACK), then another frame sent later restarts the keepalive
+    # interval but not the first frame's retransmission timer: tick has work at t0 + rto.
+    pair = Pair()
+    pair.connect()
+    t0 = pair.now
+    pair.host.send(m.SetPose(1, 2, 3), t0)
+    pair.host.data_to_send()  # lost
+    later = t0 + CFG.rto_us - CFG.ack_interval_us + 1
+    pair.host.send(m.SetPose(4, 5, 6), later)
+    pair.host.data_to_send()  # lost too
+    assert later + CFG.ack_interval_us > t0 + CFG.rto_us
+    assert pair.host.next_deadline() == pair.host.retransmit_deadline() == t0 + CFG.rto_us
+
+
 def test_the_retransmit_deadline_is_the_oldest_unacked_frame_s_timeout() -> None:
     pair = Pair()
     assert pair.host.retransmit_deadline() is None  # no session
