@@ -233,6 +233,7 @@ class DeviceCore:
         self._no_rows = np.zeros((0, fastrun.N_FIELDS))
         self._no_regs = np.zeros((0, N_ARCH), dtype=np.int64)
         self._kerr = np.zeros((_FAST_TICKS, 2))
+        self._kcuts = np.zeros(_FAST_TICKS, dtype=np.int64)
         self._ks = np.zeros(fastrun.KS_SIZE, dtype=np.int64)
         self.fast_ticks = 0  # Tc ticks run by the kernel (the rest went tick by tick)
         self._path = RowLog(3, 1 << 18 if record else 0)  # the pen tip (x, y, contact) per Ts
@@ -555,6 +556,7 @@ class DeviceCore:
             self._executing,
             0,
             0,
+            0,
         )
         buf = self._buffer
         k = min(k, _FAST_TICKS)
@@ -584,14 +586,15 @@ class DeviceCore:
             kpath,
             krows,
             self._kerr,
+            self._kcuts,
             self._no_regs,
         )
         if not ticks:
             return False
         self.fast_ticks += ticks
-        target, pen, contact, contact_at, since, settle, err_ref, _, executing, popped, n_err = (
-            ks.tolist()
-        )
+        out = ks.tolist()
+        target, pen, contact, contact_at, since, settle, err_ref, _, executing = out[:9]
+        popped, n_err, n_cuts = out[9:]
         buf.drop(popped)
         if popped:
             self._underrun = False
@@ -607,9 +610,9 @@ class DeviceCore:
             self._err_new.append(self._kerr[:n_err].copy())
         n = ticks * n_ts
         path = kpath[:n]
-        cuts = np.flatnonzero(path[1:, 2] != path[:-1, 2]) + 1
+        cuts = self._kcuts[:n_cuts].tolist()  # where the contact changes
         row0 = len(self._path)
-        for a, b in zip([0, *cuts.tolist()], [*cuts.tolist(), n], strict=True):
+        for a, b in zip([0, *cuts], [*cuts, n], strict=True):
             if self.record:  # the log's filled rows never change: the ink keeps views
                 self._ink.add_rows(self._path.data, row0 + a, row0 + b, bool(path[a, 2]))
             else:

@@ -57,7 +57,8 @@ KS_STATE = 7  # the state rows report (RUNNING or UNDERRUN)
 KS_EXEC = 8  # the executing index (the last point taken from the buffer)
 KS_POPPED = 9  # out: points taken from the buffer
 KS_N_ERR = 10  # out: error samples written
-KS_SIZE = 11
+KS_N_CUTS = 11  # out: contact changes written
+KS_SIZE = 12
 
 
 @njit(cache=True, **_NO_NRT)
@@ -83,6 +84,7 @@ def run_ticks(
     path: NDArray[np.float64],
     rows: NDArray[np.float64],
     errs: NDArray[np.float64],
+    cuts: NDArray[np.int64],
     none: NDArray[np.int64],
 ) -> int:
     """Up to ``k_max`` Tc ticks of a RUNNING device from the Tc strobe ``c0``; returns how
@@ -93,9 +95,10 @@ def run_ticks(
     job-control state in and out; ``settle`` is the pen-settle time in cycles.  The kernel
     stops before a tick that needs a point when the buffer is empty (UNDERRUN or DONE).
     ``path`` gets the pen samples (x, y, contact) of every Ts strobe, ``rows`` (if it has
-    any) one row per tick, ``errs`` the true pen minus the reached point at the tick after;
-    ``none`` is an empty (0, N_ARCH) int64 array (no register rows: the kernel allocates
-    nothing).
+    any) one row per tick, ``errs`` the true pen minus the reached point at the tick after,
+    ``cuts`` the indices in ``path`` of the samples whose contact differs from the one
+    before (at most one per tick); ``none`` is an empty (0, N_ARCH) int64 array (no register
+    rows: the kernel allocates nothing).
     """
     n_ts = tc // ts
     target = ks[KS_TARGET]
@@ -106,6 +109,7 @@ def run_ticks(
     err_ref = ks[KS_ERR_REF]
     popped = 0
     n_err = 0
+    n_cuts = 0
     record = rows.shape[0] > 0
     k = 0
     while k < k_max:
@@ -154,6 +158,9 @@ def run_ticks(
         j = 0
         while j < n_ts:
             if j == split:
+                if pen_cmd != contact and k * n_ts + j > 0:
+                    cuts[n_cuts] = k * n_ts + j
+                    n_cuts += 1
                 contact = pen_cmd
                 ks[KS_CONTACT_SINCE] = contact_at
                 contact_at = -1
@@ -206,4 +213,5 @@ def run_ticks(
     ks[KS_ERR_REF] = err_ref
     ks[KS_POPPED] = popped
     ks[KS_N_ERR] = n_err
+    ks[KS_N_CUTS] = n_cuts
     return k
