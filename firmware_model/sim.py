@@ -164,11 +164,29 @@ def simulate(
     wheel radii), leaving the physical robot built from ``profile``.  ``max_ticks`` bounds the run
     (default: four ticks per point plus 1000); ``SimResult.done`` says whether it finished.
     """
-    if not math.isfinite(theta0) or not math.isfinite(delta):
-        raise ConfigError("theta0 and delta must be finite")
     core = DeviceCore(profile, seed=seed, fixed=fixed, record=True, plant=plant)
     if firmware:
         core.configure(**firmware)
+    cycle0, done = drive(
+        core, reference, theta0=theta0, delta=delta, start_mm=start_mm, max_ticks=max_ticks
+    )
+    return _result(core, reference, profile, fixed, seed, cycle0, done)
+
+
+def drive(
+    core: DeviceCore,
+    reference: Reference,
+    *,
+    theta0: float = 0.0,
+    delta: float = 0.0,
+    start_mm: tuple[float, float] | None = None,
+    max_ticks: int | None = None,
+) -> tuple[int, bool]:
+    """:func:`simulate`'s job on a fresh ``core`` the caller built (e.g. one that records
+    its registers): place the robot, set the pose, stream ``reference`` and run until EVENT
+    done or the tick limit.  Returns the cycle the job started at and whether it finished."""
+    if not math.isfinite(theta0) or not math.isfinite(delta):
+        raise ConfigError("theta0 and delta must be finite")
     wd_ticks = _watchdog_ticks(core)
     if wd_ticks >= 1:
         # The host below kicks the watchdog at least every `wd_ticks` ticks, so it never
@@ -185,8 +203,7 @@ def simulate(
     limit = max_ticks if max_ticks is not None else 4 * n + 1000
     cycle0 = core.cycle
     sent = core.push_points(0, pts[: core.free_slots], end_of_job=n <= core.free_slots)
-    done = False
-    tc = profile.tc_cycles
+    tc = core.plant_profile.tc_cycles  # the profile it was built from, as simulate's
     ticks = 0
     while ticks < limit:
         # Several ticks per call while nothing can differ from going tick by tick: DONE needs
@@ -203,9 +220,8 @@ def simulate(
             room = core.free_slots
             sent += core.push_points(sent, pts[sent : sent + room], end_of_job=sent + room >= n)
         if any(ev.kind is EventKind.DONE for ev in core.pop_events()):
-            done = True
-            break
-    return _result(core, reference, profile, fixed, seed, cycle0, done)
+            return cycle0, True
+    return cycle0, False
 
 
 def _wire_points(reference: Reference) -> Any:
