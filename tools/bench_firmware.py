@@ -12,21 +12,51 @@ on machine load: on a shared 2-core machine the figures are pessimistic; the CPU
 (``time.process_time``) is less so.  The digests (ink: what SIM_REPORT reports; trace:
 every per-tick row and 1 ms sample) show that a speed-up moved no bit.
 
-Usage: ``python tools/bench_firmware.py [--runs N]``.
+``--breakdown`` prints, per plant, where a 1 ms step (one Ts) of the fixed-point device goes:
+the plant alone, then with the pen position, then with the controller (PID every Ts, law and
+odometry every Tc), each replayed in a jitted loop from one recorded run of the drawing (its
+register trace: the duties and the law's targets; the replay must reproduce that run's 1 ms
+path and registers bit for bit, or the tool stops), then the device kernel as
+:func:`~firmware_model.sim.simulate` calls it and the whole of ``simulate``.  The steps
+between levels are the marginal costs of each part.  It also prints the latency floor of the
+realistic plant: the serial chain of dependent operations through one of its sub-steps
+(``_CHAIN``, read off :func:`firmware_model.plant._real_step`), each operation's latency
+measured on this machine, times ``N_SUB``.
+
+Usage: ``python tools/bench_firmware.py [--runs N] [--breakdown]``.
 """
 
 from __future__ import annotations
 
 import argparse
+import math
 import statistics
 import time
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
+from numba import njit
+from numpy.typing import NDArray
 
-from firmware_model.plant_profile import load_plant
+from firmware_model import fastrun
+from firmware_model.ctrl_fixed import tick_run
+from firmware_model.ctrl_layout import ARCH_INDEX, ARCH_REGISTERS, CS_PWM
+from firmware_model.device import DeviceCore
+from firmware_model.params import fixed_params
+from firmware_model.plant import (
+    N_SUB,
+    PS_CONTACT,
+    new_plant_state,
+    pen_position,
+    place,
+    plant_params,
+    plant_step_latched,
+)
+from firmware_model.plant_profile import PlantProfile, load_plant
+from firmware_model.profile import DEFAULT_PROFILE
 from firmware_model.reference import Reference
-from firmware_model.sim import simulate
+from firmware_model.sim import drive, simulate
 
 
 def drawing(n: int = 4500, strokes: int = 30) -> Reference:
@@ -69,11 +99,259 @@ def bench(ref: Reference, runs: int, label: str, **kw: Any) -> None:
     )
 
 
+@njit(cache=True, **fastrun._NO_NRT)
+def _replay_plant(
+    ps: NDArray[np.float64],
+    fp: NDArray[np.float64],
+    duty: NDArray[np.float64],
+    contact: NDArray[np.float64],
+) -> None:
+    """The plant alone over the recorded duties: ``duty[k] = (old1, old2, new1, new2)``."""
+    for k in range(duty.shape[0]):
+        ps[PS_CONTACT] = contact[k]
+        plant_step_latched(ps, fp, duty[k, 0], duty[k, 1], duty[k, 2], duty[k, 3])
+
+
+@njit(cache=True, **fastrun._NO_NRT)
+def _replay_pen(
+    ps: NDArray[np.float64],
+    fp: NDArray[np.float64],
+    duty: NDArray[np.float64],
+    contact: NDArray[np.float64],
+    path: NDArray[np.float64],
+) -> None:
+    """:func:`_replay_plant` and the pen sample of each Ts, as the device takes it."""
+    for k in range(duty.shape[0]):
+        x, y = pen_position(ps, fp)
+        path[k, 0] = x
+        path[k, 1] = y
+        path[k, 2] = contact[k]
+        ps[PS_CONTACT] = contact[k]
+        plant_step_latched(ps, fp, duty[k, 0], duty[k, 1], duty[k, 2], duty[k, 3])
+
+
+@njit(cache=True, **fastrun._NO_NRT)
+def _replay_device(
+    cs: NDArray[np.int64],
+    ip: NDArray[np.int64],
+    ps: NDArray[np.float64],
+    fp: NDArray[np.float64],
+    traj: NDArray[np.int64],
+    target: NDArray[np.int64],
+    contact: NDArray[np.float64],
+    path: NDArray[np.float64],
+    none: NDArray[np.int64],
+) -> None:
+    """The controller and plant on the recorded stimulus (the law's strobes and targets):
+    :func:`~firmware_model.ctrl_fixed.tick_run` over each run of Ts strobes from a Tc strobe
+    or a contact change to the next, as the device kernel calls it."""
+    k = 0
+    m = traj.shape[0]
+    while k < m:
+        end = k + 1
+        while end < m and traj[end] == 0 and contact[end] == contact[k]:
+            end += 1
+        ps[PS_CONTACT] = contact[k]
+        tx, ty, control = target[k, 0], target[k, 1], target[k, 2]
+        tick_run(end - k, cs, ip, ps, fp, path[k:end], contact[k], traj[k], tx, ty, control, none)
+        k = end
+
+
+#: The realistic plant's sub-step as a serial chain, from a contact speed to the next
+#: (plant._real_step, wheels side by side): om_b = (u0 - u1)/2L [sub, div]; lat = -D om_b
+#: [mul]; mag = sqrt(v² + lat² + vs²) [mul, add, add, sqrt]; torque/mag [div]; /(2L 1e-3)
+#: [div]; f_w = 0.5 f_long + that [add]; drive = ... + f_w r 1e-3 / gear [mul, mul, div, add];
+#: Karnopp's net = drive - t_c sign [sub]; acc = j00 net0 + j01 net1 [mul, add]; om + h acc
+#: [mul, add]; th += h/2 (om + om') [add, mul, add]; th / gear [div]; the backlash band
+#: [sub, max, min]; surface = r (psi - psi') / h [sub, mul, div]; the traction clamp [max, min].
+_CHAIN = {"div": 6, "sqrt": 1, "add": 12, "mul": 8, "minmax": 4}
+
+
+@njit(cache=True)
+def _lat_add(x: float, c: float, n: int) -> float:
+    for _ in range(n):
+        x = x + c
+    return x
+
+
+@njit(cache=True)
+def _lat_mul(x: float, c: float, n: int) -> float:
+    for _ in range(n):
+        x = x * c
+    return x
+
+
+@njit(cache=True)
+def _lat_div(x: float, c: float, n: int) -> float:
+    for _ in range(n):
+        x = c / x
+    return x
+
+
+@njit(cache=True)
+def _lat_sqrt_add(x: float, c: float, n: int) -> float:
+    for _ in range(n):
+        x = math.sqrt(x) + c
+    return x
+
+
+@njit(cache=True)
+def _lat_minmax(x: float, c: float, n: int) -> float:
+    for _ in range(n):
+        x = min(max(x, c), 2.0)  # vmaxsd, vminsd
+    return x
+
+
+def _best_ns(fs: list[Callable[[], Any]], per: int, runs: int) -> list[tuple[float, float]]:
+    """(min, median) ns per item of ``runs`` timed calls of each of ``fs`` (``per`` items
+    each), taken in turn so that each round sees the machine in the same state."""
+    ts: list[list[float]] = [[] for _ in fs]
+    for f in fs:
+        f()
+    for _ in range(runs):
+        for f, t in zip(fs, ts, strict=True):
+            t0 = time.perf_counter()
+            f()
+            t.append(time.perf_counter() - t0)
+    return [(min(t) / per * 1e9, statistics.median(t) / per * 1e9) for t in ts]
+
+
+def chain_floor(runs: int) -> float:
+    """Print the latency of each operation of :data:`_CHAIN` and the floor of a realistic
+    Ts; returns the floor, ns per Ts."""
+    n = 2_000_000
+    best = [
+        b
+        for b, _ in _best_ns(
+            [
+                lambda: _lat_add(1.0, 1e-9, n),
+                lambda: _lat_mul(1.3, 1.0, n),
+                lambda: _lat_div(1.3, 1.7, n),
+                lambda: _lat_sqrt_add(1.3, 0.5, n),
+                lambda: _lat_minmax(1.3, 0.5, n),
+            ],
+            n,
+            max(runs, 9),
+        )
+    ]
+    lat = {"add": best[0], "mul": best[1], "div": best[2]}
+    lat["sqrt"] = best[3] - best[0]
+    lat["minmax"] = best[4] / 2.0
+    sub = sum(_CHAIN[op] * lat[op] for op in _CHAIN)
+    ops = ", ".join(f"{_CHAIN[op]} {op} x {lat[op]:.2f} ns" for op in _CHAIN)
+    print(
+        f"  realistic plant's serial chain per sub-step: {ops} = {sub:.1f} ns; x N_SUB = {N_SUB}: "
+        f"{sub * N_SUB:.0f} ns per Ts, at most {1e6 / (sub * N_SUB):.0f}x real time for that "
+        f"chain alone"
+    )
+    return sub * N_SUB
+
+
+def breakdown(ref: Reference, name: str, plant: PlantProfile, runs: int) -> None:
+    """Print ns per Ts of each level of the fixed-point device on ``plant`` (module doc)."""
+    p = DEFAULT_PROFILE
+    core = DeviceCore(p, plant=plant, record=True, record_registers=True)
+    fp = plant_params(p, plant, 0)  # the core's seed 0
+    x0, y0 = round(ref.x_mm[0] * 1000.0) / 1000.0, round(ref.y_mm[0] * 1000.0) / 1000.0
+    ps0 = new_plant_state(0)
+    place(ps0, fp, x0, y0, 0.0)  # as drive() places the robot (theta0 = 0)
+    drive(core, ref)
+    tr = core.register_trace()
+    path_rec = core.true_path()[1]
+    m = len(tr.regs)
+    assert len(path_rec) == m
+    pwm = [r.name for r in ARCH_REGISTERS].index("pwm1")
+    new = tr.regs[:, pwm : pwm + 2].astype(np.float64)
+    old = np.vstack([tr.cs0[CS_PWM : CS_PWM + 2].astype(np.float64), new[:-1]])
+    duty = np.ascontiguousarray(np.hstack([old, new]))
+    contact = np.ascontiguousarray(path_rec[:, 2])
+    ip = fixed_params(core.profile)
+    none = np.zeros((0, len(ARCH_INDEX)), dtype=np.int64)
+    path = np.zeros((m, 3))
+    # The replays must be the recorded run, bit for bit.
+    ps = ps0.copy()
+    _replay_pen(ps, fp, duty, contact, path)
+    assert np.array_equal(path, path_rec), "plant replay differs from the recorded run"
+    cs = tr.cs0.copy()
+    ps = ps0.copy()
+    _replay_device(cs, ip, ps, fp, tr.traj, tr.target, contact, path, none)
+    assert np.array_equal(path, path_rec), "device replay differs from the recorded run"
+    assert np.array_equal(cs[ARCH_INDEX], tr.regs[-1]), "registers differ from the recording"
+
+    kernel_s = [0.0]
+    orig = fastrun.run_ticks
+
+    def timed(*a: Any) -> int:
+        t0 = time.perf_counter()
+        r = orig(*a)
+        kernel_s[0] += time.perf_counter() - t0
+        return int(r)
+
+    n_sim = len(simulate(ref, plant=plant).path_t_s)  # the job's Ts (the recording has more)
+    kern: list[float] = []
+    sims: list[float] = []
+
+    def run_sim() -> None:
+        kernel_s[0] = 0.0
+        fastrun.run_ticks = timed  # device.py calls fastrun.run_ticks
+        t0 = time.perf_counter()
+        try:
+            simulate(ref, plant=plant)
+        finally:
+            fastrun.run_ticks = orig
+        sims.append(time.perf_counter() - t0)
+        kern.append(kernel_s[0])
+
+    # The levels in turn, so that each round sees the machine in the same state.
+    replays = _best_ns(
+        [
+            lambda: _replay_plant(ps0.copy(), fp, duty, contact),
+            lambda: _replay_pen(ps0.copy(), fp, duty, contact, path),
+            lambda: _replay_device(
+                tr.cs0.copy(), ip, ps0.copy(), fp, tr.traj, tr.target, contact, path, none
+            ),
+            run_sim,
+        ],
+        m,
+        runs,
+    )
+    kern, sims = kern[1:], sims[1:]  # the warm-up call
+    levels = [
+        ("plant alone", *replays[0]),
+        ("+ pen position", *replays[1]),
+        ("+ PID, law and odometry (ctrl_fixed.tick_run)", *replays[2]),
+        (
+            "+ tick bookkeeping and recording (fastrun.run_ticks in simulate)",
+            min(kern) / n_sim * 1e9,
+            statistics.median(kern) / n_sim * 1e9,
+        ),
+        (
+            "+ Python glue (the whole simulate)",
+            min(sims) / n_sim * 1e9,
+            statistics.median(sims) / n_sim * 1e9,
+        ),
+    ]
+    print(f"breakdown, {name} plant: ns per 1 ms step (min / median of {runs} runs), cumulative:")
+    prev = 0.0
+    for label, best, med in levels:
+        print(f"  {label:<66} {best:7.1f} / {med:7.1f}  (+{best - prev:6.1f})")
+        prev = best
+    print(f"  -> at most {1e6 / levels[-1][1]:.0f}x real time by the best run")
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--runs", type=int, default=5, help="timed runs (default 5)")
+    ap.add_argument(
+        "--breakdown", action="store_true", help="ns per 1 ms step per part (module doc)"
+    )
     args = ap.parse_args()
     ref = drawing()
+    if args.breakdown:
+        for name in ("ideal", "realistic"):
+            breakdown(ref, name, load_plant(name), args.runs)
+        chain_floor(args.runs)
+        return 0
     for name in ("ideal", "realistic"):
         plant = load_plant(name)
         bench(ref, args.runs, f"fixed-point device, {name} plant", plant=plant)
