@@ -935,7 +935,9 @@ class DeviceCore:
     def true_path(self) -> tuple[NDArray[np.int64], NDArray[np.float64]]:
         """``record=True`` only: PID tick cycles and the pen tip (x_mm, y_mm, contact) at each."""
         data = self._path.rows()
-        cycles = self._path_cycle0 + self._ts * np.arange(len(data), dtype=np.int64)
+        cycles = np.arange(len(data), dtype=np.int64)  # in place: one array of the path's length
+        cycles *= self._ts
+        cycles += self._path_cycle0
         return cycles, data
 
 

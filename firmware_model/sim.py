@@ -283,6 +283,8 @@ def _result(
     # The samples in (cycle0, last]: a slice, as the cycles increase.
     a, b = np.searchsorted(cycles, (cycle0, last), side="right").tolist()
     cycles, path = cycles[a:b], path[a:b]
+    path_t_s = np.subtract(cycles, cycle0, dtype=np.float64)
+    path_t_s /= clock  # in place (the path is long: each temporary is new memory)
     status = core.status()
     return SimResult(
         profile=profile,
@@ -306,7 +308,7 @@ def _result(
         reached=reached,
         pen_down=col("pen_down").astype(bool),
         error_mm=error,
-        path_t_s=np.subtract(cycles, cycle0, dtype=np.float64) / clock,
+        path_t_s=path_t_s,
         path_xy=path[:, :2],
         path_contact=path[:, 2] > 0.5,
         ink=tuple(core.ink_strokes()),
