@@ -56,7 +56,7 @@ from typing import Any, NamedTuple
 import numpy as np
 from numpy.typing import NDArray
 
-from firmware_model import ctrl_fixed, ctrl_float, fastrun
+from firmware_model import ctrl_fixed, ctrl_float, fastrun, jobstore
 from firmware_model.buffer import IndexBuffer
 from firmware_model.ctrl_layout import (
     CS_DT,
@@ -368,13 +368,14 @@ class DeviceCore:
         n = len(points)
         if not n:
             return self._buffer.take(first_index, 0, end_of_job)
+        raw = None
         try:
             raw = np.asarray(points, dtype=np.int64).reshape(n, 3)
-            xy = raw[:, :2]
-            lo, hi = int(xy.min()), int(xy.max())
+            lo, hi = jobstore.xy_bounds(raw)
             small = lo > -(1 << 40) and hi < 1 << 40  # the shift cannot overflow
         except OverflowError:
             small = False
+        clip = False
         if not small:  # Python ints of any size, one by one
             mm = np.array([(x / 1e3, y / 1e3) for x, y, _ in points], dtype=np.float64)
             fx = self.fixed  # the reference controller takes mm (below), not these
@@ -385,16 +386,10 @@ class DeviceCore:
                 ],
                 dtype=np.int64,
             )
-        else:
-            mm = xy / 1e3
-            conv = raw.copy()
-            if self.fixed:
-                pos = xy << POS.frac
-                conv[:, :2] = pos
-                if lo << POS.frac < _POS_MIN or hi << POS.frac > _POS_MAX:
-                    self._cs[CS_FLAGS] |= ctrl_fixed.FLAG_TARGET
-                    conv[:, :2] = np.clip(pos, _POS_MIN, _POS_MAX)
-        conv[:, 2] = conv[:, 2] != 0
+            conv[:, 2] = conv[:, 2] != 0
+        elif self.fixed and (lo << POS.frac < _POS_MIN or hi << POS.frac > _POS_MAX):
+            self._cs[CS_FLAGS] |= ctrl_fixed.FLAG_TARGET
+            clip = True
         first_new = self._buffer.next_index
         taken = self._buffer.take(first_index, n, end_of_job)
         if taken:
@@ -405,8 +400,23 @@ class DeviceCore:
                 job_mm[:first_new] = self._job_mm[:first_new]
                 self._job, self._job_mm = job, job_mm
             src = first_new - first_index
-            self._job[first_new : first_new + taken] = conv[src : src + taken]
-            self._job_mm[first_new : first_new + taken] = mm[src : src + taken]
+            if raw is not None and small:
+                jobstore.store_points(
+                    raw,
+                    self._job,
+                    self._job_mm,
+                    first_new,
+                    src,
+                    taken,
+                    POS.frac,
+                    _POS_MIN,
+                    _POS_MAX,
+                    self.fixed,
+                    clip,
+                )
+            else:
+                self._job[first_new : first_new + taken] = conv[src : src + taken]
+                self._job_mm[first_new : first_new + taken] = mm[src : src + taken]
         return taken
 
     def _point_at(self, i: int) -> _Point:
