@@ -63,6 +63,7 @@ from numpy.typing import NDArray
 from scipy.linalg import expm
 
 from firmware_model.fixedpoint import wrap_s
+from firmware_model.jithints import likely, unlikely
 from firmware_model.latency import L_PID
 from firmware_model.plant_profile import IDEAL_PLANT, PlantProfile
 from firmware_model.profile import RobotProfile
@@ -390,9 +391,18 @@ def _wheel_contact(
     the gear output through the dead band, the contact follows the wheel surface unless
     that needs more than the friction-limited speed change ``lim``."""
     g = th / gear
-    psi = min(max(psi_old, g - half_band), g + half_band)
+    psi = _clamp(psi_old, g - half_band, g + half_band)
     surface = r * (psi - psi_old) / h
-    return psi, min(max(surface, u - lim), u + lim)
+    return psi, _clamp(surface, u - lim, u + lim)
+
+
+@njit(cache=True, inline="always")
+def _clamp(x: float, lo: float, hi: float) -> float:
+    """``min(max(x, lo), hi)`` as numba computes it (``max(a, b)`` is ``b if b > a else a``,
+    ``min`` likewise), each pick a hinted branch (:mod:`firmware_model.jithints`): the band
+    and the traction limit rarely change sides, and the plant's sub-step is a serial chain."""
+    t = lo if likely(lo > x) else x
+    return hi if unlikely(hi < t) else t
 
 
 @njit(cache=True, inline="always")

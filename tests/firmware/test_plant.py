@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import struct
 
 import numpy as np
 from hypothesis import given
@@ -14,6 +15,7 @@ from firmware_model.plant import (
     PS_XB,
     PS_YAW,
     PS_YB,
+    _clamp,
     encoder,
     motor_constants,
     new_plant_state,
@@ -94,3 +96,17 @@ def test_place_puts_the_pen_tip_at_the_point() -> None:
     place(ps, FP, 10.0, -5.0, 1.0)
     assert math.isclose(ps[PS_XB] - P.d_mm * math.cos(1.0), 10.0)
     assert math.isclose(ps[PS_YB] - P.d_mm * math.sin(1.0), -5.0)
+
+
+_EDGES = [0.0, -0.0, 1.0, -1.0, 1e-300, -2.5, math.inf, -math.inf, math.nan]
+
+
+@given(
+    st.lists(st.sampled_from(_EDGES) | st.floats(-3.0, 3.0), min_size=3, max_size=3),
+)
+def test_hinted_clamp_is_min_max_bit_for_bit(v: list[float]) -> None:
+    # The plant's clamp is two hinted branches (jithints) instead of min(max()): the same
+    # picks, ties (signed zeros) and NaNs included; Python's min/max are the oracle.
+    x, lo, hi = v
+    want = min(max(x, lo), hi)
+    assert struct.pack("<d", _clamp(x, lo, hi)) == struct.pack("<d", want)
