@@ -162,9 +162,11 @@ def _replay_device(
 #: [mul]; mag = sqrt(v² + lat² + vs²) [mul, add, add, sqrt]; torque/mag [div]; /(2L 1e-3)
 #: [div]; f_w = 0.5 f_long + that [add]; drive = ... + f_w r 1e-3 / gear [mul, mul, div, add];
 #: Karnopp's net = drive - t_c sign [sub]; acc = j00 net0 + j01 net1 [mul, add]; om + h acc
-#: [mul, add]; th += h/2 (om + om') [add, mul, add]; th / gear [div]; the backlash band
-#: [sub, max, min]; surface = r (psi - psi') / h [sub, mul, div]; the traction clamp [max, min].
-_CHAIN = {"div": 6, "sqrt": 1, "add": 12, "mul": 8, "minmax": 4}
+#: [mul, add]; th += h/2 (om + om') [add, mul, add]; th / gear [div]; the backlash band: g -
+#: band/2 [sub]; surface = r (psi - psi') / h [sub, mul, div]; the traction clamp [none].
+#: The clamps' picks and Karnopp's sign are predicted branches (plant._clamp), not on the
+#: chain while predicted; a select (vmaxsd/vminsd) would add its latency, ``minmax`` below.
+_CHAIN = {"div": 6, "sqrt": 1, "add": 12, "mul": 8}
 
 
 @njit(cache=True)
@@ -239,6 +241,7 @@ def chain_floor(runs: int) -> float:
     lat["minmax"] = best[4] / 2.0
     sub = sum(_CHAIN[op] * lat[op] for op in _CHAIN)
     ops = ", ".join(f"{_CHAIN[op]} {op} x {lat[op]:.2f} ns" for op in _CHAIN)
+    ops += f" (a min or max as a select: {lat['minmax']:.2f} ns)"
     print(
         f"  realistic plant's serial chain per sub-step: {ops} = {sub:.1f} ns; x N_SUB = {N_SUB}: "
         f"{sub * N_SUB:.0f} ns per Ts, at most {1e6 / (sub * N_SUB):.0f}x real time for that "
