@@ -17,8 +17,10 @@ the plant alone, then with the pen position, then with the controller (PID every
 odometry every Tc), each replayed in a jitted loop from one recorded run of the drawing (its
 register trace: the duties and the law's targets; the replay must reproduce that run's 1 ms
 path and registers bit for bit, or the tool stops), then the device kernel as
-:func:`~firmware_model.sim.simulate` calls it and the whole of ``simulate``.  The steps
-between levels are the marginal costs of each part.  It also prints the latency floor of the
+:func:`~firmware_model.sim.simulate` calls it and the whole of ``simulate``.  The levels
+are timed in turn, round after round (the machine's speed drifts); a part's own cost is the
+median over the rounds of the step from the level above (its marginal cost: what overlaps
+with the rest is not counted twice).  It also prints the latency floor of the
 realistic plant: the serial chain of dependent operations through one of its sub-steps
 (``_CHAIN``, read off :func:`firmware_model.plant._real_step`), each operation's latency
 measured on this machine, times ``N_SUB``.
@@ -204,9 +206,9 @@ def _lat_minmax(x: float, c: float, n: int) -> float:
     return x
 
 
-def _best_ns(fs: list[Callable[[], Any]], per: int, runs: int) -> list[tuple[float, float]]:
-    """(min, median) ns per item of ``runs`` timed calls of each of ``fs`` (``per`` items
-    each), taken in turn so that each round sees the machine in the same state."""
+def _rounds(fs: list[Callable[[], Any]], runs: int) -> list[list[float]]:
+    """Seconds of ``runs`` timed calls of each of ``fs`` (after one untimed call each),
+    taken in turn so that each round sees the machine in the same state."""
     ts: list[list[float]] = [[] for _ in fs]
     for f in fs:
         f()
@@ -215,27 +217,24 @@ def _best_ns(fs: list[Callable[[], Any]], per: int, runs: int) -> list[tuple[flo
             t0 = time.perf_counter()
             f()
             t.append(time.perf_counter() - t0)
-    return [(min(t) / per * 1e9, statistics.median(t) / per * 1e9) for t in ts]
+    return ts
 
 
 def chain_floor(runs: int) -> float:
     """Print the latency of each operation of :data:`_CHAIN` and the floor of a realistic
     Ts; returns the floor, ns per Ts."""
     n = 2_000_000
-    best = [
-        b
-        for b, _ in _best_ns(
-            [
-                lambda: _lat_add(1.0, 1e-9, n),
-                lambda: _lat_mul(1.3, 1.0, n),
-                lambda: _lat_div(1.3, 1.7, n),
-                lambda: _lat_sqrt_add(1.3, 0.5, n),
-                lambda: _lat_minmax(1.3, 0.5, n),
-            ],
-            n,
-            max(runs, 9),
-        )
-    ]
+    rounds = _rounds(
+        [
+            lambda: _lat_add(1.0, 1e-9, n),
+            lambda: _lat_mul(1.3, 1.0, n),
+            lambda: _lat_div(1.3, 1.7, n),
+            lambda: _lat_sqrt_add(1.3, 0.5, n),
+            lambda: _lat_minmax(1.3, 0.5, n),
+        ],
+        max(runs, 9),
+    )
+    best = [min(t) / n * 1e9 for t in rounds]
     lat = {"add": best[0], "mul": best[1], "div": best[2]}
     lat["sqrt"] = best[3] - best[0]
     lat["minmax"] = best[4] / 2.0
@@ -305,8 +304,7 @@ def breakdown(ref: Reference, name: str, plant: PlantProfile, runs: int) -> None
         sims.append(time.perf_counter() - t0)
         kern.append(kernel_s[0])
 
-    # The levels in turn, so that each round sees the machine in the same state.
-    replays = _best_ns(
+    replays = _rounds(
         [
             lambda: _replay_plant(ps0.copy(), fp, duty, contact),
             lambda: _replay_pen(ps0.copy(), fp, duty, contact, path),
@@ -315,31 +313,29 @@ def breakdown(ref: Reference, name: str, plant: PlantProfile, runs: int) -> None
             ),
             run_sim,
         ],
-        m,
         runs,
     )
-    kern, sims = kern[1:], sims[1:]  # the warm-up call
+    kern, sims = kern[1:], sims[1:]  # the untimed first call
     levels = [
-        ("plant alone", *replays[0]),
-        ("+ pen position", *replays[1]),
-        ("+ PID, law and odometry (ctrl_fixed.tick_run)", *replays[2]),
-        (
-            "+ tick bookkeeping and recording (fastrun.run_ticks in simulate)",
-            min(kern) / n_sim * 1e9,
-            statistics.median(kern) / n_sim * 1e9,
-        ),
-        (
-            "+ Python glue (the whole simulate)",
-            min(sims) / n_sim * 1e9,
-            statistics.median(sims) / n_sim * 1e9,
-        ),
+        ("plant alone", np.array(replays[0]) / m),
+        ("+ pen position", np.array(replays[1]) / m),
+        ("+ PID, law and odometry (ctrl_fixed.tick_run)", np.array(replays[2]) / m),
+        ("+ tick bookkeeping and recording (fastrun.run_ticks)", np.array(kern) / n_sim),
+        ("+ Python glue (the whole simulate)", np.array(sims) / n_sim),
     ]
-    print(f"breakdown, {name} plant: ns per 1 ms step (min / median of {runs} runs), cumulative:")
-    prev = 0.0
-    for label, best, med in levels:
-        print(f"  {label:<66} {best:7.1f} / {med:7.1f}  (+{best - prev:6.1f})")
-        prev = best
-    print(f"  -> at most {1e6 / levels[-1][1]:.0f}x real time by the best run")
+    print(
+        f"breakdown, {name} plant: ns per 1 ms step, cumulative (min / median of {runs} "
+        "rounds), and the part's own (median over the rounds of the step from the level above):"
+    )
+    prev = np.zeros(runs)
+    for label, t in levels:
+        ns = t * 1e9
+        print(
+            f"  {label:<54} {ns.min():7.1f} / {np.median(ns):7.1f}  "
+            f"part {np.median(ns - prev):6.1f}"
+        )
+        prev = ns
+    print(f"  -> {1e6 / np.median(prev):.0f}x real time by the median round")
 
 
 def main() -> int:
