@@ -39,7 +39,7 @@ from firmware_model.profile import (
     RobotProfile,
     law_step_bound_counts,
 )
-from firmware_model.qformats import COUNT, INTEG, SPEED
+from firmware_model.qformats import COUNT, INTEG, POS, SPEED
 from firmware_model.reference import Reference
 from firmware_model.sim import simulate
 from protocol.errors import ConfigError
@@ -117,6 +117,24 @@ def test_encoder_and_setpoint_wrap_like_32_bit_counters() -> None:
     assert st.overflow_flags == 0
     x, y, _ = core.true_pen()
     assert abs(x - 2.0) < 0.05 and abs(y) < 0.05
+
+
+@pytest.mark.parametrize("fixed", [True, False])
+def test_push_points_stores_what_the_wire_says_clipped_to_pos(fixed: bool) -> None:
+    # The job store against the wire values computed here: POS = um << frac saturated to
+    # POS (fixed model) or um (reference), mm = um / 1e3, pen 0/1; the first point repeats
+    # an index already taken (not stored again), the last two are beyond POS (±8.39 m).
+    core = DeviceCore(fixed=fixed)
+    assert core.push_points(0, [(5, 6, True)], False) == 1
+    pts = [(5, 6, True), (1234, -8, False), (7, 8, True), (9_000_000, -9_000_000, True)]
+    assert core.push_points(0, pts, True) == 3
+
+    def pos(um: int) -> int:
+        return min(POS.max_int, max(POS.min_int, um << POS.frac)) if fixed else um
+
+    assert core._job[:4].tolist() == [[pos(x), pos(y), int(p != 0)] for x, y, p in pts]
+    assert core._job_mm[:4].tolist() == [[x / 1e3, y / 1e3] for x, y, _ in pts]
+    assert bool(core.status().overflow_flags & FLAG_TARGET) == fixed
 
 
 def test_overflow_check_fires_and_saturates() -> None:
