@@ -32,6 +32,8 @@ from __future__ import annotations
 
 import argparse
 import math
+import mmap
+import resource
 import statistics
 import time
 from collections.abc import Callable
@@ -292,10 +294,12 @@ def breakdown(ref: Reference, name: str, plant: PlantProfile, runs: int) -> None
     n_sim = len(simulate(ref, plant=plant).path_t_s)  # the job's Ts (the recording has more)
     kern: list[float] = []
     sims: list[float] = []
+    faults: list[int] = []
 
     def run_sim() -> None:
         kernel_s[0] = 0.0
         fastrun.run_ticks = timed  # device.py calls fastrun.run_ticks
+        f0 = resource.getrusage(resource.RUSAGE_SELF).ru_minflt
         t0 = time.perf_counter()
         try:
             simulate(ref, plant=plant)
@@ -303,6 +307,7 @@ def breakdown(ref: Reference, name: str, plant: PlantProfile, runs: int) -> None
             fastrun.run_ticks = orig
         sims.append(time.perf_counter() - t0)
         kern.append(kernel_s[0])
+        faults.append(resource.getrusage(resource.RUSAGE_SELF).ru_minflt - f0)
 
     replays = _rounds(
         [
@@ -336,6 +341,31 @@ def breakdown(ref: Reference, name: str, plant: PlantProfile, runs: int) -> None
         )
         prev = ns
     print(f"  -> {1e6 / np.median(prev):.0f}x real time by the median round")
+    f = statistics.median(faults[1:])
+    us = page_fault_us()
+    print(
+        f"  of which first touches of fresh memory (the recording; numpy temporaries): "
+        f"{f:.0f} page faults per run (median) x {us:.1f} us = {f * us * 1e3 / n_sim:.0f} ns "
+        f"per Ts"
+    )
+
+
+def page_fault_us() -> float:
+    """Microseconds per first touch of a fresh 4 KiB page (min of 3): an anonymous mapping
+    (no huge pages unless asked), one write per page."""
+    n = 4096  # pages
+    best = math.inf
+    for _ in range(3):
+        with mmap.mmap(-1, n * 4096) as m:
+            a = np.frombuffer(m, dtype=np.uint8)
+            f0 = resource.getrusage(resource.RUSAGE_SELF).ru_minflt
+            t0 = time.perf_counter()
+            a[::4096] = 1
+            dt = time.perf_counter() - t0
+            touched = resource.getrusage(resource.RUSAGE_SELF).ru_minflt - f0
+            del a
+        best = min(best, dt / max(1, touched) * 1e6)
+    return best
 
 
 def main() -> int:
