@@ -277,7 +277,9 @@ def _result(
     error = np.full(len(rows), np.nan)
     if len(rows) > 1:
         prev = np.flatnonzero(reached[:-1])
-        error[prev + 1] = np.hypot(*(true_xy[prev + 1] - ref_xy[prev]).T)
+        # np.take gathers rows far faster than fancy indexing (the same values).
+        d = np.take(true_xy, prev + 1, axis=0) - np.take(ref_xy, prev, axis=0)
+        error[prev + 1] = np.hypot(d[:, 0], d[:, 1])
     cycles, path = core.true_path()
     last = int(rows[-1, _F["cycle"]]) if len(rows) else cycle0
     # The samples in (cycle0, last]: a slice, as the cycles increase.
