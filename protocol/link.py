@@ -13,9 +13,10 @@ Time is an ``int`` in microseconds on any monotonic clock (the emulator passes
 Reliability: two independent go-back-N lanes, BULK and PRIO (:mod:`protocol.lanes`), with
 8-bit sequence numbers, a cumulative ACK carrying both lanes' last in-order seq, duplicate
 suppression and retransmission of every unacked frame of a lane ``rto_us`` after the last
-progress.  CONTROL frames (HELLO, HELLO_REPLY, ACK, VERSION_REJECT, NAK NO_SESSION) are
-unsequenced.  Frames of a lane are delivered exactly once, in the order sent; the two lanes
-are not ordered against each other, which is the point of the priority lane.
+progress.  CONTROL frames (HELLO, HELLO_REPLY, ACK, VERSION_REJECT, NAK NO_SESSION and,
+since 1.2, periodic STATUS telemetry) are unsequenced.  Frames of a lane are delivered
+exactly once, in the order sent; the two lanes are not ordered against each other, which
+is the point of the priority lane.
 
 Sessions: the host's :meth:`Link.connect` sends HELLO(nonce) every ``hello_interval_us``
 until a HELLO_REPLY echoing the nonce arrives (state ``OPEN``, event :class:`Connected`), or
@@ -108,6 +109,7 @@ class Link:
         self._now = 0
         self._last_tx_us = 0
         self._ack_due = False
+        self._wrote_since_telemetry = False
         self._nonce: int | None = None
         self._hello_at: int | None = None
         self._executing_index = m.NO_INDEX
@@ -131,16 +133,23 @@ class Link:
         self._send_hello(now_us)
 
     def send(self, message: m.Message, now_us: int, *, lane: m.Lane | None = None) -> int:
-        """Queue a BULK or PRIO message; returns its sequence number on that lane.
+        """Queue a BULK or PRIO message; returns its sequence number on that lane.  On the
+        CONTROL lane (only :data:`~protocol.messages.UNSEQUENCED_APP_TYPES`, e.g. periodic
+        STATUS telemetry to a 1.2 peer) the frame is written at once, with no sequence
+        number, acknowledgement or retransmission, and 0 is returned.
 
         Raises SessionError without an open session, CreditError (host) for a batch with
         more points than :attr:`credit` and EncodeError for an unencodable message."""
         self._now = now_us
         lane = lane or m.default_lane(message)
-        if lane not in _SEQUENCED or lane not in type(message).LANES:
+        unsequenced = lane is m.Lane.CONTROL and message.TYPE in m.UNSEQUENCED_APP_TYPES
+        if not (lane in _SEQUENCED or unsequenced) or lane not in type(message).LANES:
             raise EncodeError(f"{type(message).__name__} is not sent on the {lane.value} lane")
         if self.state is not LinkState.OPEN:
             raise SessionError(f"no open session ({self.state.value})")
+        if unsequenced:
+            self._write(message)
+            return 0
         points = len(message.points) if isinstance(message, m.TrajectoryBatch) else 0
         if self.role is Role.HOST and points > self.credit:
             raise CreditError(f"batch of {points} points, credit is {self.credit}")
@@ -292,6 +301,7 @@ class Link:
         self._out += framing.encode(message, seq, flags, lane=lane, version=self.version)
         self.stats.frames_sent += 1
         self._last_tx_us = self._now
+        self._wrote_since_telemetry = True
 
     def _emit(self, item: Outgoing, lane: m.Lane, *, retransmit: bool) -> None:
         flags = m.Flag.RETX if retransmit else 0
@@ -352,6 +362,15 @@ class Link:
                 self._reset_session()
                 return [SessionLost(message)]
             return []
+        if message.TYPE in m.UNSEQUENCED_APP_TYPES:
+            if not self._session_open():
+                return []  # telemetry of a session that is not (or no longer) open
+            # A host that wrote nothing since the previous telemetry answers with its ACK:
+            # the device waits for none, but it keeps the device's watchdog fed, in device
+            # time, by a host that has nothing else to send (e.g. at --speed max).
+            if self.role is Role.HOST and not self._wrote_since_telemetry:
+                self._ack_due = True
+            self._wrote_since_telemetry = False
         return [Delivered(message, m.Lane.CONTROL, 0)]
 
     def _on_ack(self, ack: m.Ack, now_us: int) -> list[LinkEvent]:

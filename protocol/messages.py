@@ -18,7 +18,11 @@ from typing import ClassVar
 
 #: Protocol version spoken by this code.  Same major + any minor interoperate.
 PROTO_MAJOR = 1
-PROTO_MINOR = 1  # 1.1: CONFIGURE may append Geometry (separate wheel radii, L, D)
+PROTO_MINOR = 2  # 1.1: CONFIGURE may append Geometry; 1.2: unsequenced STATUS telemetry
+
+#: The first minor whose receivers accept STATUS on the CONTROL lane (unsolicited telemetry,
+#: neither sequenced nor acknowledged); a device sends it there only to a host this new.
+TELEMETRY_MINOR = 2
 
 #: Most trajectory points one TRAJECTORY_BATCH may carry.
 MAX_BATCH_POINTS = 16
@@ -326,10 +330,12 @@ class Nak:
 
 @dataclass(frozen=True)
 class Status:
-    """Device → host (bulk): telemetry, sent in answer to STATUS_REQUEST (or unsolicited)."""
+    """Device → host: telemetry.  The answer to STATUS_REQUEST travels on BULK; since 1.2 the
+    unsolicited, periodic ones travel on CONTROL (a lost one is replaced by the next, so
+    they need no sequence number, acknowledgement or send-window slot)."""
 
     TYPE: ClassVar[MsgType] = MsgType.STATUS
-    LANES: ClassVar[frozenset[Lane]] = _RELIABLE
+    LANES: ClassVar[frozenset[Lane]] = frozenset({Lane.BULK, Lane.CONTROL})
     tick: int  # uint32, Tc ticks since reset
     state: DeviceState  # uint8
     pen_down: bool  # uint8 bit 0
@@ -428,6 +434,10 @@ MESSAGE_CLASSES: dict[MsgType, type[Message]] = {
 
 #: Message types of the priority lane (executed on arrival).
 PRIORITY_TYPES = frozenset(t for t, c in MESSAGE_CLASSES.items() if Lane.PRIO in c.LANES)
+
+#: Message types an application may send unsequenced on the CONTROL lane (the link core
+#: writes the other CONTROL frames itself).
+UNSEQUENCED_APP_TYPES = frozenset({MsgType.STATUS})
 
 
 def _first_lane(cls: type[Message]) -> Lane:

@@ -284,12 +284,21 @@ class EmulatedDevice:
         self.link.tick(now_us)
         if self._next_status is not None and cycle >= self._next_status:
             self._next_status += self._status_period
-            # Unsolicited STATUS never takes the last free window slot: an EVENT must still
-            # get onto the line when the host has stopped acknowledging.
-            room = max(1, self.link.config.window - 1)
-            if self.link.state is LinkState.OPEN and self.link.unacked() < room:
-                self._send(self._status(), now_us)
+            if self.link.state is LinkState.OPEN:
+                if self._telemetry_unsequenced():
+                    self._send(self._status(), now_us, lane=m.Lane.CONTROL)
+                elif self.link.unacked() < self._status_room():
+                    self._send(self._status(), now_us)
         self._sync_link()
+
+    def _telemetry_unsequenced(self) -> bool:
+        """Periodic STATUS goes on the CONTROL lane: the session's host speaks 1.2 or later."""
+        return (self.link.peer_minor or 0) >= m.TELEMETRY_MINOR
+
+    def _status_room(self) -> int:
+        """A sequenced periodic STATUS never takes the last free window slot: an EVENT must
+        still get onto the line when the host has stopped acknowledging."""
+        return max(1, self.link.config.window - 1)
 
     def _sync_link(self) -> None:
         self.link.set_credit(self.core.executing_index, self.core.free_slots)
@@ -360,9 +369,9 @@ class EmulatedDevice:
         else:
             self.counters.events_lost += 1
 
-    def _send(self, msg: m.Message, now_us: int) -> None:
+    def _send(self, msg: m.Message, now_us: int, *, lane: m.Lane | None = None) -> None:
         try:
-            self.link.send(msg, now_us)
+            self.link.send(msg, now_us, lane=lane)
         except SessionError:
             return
         if isinstance(msg, m.Status):
@@ -386,12 +395,18 @@ class EmulatedDevice:
 
     def answer_due(self) -> int | None:
         """The first cycle at which the device acts on an answer from the host not having
-        arrived, or None if it owes the host nothing: a lane's retransmission timeout, or an
-        unsolicited STATUS that a full send window would make it skip."""
+        arrived, or None if it owes the host nothing: a lane's retransmission timeout, or
+        (for a host older than 1.2, which gets it sequenced) an unsolicited STATUS that a
+        full send window would make it skip."""
         due = self.link.retransmit_deadline()
         at = None if due is None else self.timing.cycle_of_us(due)
         nxt = self._next_status
-        if nxt is not None and self.link.unacked() >= max(1, self.link.config.window - 1):
+        if (
+            nxt is not None
+            and self.link.state is LinkState.OPEN
+            and not self._telemetry_unsequenced()
+            and self.link.unacked() >= self._status_room()
+        ):
             at = nxt if at is None else min(at, nxt)
         return at
 

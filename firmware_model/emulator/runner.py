@@ -14,8 +14,9 @@ a pty.  One :meth:`Runner.step`:
      ``cycle0 + (wall - wall0) * 50 MHz * N``;
    * ``--speed max``: as far as the device can be computed in one slice while it is busy
      (drawing) or host bytes are on their way to it, but not into the *answer margin*: a
-     frame the device sends unacknowledged starts a retransmission timer, and a STATUS
-     due with a full send window would be skipped (:meth:`EmulatedDevice.answer_due`), so
+     frame the device sends unacknowledged starts a retransmission timer, and (to a 1.1
+     host) a STATUS due with a full send window would be skipped
+     (:meth:`EmulatedDevice.answer_due`), so
      virtual time stops :data:`ANSWER_MARGIN_BYTES` of line time before that cycle, hands
      every device byte to the host and waits on the wall clock for its answer (at most
      :data:`ANSWER_WAIT_S`); when the device is idle, paused or finished and the host is

@@ -61,6 +61,7 @@ class ScriptedHost:
         configure: m.Configure | None = None,
         nonce: int = 0x5EED0001,
         ask_report: bool = True,
+        version: tuple[int, int] = (m.PROTO_MAJOR, m.PROTO_MINOR),
     ) -> None:
         if not 1 <= batch <= m.MAX_BATCH_POINTS:
             raise ValueError(f"batch must be 1..{m.MAX_BATCH_POINTS}")
@@ -68,7 +69,7 @@ class ScriptedHost:
         self.batch = batch
         self.configure = configure
         self.ask_report = ask_report
-        self.link = Link(Role.HOST, config or LinkConfig())
+        self.link = Link(Role.HOST, config or LinkConfig(), version=version)
         self.log = HostLog()
         self.epoch: int | None = None
         self.rebooted = False

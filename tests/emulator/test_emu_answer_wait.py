@@ -1,11 +1,13 @@
 """At --speed max virtual time stops for the host's answer before the device would miss it.
 
-A device whose frames go unacknowledged retransmits them after ``rto_us`` and skips an
-unsolicited STATUS when its send window is full.  Both happened in a clean run before the
-runner waited for the host's answer (83 retransmissions in a 60 s zigzag over the pty): the
-host's ACKs arrived whole answer-periods of virtual time late.  Oracles: a clean link with a
-host that answers in time needs no retransmission, and every 100 ms boundary of virtual time
-carries one STATUS; a host that never answers is waited for once, then not.
+A device whose frames go unacknowledged retransmits them after ``rto_us`` and, to a 1.1
+host, skips an unsolicited STATUS when its send window is full.  Both happened in a clean
+run before the runner waited for the host's answer (83 retransmissions in a 60 s zigzag over
+the pty): the host's ACKs arrived whole answer-periods of virtual time late.  Oracles: a
+clean link with a host that answers in time needs no retransmission, and every 100 ms
+boundary of virtual time carries one STATUS; a host that never answers is waited for once,
+then not.  A 1.2 host gets its periodic STATUS unsequenced, so a drawing device owes it no
+answer and virtual time does not wait for it.
 """
 
 from __future__ import annotations
@@ -27,10 +29,13 @@ def _device() -> EmulatedDevice:
     return EmulatedDevice(DeviceConfig(), core=FakeCore(capacity=256))
 
 
+V1_1 = (1, 1)
+
+
 def test_a_prompt_host_gets_every_status_and_only_the_job_start_is_retransmitted() -> None:
     pts = zigzag(20)  # about 13 s of drawing
-    clean = cosimulate(_device(), ScriptedHost(pts), speed=None)
-    run = run_two_clocks(_device(), ScriptedHost(pts), rate=200.0)
+    clean = cosimulate(_device(), ScriptedHost(pts, version=V1_1), speed=None)
+    run = run_two_clocks(_device(), ScriptedHost(pts, version=V1_1), rate=200.0)
     dev, stats = run.device, run.runner.stats
     assert run.finished and [e["kind"] for e in dev.event_log] == ["done"]
     # measured 2 (main: 0 here, 15 at rate=1000 with 5 STATUS skipped), both at the job's
@@ -43,6 +48,22 @@ def test_a_prompt_host_gets_every_status_and_only_the_job_start_is_retransmitted
     # measured 10.2 polls of the host per virtual second, half of them waits for its answer
     # (main: 23.3, when every device frame ended a run)
     assert stats.steps / virtual_s < 12.0, (stats.steps, virtual_s)
+
+
+def test_a_1_2_host_gets_every_status_unsequenced_and_is_never_waited_for() -> None:
+    pts = zigzag(20)
+    clean = cosimulate(_device(), ScriptedHost(pts), speed=None)
+    run = run_two_clocks(_device(), ScriptedHost(pts), rate=1000.0)
+    dev, stats = run.device, run.runner.stats
+    assert run.finished and [e["kind"] for e in dev.event_log] == ["done"]
+    assert dev.counters.status_sent == dev.now // STATUS_PERIOD  # measured 306
+    assert dev.link.stats.retransmits == 0
+    assert stats.answer_waits == 0 and stats.answer_timeouts == 0
+    assert dev.core.ink_digest() == clean.device.core.ink_digest()
+    virtual_s = dev.now / dev.timing.clock_hz
+    # measured 3.07 polls per virtual second (1.1 host: 10.2): the 50-tick slices, plus a
+    # few at the job's start and end
+    assert stats.steps / virtual_s < 3.5, (stats.steps, virtual_s)
 
 
 class _Deaf:
@@ -69,7 +90,7 @@ class _Deaf:
 
 def test_a_host_that_never_answers_is_waited_for_once() -> None:
     dev = _device()
-    host = ScriptedHost(zigzag(20))
+    host = ScriptedHost(zigzag(20), version=V1_1)
     # hand-shake and the first batches through an instant co-simulation of 0.2 s
     cosimulate(dev, host, speed=None, max_cycles=10_000_000, until_done=False)
     assert dev.busy()

@@ -239,6 +239,24 @@ def test_status_telemetry_rate(rate: float) -> None:
     assert all(isinstance(st, m.Status) for st in res.host.log.statuses)
 
 
+@pytest.mark.parametrize(("minor", "lane"), [(1, m.Lane.BULK), (2, m.Lane.CONTROL)])
+def test_periodic_status_goes_unsequenced_only_to_a_1_2_host(minor: int, lane: m.Lane) -> None:
+    dev = EmulatedDevice(DeviceConfig(status_hz=10.0))
+    host = Link(Role.HOST, version=(1, minor))
+    host.connect(0, 1)
+    dev.host_write(host.data_to_send())
+    dev.run_until(50_000_000)  # 1 s; the host never acknowledges anything
+    frames = framing.FrameDecoder().feed(dev.host_read(early=True))
+    status = [f for f in frames if isinstance(f, framing.Frame) and isinstance(f.message, m.Status)]
+    assert {f.lane for f in status} == {lane}
+    new = [f for f in status if not f.flags & m.Flag.RETX]
+    if lane is m.Lane.CONTROL:  # one per 100 ms, none waits for an ACK
+        assert (len(new), len(status)) == (10, 10)
+    else:  # 3 fill the window (one slot stays free), the rest are skipped; retransmitted
+        # at 300 ms (the 2 sent by then), 500, 700 and 900 ms (all 3)
+        assert (len(new), len(status)) == (3, 3 + 2 + 3 * 3)
+
+
 def test_wire_bytes_of_a_frame_take_their_line_time() -> None:
     """A HELLO written at cycle c is answered no earlier than its own line time after c."""
     dev = EmulatedDevice(DeviceConfig())

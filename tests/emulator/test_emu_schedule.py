@@ -42,38 +42,47 @@ class Session:
     link: LinkConfig = field(default_factory=LinkConfig)
     configure: m.Configure | None = None
     run: dict[str, Any] = field(default_factory=dict)
+    host_version: tuple[int, int] = (m.PROTO_MAJOR, m.PROTO_MINOR)
 
+
+_SILENT: dict[str, Any] = dict(
+    points=zigzag(12),
+    events=("underrun", "watchdog"),
+    configure=RobotSettings(watchdog_ms=8000).configure(DEFAULT_PROFILE.counts_per_wheel_rev),
+    run=dict(
+        hold=HoldPolicy(enabled=False),
+        cut_at_cycle=40 * TICK,
+        cut_seconds=1e9,
+        max_cycles=600 * TICK,
+        until_done=False,
+    ),
+)
 
 SESSIONS = {
     # No telemetry and a 2 s keepalive: the credit ACKs (every 16 freed slots) pace the
     # stream, so the steps must end exactly where one falls due.
     "credit": Session(
         zigzag(8),
-        step_ratio=0.2,  # measured 99 / 681 steps
+        step_ratio=0.2,  # measured 88 / 691 steps
         status_hz=0.0,
         link=LinkConfig(ack_interval_us=2_000_000),
     ),
     # A noisy line: CRC errors, retransmissions both ways, small batches.
     "faulted": Session(
         square(20.0),
-        step_ratio=0.8,  # measured 669 / 897 steps
+        step_ratio=0.8,  # measured 321 / 514 steps
         faults=FaultSpec(flip=0.01, drop=0.005, dup=0.001),
         batch=2,
     ),
     # The host vanishes mid-drawing with no hold: the buffer runs dry (UNDERRUN), then the
-    # watchdog, set to 8 s by CONFIGURE, trips.
-    "silent": Session(
-        zigzag(12),
-        step_ratio=0.5,  # measured 271 / 632 steps
-        events=("underrun", "watchdog"),
-        configure=RobotSettings(watchdog_ms=8000).configure(DEFAULT_PROFILE.counts_per_wheel_rev),
-        run=dict(
-            hold=HoldPolicy(enabled=False),
-            cut_at_cycle=40 * TICK,
-            cut_seconds=1e9,
-            max_cycles=600 * TICK,
-            until_done=False,
-        ),
+    # watchdog, set to 8 s by CONFIGURE, trips.  Periodic STATUS goes on unsequenced.
+    "silent": Session(step_ratio=0.7, **_SILENT),  # measured 378 / 611 steps
+    # The same with a 1.1 host: periodic STATUS is sequenced, fills the send window, is
+    # retransmitted and then skipped.
+    "silent_1_1": Session(
+        step_ratio=0.5,
+        host_version=(1, 1),
+        **_SILENT,  # measured 268 / 626 steps
     ),
 }
 
@@ -84,7 +93,13 @@ def test_coarse_steps_match_tick_by_tick(name: str) -> None:
     rec = Recorder()
     config = DeviceConfig(boot_epoch=9, status_hz=spec.status_hz, link=spec.link)
     live = EmulatedDevice(config, faults=spec.faults, seed=4, recorder=rec)
-    host = ScriptedHost(spec.points, batch=spec.batch, config=spec.link, configure=spec.configure)
+    host = ScriptedHost(
+        spec.points,
+        batch=spec.batch,
+        config=spec.link,
+        configure=spec.configure,
+        version=spec.host_version,
+    )
     cosimulate(live, host, speed=None, **spec.run)
     assert tuple(e["kind"] for e in live.event_log) == spec.events
     cycles, data = rec.arrays()
@@ -99,4 +114,5 @@ def test_coarse_steps_match_tick_by_tick(name: str) -> None:
         assert dev.event_log == live.event_log
         assert dev.counters == live.counters
     # The default schedule really is coarser.
-    assert replays[False].steps < spec.step_ratio * replays[True].steps
+    steps = (replays[False].steps, replays[True].steps)
+    assert steps[0] < spec.step_ratio * steps[1], steps

@@ -116,6 +116,34 @@ CASES = [
         " 90 4e 5a 03  b4 42 5b 03  90 eb ba 00  01 00 00 00",  # r1, r2, L, D in nm
         id="configure_1_1",
     ),
+    pytest.param(  # protocol 1.2: periodic STATUS as unsequenced telemetry
+        m.Status(
+            tick=500,
+            state=m.DeviceState.RUNNING,
+            pen_down=True,
+            x_um=-2,
+            y_um=0x01020304,
+            theta_bam=0x80000000,
+            wheel1=1000,
+            wheel2=-1000,
+            buffer_level=256,
+            executing_index=-1,
+            crc_errors=1,
+            frame_errors=2,
+            duplicates=3,
+            retransmits=4,
+        ),
+        0,
+        "12 42 00 00"  # v1.2, STATUS, seq 0, CONTROL (no SEQ flag)
+        " f4 01 00 00"  # tick = 500
+        " 01 01"  # RUNNING, pen down
+        " fe ff ff ff  04 03 02 01  00 00 00 80"  # x = -2, y, theta = half turn
+        " e8 03 00 00  18 fc ff ff"  # wheel1 = 1000, wheel2 = -1000
+        " 00 01"  # buffer_level = 256
+        " ff ff ff ff"  # executing_index = -1
+        " 01 00 00 00  02 00 00 00  03 00 00 00  04 00 00 00",  # error counters
+        id="status_control_1_2",
+    ),
 ]
 
 

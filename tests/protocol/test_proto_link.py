@@ -497,3 +497,61 @@ def test_the_retransmit_deadline_is_the_oldest_unacked_frame_s_timeout() -> None
     pair.device.receive(pair.host.data_to_send(), t0 + 10)
     pair.host.receive(pair.device.data_to_send(), t0 + 10)  # both acknowledged
     assert pair.host.retransmit_deadline() is None
+
+
+STATUS = SAMPLES[m.MsgType.STATUS]
+
+
+def test_telemetry_on_the_control_lane_is_delivered_unsequenced_and_owes_no_answer() -> None:
+    pair = Pair(host_version=(1, 2), device_version=(1, 2))
+    pair.connect()
+    pair.device_events.clear()
+    t0 = pair.now
+    assert pair.device.send(STATUS, t0, lane=m.Lane.CONTROL) == 0
+    assert pair.device.unacked() == 0 and pair.device.retransmit_deadline() is None
+    wire = pair.device.data_to_send()
+    [frame] = frames_of(wire)
+    assert (frame.lane, frame.seq, frame.flags, frame.message) == (m.Lane.CONTROL, 0, 0, STATUS)
+    events = pair.host.receive(wire, t0 + 1)
+    assert [(type(e), e.lane, e.seq) for e in events if isinstance(e, Delivered)] == [
+        (Delivered, m.Lane.CONTROL, 0)
+    ]
+    # nothing to acknowledge: the host's next write is its keepalive, not an answer
+    assert pair.host.data_to_send() == b""
+    # the same STATUS sent reliably is sequenced and waits for its ACK
+    assert pair.device.send(STATUS, t0 + 2) == 0
+    assert pair.device.unacked() == 1
+    assert pair.device.retransmit_deadline() == t0 + 2 + CFG.rto_us
+
+
+def test_telemetry_outside_an_open_session_is_ignored_and_only_status_is_unsequenced() -> None:
+    pair = Pair()
+    pair.connect()
+    wire = pair.device.data_to_send() + framing.encode(STATUS, lane=m.Lane.CONTROL)
+    pair.host.connect(pair.now, nonce=0xBEEF)  # a new session, not open yet
+    assert pair.host.receive(wire, pair.now) == []
+    with pytest.raises(EncodeError, match="control lane"):
+        pair.device.send(m.Ack(0, 0, 0, 0), pair.now, lane=m.Lane.CONTROL)
+    with pytest.raises(EncodeError, match="control lane"):
+        pair.device.send(m.Event(m.EventKind.DONE, 0, 0, 0), pair.now, lane=m.Lane.CONTROL)
+    idle = Link(Role.DEVICE, CFG, identity=IDENTITY)
+    with pytest.raises(SessionError):
+        idle.send(STATUS, 0, lane=m.Lane.CONTROL)
+
+
+def test_a_host_answers_telemetry_only_after_a_status_period_with_nothing_written() -> None:
+    pair = Pair(host_version=(1, 2), device_version=(1, 2))
+    pair.connect()
+    pair.device.data_to_send()
+    answers = []
+    for k in range(6):
+        if k == 3:  # a batch goes out between the third and the fourth STATUS
+            pair.host.send(m.TrajectoryBatch(0, (m.Point(0, 0, False),), False), pair.now)
+            pair.host.data_to_send()
+        pair.device.send(STATUS, pair.now, lane=m.Lane.CONTROL)
+        pair.host.receive(pair.device.data_to_send(), pair.now)
+        out = frames_of(pair.host.data_to_send())
+        answers.append([type(f.message).__name__ for f in out])
+    # the connection's frames count as written before the first STATUS; the ACK written in
+    # answer to the second counts before the third; the batch before the fourth
+    assert answers == [[], ["Ack"], [], [], ["Ack"], []]
