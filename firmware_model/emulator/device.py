@@ -182,7 +182,12 @@ class EmulatedDevice:
         self._status_period = (
             round(clock / self.config.status_hz) if self.config.status_hz > 0 else 0
         )
-        self._next_status = self._status_period or None
+        # Periodic STATUS is taken at the last PID strobe before each period boundary: at
+        # 10 Hz it reports whole Tc ticks, and a step that ends there leaves the firmware
+        # model between two ticks (run as one kernel call), not 1 Ts into one.
+        self._next_status = (
+            self._status_period - self.timing.ts_cycles if self._status_period else None
+        )
         self._last_rx_us: int | None = None
         self._sync_link()
 
