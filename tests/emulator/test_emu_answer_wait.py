@@ -17,10 +17,10 @@ from firmware_model.emulator.device import DeviceConfig, EmulatedDevice
 from firmware_model.emulator.hold import HoldPolicy
 from firmware_model.emulator.runner import ANSWER_WAIT_S, Runner
 from firmware_model.emulator.scripted_host import ScriptedHost
+from firmware_model.emulator.wallsim import run_two_clocks
 
 from .fakecore import FakeCore
 from .helpers import zigzag
-from .wallsim import run_two_clocks
 
 STATUS_PERIOD = 5_000_000  # 10 Hz
 

@@ -14,10 +14,10 @@ from firmware_model.emulator.device import DeviceConfig, EmulatedDevice
 from firmware_model.emulator.faults import FaultSpec
 from firmware_model.emulator.hold import HoldPolicy
 from firmware_model.emulator.scripted_host import ScriptedHost
+from firmware_model.emulator.wallsim import run_two_clocks
 
 from .fakecore import FakeCore
 from .helpers import square
-from .wallsim import run_two_clocks
 
 NOISY = FaultSpec(flip=0.01, drop=0.005, dup=0.001)
 

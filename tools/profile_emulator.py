@@ -1,0 +1,106 @@
+"""Profile the emulator's loop at --speed max without a pty (prints figures; not a test).
+
+The real :class:`~firmware_model.emulator.runner.Runner` and the scripted link-core host
+run as two processes on one simulated wall clock (:mod:`firmware_model.emulator.wallsim`),
+so the figures are CPU time of this process only, split into the runner's step (device,
+link core, line), the firmware model inside it (``DeviceCore.run_until``) and the host,
+then cProfile's top entries of one more run.  The drawing is
+``tools/emulator_realtime.py``'s zigzag; the headless model on the same points is the
+yardstick.
+
+Usage: ``python tools/profile_emulator.py [--drawing-s 60] [--plant realistic|ideal]
+[--top 20] [--runs 3]``.  The machine's other load makes the CPU figures noisy; the
+minimum of ``--runs`` is printed.
+"""
+
+from __future__ import annotations
+
+import argparse
+import cProfile
+import pstats
+import sys
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+from emulator_realtime import drawing, headless
+
+import firmware_model.device as core_mod
+from firmware_model.emulator.device import DeviceConfig, EmulatedDevice
+from firmware_model.emulator.runner import Runner
+from firmware_model.emulator.scripted_host import ScriptedHost
+from firmware_model.emulator.wallsim import WallRun, run_two_clocks
+from firmware_model.plant_profile import load_plant
+from protocol import messages as m
+
+_spent = {"runner": 0.0, "core": 0.0}
+
+
+def _timed(key: str, fn: Callable[..., Any]) -> Callable[..., Any]:
+    def wrapper(*args: Any, **kw: Any) -> Any:
+        t = time.process_time()
+        try:
+            return fn(*args, **kw)
+        finally:
+            _spent[key] += time.process_time() - t
+
+    return wrapper
+
+
+def _run(pts: list[m.Point], plant: str) -> WallRun:
+    dev = EmulatedDevice(DeviceConfig(plant=load_plant(plant)))
+    return run_two_clocks(dev, ScriptedHost(pts), rate=1000.0)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--drawing-s", type=float, default=60.0)
+    ap.add_argument("--plant", default="realistic", help="ideal or realistic (default)")
+    ap.add_argument("--top", type=int, default=20, help="cProfile entries to print")
+    ap.add_argument("--runs", type=int, default=3)
+    args = ap.parse_args()
+    pts = drawing(args.drawing_s)
+    virtual, wall, _ = headless(pts, args.plant)
+    print(f"headless model: {virtual:.2f} s in {wall:.3f} s ({virtual / wall:.0f}x)")
+    _run(pts, args.plant)  # warm-up: numba's compiled kernels are loaded
+    step, core_run = Runner.step, core_mod.DeviceCore.run_until
+    Runner.step = _timed("runner", step)  # type: ignore[method-assign]
+    core_mod.DeviceCore.run_until = _timed("core", core_run)  # type: ignore[method-assign]
+    best: tuple[float, float, float, WallRun] | None = None
+    for _ in range(args.runs):
+        _spent.update(runner=0.0, core=0.0)
+        t0 = time.process_time()
+        run = _run(pts, args.plant)
+        total = time.process_time() - t0
+        if best is None or total < best[0]:
+            best = (total, _spent["runner"], _spent["core"], run)
+    Runner.step, core_mod.DeviceCore.run_until = step, core_run  # type: ignore[method-assign]
+    assert best is not None
+    total, runner, core, run = best
+    dev = run.device
+    v = dev.now / dev.timing.clock_hz
+    print(
+        f"emulator loop, {v:.2f} s virtual, CPU (min of {args.runs}): {total:.3f} s "
+        f"({v / total:.0f}x): runner steps {runner:.3f} s, of which the firmware model "
+        f"{core:.3f} s; host and the simulated pty {total - runner:.3f} s"
+    )
+    s = run.runner.stats
+    print(
+        f"  {s.steps} runner steps, {dev.steps} device steps "
+        f"({(runner - core) / dev.steps * 1e6:.0f} us of CPU each outside the firmware "
+        f"model), {dev.link.stats.frames_sent} frames sent, "
+        f"{dev.link.stats.frames_received} received, {s.answer_waits} answer waits"
+    )
+    prof = cProfile.Profile()
+    prof.enable()
+    _run(pts, args.plant)
+    prof.disable()
+    print(f"cProfile of one more run, top {args.top} by own time (the profiler slows it):")
+    pstats.Stats(prof).sort_stats("tottime").print_stats(args.top)
+
+
+if __name__ == "__main__":
+    main()
