@@ -109,7 +109,6 @@ class Link:
         self._now = 0
         self._last_tx_us = 0
         self._ack_due = False
-        self._wrote_since_telemetry = False
         self._nonce: int | None = None
         self._hello_at: int | None = None
         self._executing_index = m.NO_INDEX
@@ -134,15 +133,19 @@ class Link:
 
     def send(self, message: m.Message, now_us: int, *, lane: m.Lane | None = None) -> int:
         """Queue a BULK or PRIO message; returns its sequence number on that lane.  On the
-        CONTROL lane (only :data:`~protocol.messages.UNSEQUENCED_APP_TYPES`, e.g. periodic
-        STATUS telemetry to a 1.2 peer) the frame is written at once, with no sequence
-        number, acknowledgement or retransmission, and 0 is returned.
+        CONTROL lane (a device's :data:`~protocol.messages.UNSEQUENCED_APP_TYPES`, i.e.
+        periodic STATUS telemetry to a 1.2 host) the frame is written at once, with no
+        sequence number, acknowledgement or retransmission, and 0 is returned.
 
         Raises SessionError without an open session, CreditError (host) for a batch with
         more points than :attr:`credit` and EncodeError for an unencodable message."""
         self._now = now_us
         lane = lane or m.default_lane(message)
-        unsequenced = lane is m.Lane.CONTROL and message.TYPE in m.UNSEQUENCED_APP_TYPES
+        unsequenced = (
+            lane is m.Lane.CONTROL
+            and message.TYPE in m.UNSEQUENCED_APP_TYPES
+            and self.role is Role.DEVICE
+        )
         if not (lane in _SEQUENCED or unsequenced) or lane not in type(message).LANES:
             raise EncodeError(f"{type(message).__name__} is not sent on the {lane.value} lane")
         if self.state is not LinkState.OPEN:
@@ -301,7 +304,6 @@ class Link:
         self._out += framing.encode(message, seq, flags, lane=lane, version=self.version)
         self.stats.frames_sent += 1
         self._last_tx_us = self._now
-        self._wrote_since_telemetry = True
 
     def _emit(self, item: Outgoing, lane: m.Lane, *, retransmit: bool) -> None:
         flags = m.Flag.RETX if retransmit else 0
@@ -365,12 +367,13 @@ class Link:
         if message.TYPE in m.UNSEQUENCED_APP_TYPES:
             if not self._session_open():
                 return []  # telemetry of a session that is not (or no longer) open
-            # A host that wrote nothing since the previous telemetry answers with its ACK:
-            # the device waits for none, but it keeps the device's watchdog fed, in device
-            # time, by a host that has nothing else to send (e.g. at --speed max).
-            if self.role is Role.HOST and not self._wrote_since_telemetry:
-                self._ack_due = True
-            self._wrote_since_telemetry = False
+            if self.role is Role.DEVICE:
+                return []  # device-to-host telemetry has no meaning on a device
+            # The host answers telemetry with its ACK: the device waits for none, but it
+            # keeps the device's watchdog fed, in device time, by a host that has nothing
+            # else to send (e.g. at --speed max, where the host's wall-clock keepalive comes
+            # far apart in device time).
+            self._ack_due = True
         return [Delivered(message, m.Lane.CONTROL, 0)]
 
     def _on_ack(self, ack: m.Ack, now_us: int) -> list[LinkEvent]:

@@ -8,7 +8,8 @@ frames; CPU time and the best round are the least disturbed by other load on a s
   the payload codec only);
 * :class:`protocol.framing.FrameDecoder` fed a stream of the three;
 * a host and a device :class:`protocol.link.Link` exchanging the mix of a drawing (per
-  batch: the host's batch, the device's STATUS and ACK, the host's ACK; every frame through
+  batch: the host's batch, the device's ACK and periodic STATUS (protocol 1.2: on the
+  CONTROL lane), the host's ACK answering it; every frame through
   ``send``/``receive``/``data_to_send``);
 * a whole in-process 60 s drawing (:func:`firmware_model.emulator.cosim.cosimulate`, the
   zigzag of tools/emulator_realtime.py, ``--speed max``): its CPU and wall time, the time in
@@ -143,11 +144,11 @@ def link_round(host: Link, device: Link, clock: list[int]) -> int:
     events = device.receive(host.data_to_send(), now)
     assert any(isinstance(e, Delivered) for e in events)
     device.set_credit(now, 256)
-    device.send(STATUS, now)
+    device.send(STATUS, now, lane=m.Lane.CONTROL)
     back = device.data_to_send()  # the STATUS and an ACK
     host.receive(back, now)
-    host.tick(now + 100_000)  # the host's keepalive ACK acknowledges the STATUS
-    device.receive(host.data_to_send(), now + 100_000)
+    host.tick(now + 100_000)
+    device.receive(host.data_to_send(), now + 100_000)  # the host's ACK answering it
     return 4
 
 

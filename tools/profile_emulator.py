@@ -50,9 +50,12 @@ def _timed(key: str, fn: Callable[..., Any]) -> Callable[..., Any]:
     return wrapper
 
 
-def _run(pts: list[m.Point], plant: str) -> WallRun:
-    dev = EmulatedDevice(DeviceConfig(plant=load_plant(plant)))
-    return run_two_clocks(dev, ScriptedHost(pts), rate=1000.0)
+def _pair(pts: list[m.Point], plant: str) -> tuple[EmulatedDevice, ScriptedHost]:
+    return EmulatedDevice(DeviceConfig(plant=load_plant(plant))), ScriptedHost(pts)
+
+
+def _run(pair: tuple[EmulatedDevice, ScriptedHost]) -> WallRun:
+    return run_two_clocks(*pair, rate=1000.0)
 
 
 def main() -> None:
@@ -63,21 +66,25 @@ def main() -> None:
     ap.add_argument("--runs", type=int, default=3)
     args = ap.parse_args()
     pts = drawing(args.drawing_s)
-    virtual, wall, _ = headless(pts, args.plant)
-    print(f"headless model: {virtual:.2f} s in {wall:.3f} s ({virtual / wall:.0f}x)")
-    _run(pts, args.plant)  # warm-up: numba's compiled kernels are loaded
+    virtual, _, cpu = headless(pts, args.plant)
+    print(f"headless model: {virtual:.2f} s in {cpu:.3f} s of CPU ({virtual / cpu:.0f}x)")
+    _run(_pair(pts, args.plant))  # warm-up: numba's compiled kernels are loaded
     step, core_run = Runner.step, core_mod.DeviceCore.run_until
     Runner.step = _timed("runner", step)  # type: ignore[method-assign]
     core_mod.DeviceCore.run_until = _timed("core", core_run)  # type: ignore[method-assign]
     best: tuple[float, float, float, WallRun] | None = None
-    for _ in range(args.runs):
-        _spent.update(runner=0.0, core=0.0)
-        t0 = time.process_time()
-        run = _run(pts, args.plant)
-        total = time.process_time() - t0
-        if best is None or total < best[0]:
-            best = (total, _spent["runner"], _spent["core"], run)
-    Runner.step, core_mod.DeviceCore.run_until = step, core_run  # type: ignore[method-assign]
+    try:
+        for _ in range(args.runs):
+            pair = _pair(pts, args.plant)
+            _spent.update(runner=0.0, core=0.0)
+            t0 = time.process_time()
+            run = _run(pair)
+            total = time.process_time() - t0
+            if best is None or total < best[0]:
+                best = (total, _spent["runner"], _spent["core"], run)
+    finally:
+        Runner.step = step  # type: ignore[method-assign]
+        core_mod.DeviceCore.run_until = core_run  # type: ignore[method-assign]
     assert best is not None
     total, runner, core, run = best
     dev = run.device
@@ -94,9 +101,10 @@ def main() -> None:
         f"model), {dev.link.stats.frames_sent} frames sent, "
         f"{dev.link.stats.frames_received} received, {s.answer_waits} answer waits"
     )
+    pair = _pair(pts, args.plant)
     prof = cProfile.Profile()
     prof.enable()
-    _run(pts, args.plant)
+    _run(pair)
     prof.disable()
     print(f"cProfile of one more run, top {args.top} by own time (the profiler slows it):")
     pstats.Stats(prof).sort_stats("tottime").print_stats(args.top)

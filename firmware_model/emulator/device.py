@@ -182,9 +182,10 @@ class EmulatedDevice:
         self._status_period = (
             round(clock / self.config.status_hz) if self.config.status_hz > 0 else 0
         )
-        # Periodic STATUS is taken at the last PID strobe before each period boundary: at
-        # 10 Hz it reports whole Tc ticks, and a step that ends there leaves the firmware
-        # model between two ticks (run as one kernel call), not 1 Ts into one.
+        # Periodic STATUS is taken 1 Ts before each period boundary: at 10 Hz that is a Tc
+        # tick's last PID strobe, so it reports whole ticks, and a step that ends there
+        # leaves the firmware model between two ticks (run as one kernel call), not 1 Ts
+        # into one.
         self._next_status = (
             self._status_period - self.timing.ts_cycles if self._status_period else None
         )

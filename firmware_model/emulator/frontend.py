@@ -226,7 +226,7 @@ class Frontend:
                 "runner_steps": self.runner.stats.steps,
                 "device_steps": dev.steps,
                 # waits at --speed max for the host's answer (ACK) before the device would
-                # retransmit or skip a STATUS, and those that ended without one
+                # retransmit or (to a 1.1 host) skip a STATUS, and those that ended without one
                 "answer_waits": self.runner.stats.answer_waits,
                 "answer_timeouts": self.runner.stats.answer_timeouts,
                 "host_overruns": self.port.host_overruns,

@@ -304,7 +304,8 @@ class DrawJob:
                 f"the device refused {m.MsgType(nak.msg_type).name} ({nak.reason.name}); "
                 "is it still drawing, or stopped? power-cycle or reset it and try again"
             )
-        last = self.telemetry.statuses[-1]
+        last = self.telemetry.last
+        assert last is not None  # the wait above saw one arrive
         self._start_tick = last.tick  # until the STATUS behind the first batch dates the job
         self._start_probe = "send"
 
@@ -350,7 +351,9 @@ class DrawJob:
         self.session.wait_until(
             lambda: len(self.telemetry.statuses) > n, self.options.command_timeout_s, what
         )
-        return self.telemetry.statuses[-1]
+        last = self.telemetry.last
+        assert last is not None  # the wait above saw one arrive
+        return last
 
     def _write_journal(self, *, force: bool = False, completed: bool = False) -> None:
         """Rewrite the job journal if the acknowledged index moved (at most every interval)."""
@@ -485,6 +488,7 @@ class DrawJob:
                 )
             self._write(f"the device rebooted (was at point {lost_at}): restarting the drawing")
             s.first_epoch = info.boot_epoch
+            self.telemetry.rebooted()
             self.executed = 0
             self.done_tick = None
             self.fault = None

@@ -26,9 +26,16 @@ class Telemetry:
 
     statuses: list[m.Status] = field(default_factory=list)
     events: list[m.Event] = field(default_factory=list)
+    _newest: m.Status | None = field(default=None, init=False, repr=False)
 
     def add_status(self, status: m.Status) -> None:
         self.statuses.append(status)
+        if self._newest is None or status.tick >= self._newest.tick:
+            self._newest = status
+
+    def rebooted(self) -> None:
+        """The device rebooted: its tick count starts again, so the next STATUS is newest."""
+        self._newest = None
 
     def add_event(self, event: m.Event) -> None:
         self.events.append(event)
@@ -38,7 +45,9 @@ class Telemetry:
 
     @property
     def last(self) -> m.Status | None:
-        return self.statuses[-1] if self.statuses else None
+        """The newest STATUS (highest tick): since protocol 1.2 the periodic ones travel
+        unsequenced, so one may overtake an answer to STATUS_REQUEST being retransmitted."""
+        return self._newest
 
     def arrays(self) -> dict[str, NDArray[np.float64]]:
         """Columns sorted by tick, one row per tick: tick, x_mm, y_mm, theta_rad, pen, index."""

@@ -1,7 +1,8 @@
-"""Backoff policy, report writer, progress arithmetic and the two figures."""
+"""Backoff policy, report writer, progress arithmetic, telemetry and the two figures."""
 
 from __future__ import annotations
 
+import dataclasses
 import json
 from pathlib import Path
 
@@ -12,7 +13,10 @@ from host.client.backoff import Backoff
 from host.client.figures import render_drawn, render_error, runs
 from host.client.progress import Progress, cumulative_ink_mm
 from host.client.report import Report, write_report
+from host.client.telemetry import Telemetry
+from protocol import messages as m
 from protocol.errors import ConfigError
+from protocol.spec import SAMPLES
 from tests.figure_checks import drawn_png_figures, error_png_figures
 
 
@@ -77,3 +81,15 @@ def test_figures_are_png_files(tmp_path: Path) -> None:
     assert shape == (768, 960, 3) and plan_px > 100 and covered >= 0.99
     eshape, columns = error_png_figures(b)
     assert eshape == (696, 960, 3) and columns > 0.6  # 8 x 5.8 in; the curve spans the axis
+
+
+def test_the_last_status_is_the_newest_by_tick_until_a_reboot() -> None:
+    at = [dataclasses.replace(SAMPLES[m.MsgType.STATUS], tick=t) for t in (10, 15, 12, 3)]
+    tel = Telemetry()
+    assert tel.last is None
+    for st in at[:3]:  # a retransmitted answer (tick 12) arrives after telemetry of tick 15
+        tel.add_status(st)
+    assert tel.last is at[1]
+    tel.rebooted()  # the tick count starts again
+    tel.add_status(at[3])
+    assert tel.last is at[3] and len(tel.statuses) == 4

@@ -18,11 +18,13 @@ from firmware_model.emulator.hold import HoldPolicy
 from firmware_model.emulator.runner import ANSWER_WAIT_S, Runner
 from firmware_model.emulator.scripted_host import ScriptedHost
 from firmware_model.emulator.wallsim import run_two_clocks
+from protocol.events import LinkConfig
 
 from .fakecore import FakeCore
 from .helpers import zigzag
 
 STATUS_PERIOD = 5_000_000  # 10 Hz
+TS = 50_000  # STATUS is taken 1 Ts before each period boundary
 
 
 def _device() -> EmulatedDevice:
@@ -41,7 +43,7 @@ def test_a_prompt_host_gets_every_status_and_only_the_job_start_is_retransmitted
     # measured 2 (main: 0 here, 15 at rate=1000 with 5 STATUS skipped), both at the job's
     # start, where the host's first batches (576 bytes) were on the line ahead of its ACK
     assert dev.link.stats.retransmits == 2
-    assert dev.counters.status_sent == dev.now // STATUS_PERIOD
+    assert dev.counters.status_sent == (dev.now + TS) // STATUS_PERIOD
     assert stats.answer_timeouts == 0 and stats.answer_waits > 0
     assert dev.core.ink_digest() == clean.device.core.ink_digest()
     virtual_s = dev.now / dev.timing.clock_hz
@@ -56,7 +58,7 @@ def test_a_1_2_host_gets_every_status_unsequenced_and_is_never_waited_for() -> N
     run = run_two_clocks(_device(), ScriptedHost(pts), rate=1000.0)
     dev, stats = run.device, run.runner.stats
     assert run.finished and [e["kind"] for e in dev.event_log] == ["done"]
-    assert dev.counters.status_sent == dev.now // STATUS_PERIOD  # measured 306
+    assert dev.counters.status_sent == (dev.now + TS) // STATUS_PERIOD  # measured 306
     assert dev.link.stats.retransmits == 0
     assert stats.answer_waits == 0 and stats.answer_timeouts == 0
     assert dev.core.ink_digest() == clean.device.core.ink_digest()
@@ -102,3 +104,20 @@ def test_a_host_that_never_answers_is_waited_for_once() -> None:
     assert stats.answer_timeouts == 1
     assert ep.t >= ANSWER_WAIT_S and ep.t < 2 * ANSWER_WAIT_S  # one wait, not one per RTO
     assert dev.link.stats.retransmits > 0  # then the device runs on as hardware would
+
+
+def test_a_1_2_host_with_nothing_to_send_feeds_the_watchdog_by_answering_telemetry() -> None:
+    """The host's wall-clock keepalive (here every 5 s) is far too rare for the device's 1 s
+    watchdog once every point is sent; its ACK answers to telemetry (every 667 ms at 1.5 Hz)
+    keep the watchdog fed.  Without telemetry the same host trips it."""
+    kinds = {}
+    for hz in (1.5, 0.0):
+        dev = EmulatedDevice(DeviceConfig(status_hz=hz), core=FakeCore(capacity=256))
+        host = ScriptedHost(
+            zigzag(12), config=LinkConfig(ack_interval_us=5_000_000), ask_report=False
+        )
+        cosimulate(
+            dev, host, speed=None, hold=HoldPolicy(enabled=False), max_cycles=30 * 50_000_000
+        )
+        kinds[hz] = [e["kind"] for e in dev.event_log]
+    assert kinds == {1.5: ["done"], 0.0: ["watchdog"]}

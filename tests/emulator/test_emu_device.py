@@ -235,7 +235,7 @@ def test_status_telemetry_rate(rate: float) -> None:
     host = ScriptedHost(zigzag(2), ask_report=False)
     res = cosimulate(dev, host, speed=None, max_cycles=2 * 50_000_000, until_done=False)
     n = len(res.host.log.statuses)
-    assert abs(n - 2 * rate) <= 2 + 0.05 * 2 * rate  # a STATUS may wait for a window slot
+    assert n == 2 * rate  # one per period (unsequenced: none waits for a window slot)
     assert all(isinstance(st, m.Status) for st in res.host.log.statuses)
 
 

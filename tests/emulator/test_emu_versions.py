@@ -1,8 +1,9 @@
-"""Protocol 1.1 against 1.0 peers, both ways (docs/PROTOCOL.md §3).
+"""Protocol 1.1 and 1.2 against older peers, both ways (docs/PROTOCOL.md §3).
 
-* A 1.0 host still configures and draws on a 1.1 device: its CONFIGURE comes from a frozen
-  copy of the 1.0 encoder below (construct layout and framing typed out here), and the
-  device keeps its geometry and sends it no 1.1 additions (SIM_REPORT without ink ends).
+* A 1.0 host still configures and draws on the current (1.2) device: its CONFIGURE comes
+  from a frozen copy of the 1.0 encoder below (construct layout and framing typed out
+  here), and the device keeps its geometry and sends it no addition of 1.1 (SIM_REPORT
+  without ink ends) or 1.2 (every STATUS on BULK, none on the CONTROL lane).
 * A 1.1 host never sends the 1.1 geometry to a 1.0 device: the client's job set-up builds
   the 1.0 CONFIGURE (byte for byte the frozen encoder's payload) for a device of minor 0.
 """
@@ -25,7 +26,6 @@ from host.client.robot import RobotSettings
 from host.client.session import DeviceInfo
 from protocol import framing, schema
 from protocol import messages as m
-from protocol.link import Link, Role
 from tests.emulator.helpers import square
 
 #: The CONFIGURE payload of protocol 1.0, frozen (30 bytes).
@@ -79,12 +79,24 @@ def _draw(host: ScriptedHost) -> tuple[ScriptedHost, CoreBridge]:
     return host, core
 
 
-def test_a_1_0_host_configures_and_draws_on_a_1_1_device() -> None:
+def test_a_1_0_host_configures_and_draws_on_the_current_device() -> None:
     # The 1.0 host's link speaks 1.0; its CONFIGURE bytes are the frozen encoder's.
     assert framing.encode(CONFIG_1_0, 0, version=(1, 0)) == frozen_frame(CONFIG_1_0, 0)
-    host = ScriptedHost(square(10.0), configure=CONFIG_1_0)
-    host.link = Link(Role.HOST, host.link.config, version=(1, 0))
+    host = ScriptedHost(square(10.0), configure=CONFIG_1_0, version=(1, 0))
+    heard = bytearray()
+    receive = host.receive
+
+    def listen(data: bytes, now: float) -> None:
+        heard.extend(data)
+        receive(data, now)
+
+    host.receive = listen  # type: ignore[method-assign]
     host, core = _draw(host)
+    frames = [
+        f for f in framing.FrameDecoder((1, 15)).feed(bytes(heard)) if isinstance(f, framing.Frame)
+    ]
+    status_lanes = {f.lane for f in frames if isinstance(f.message, m.Status)}
+    assert status_lanes == {m.Lane.BULK}  # the periodic ones too: a 1.0 host drops CONTROL
     assert core.core.profile.watchdog_ms == 777  # configured
     assert core.core.profile.wheel_radii_mm == (56.25, 56.25)  # geometry kept
     assert not host.log.naks

@@ -516,8 +516,10 @@ def test_telemetry_on_the_control_lane_is_delivered_unsequenced_and_owes_no_answ
     assert [(type(e), e.lane, e.seq) for e in events if isinstance(e, Delivered)] == [
         (Delivered, m.Lane.CONTROL, 0)
     ]
-    # nothing to acknowledge: the host's next write is its keepalive, not an answer
-    assert pair.host.data_to_send() == b""
+    # the host answers with its cumulative ACK (it has sent nothing else), but the device
+    # owes it nothing and keeps no timer for it
+    [answer] = frames_of(pair.host.data_to_send())
+    assert isinstance(answer.message, m.Ack) and answer.lane is m.Lane.CONTROL
     # the same STATUS sent reliably is sequenced and waits for its ACK
     assert pair.device.send(STATUS, t0 + 2) == 0
     assert pair.device.unacked() == 1
@@ -534,24 +536,38 @@ def test_telemetry_outside_an_open_session_is_ignored_and_only_status_is_unseque
         pair.device.send(m.Ack(0, 0, 0, 0), pair.now, lane=m.Lane.CONTROL)
     with pytest.raises(EncodeError, match="control lane"):
         pair.device.send(m.Event(m.EventKind.DONE, 0, 0, 0), pair.now, lane=m.Lane.CONTROL)
+    with pytest.raises(EncodeError, match="control lane"):  # telemetry flows device to host
+        pair.host.send(STATUS, pair.now, lane=m.Lane.CONTROL)
     idle = Link(Role.DEVICE, CFG, identity=IDENTITY)
     with pytest.raises(SessionError):
         idle.send(STATUS, 0, lane=m.Lane.CONTROL)
 
 
-def test_a_host_answers_telemetry_only_after_a_status_period_with_nothing_written() -> None:
+def test_a_host_answers_every_telemetry_status_with_one_ack() -> None:
     pair = Pair(host_version=(1, 2), device_version=(1, 2))
     pair.connect()
     pair.device.data_to_send()
     answers = []
-    for k in range(6):
-        if k == 3:  # a batch goes out between the third and the fourth STATUS
+    for k in range(4):
+        if k == 2:  # a batch between the second and the third STATUS changes nothing
             pair.host.send(m.TrajectoryBatch(0, (m.Point(0, 0, False),), False), pair.now)
             pair.host.data_to_send()
-        pair.device.send(STATUS, pair.now, lane=m.Lane.CONTROL)
-        pair.host.receive(pair.device.data_to_send(), pair.now)
-        out = frames_of(pair.host.data_to_send())
-        answers.append([type(f.message).__name__ for f in out])
-    # the connection's frames count as written before the first STATUS; the ACK written in
-    # answer to the second counts before the third; the batch before the fourth
-    assert answers == [[], ["Ack"], [], [], ["Ack"], []]
+        for _ in range(1 + (k == 3)):  # two in one read at k = 3: one ACK answers both
+            pair.device.send(STATUS, pair.now, lane=m.Lane.CONTROL)
+        wire = pair.device.data_to_send()
+        pair.host.receive(wire, pair.now)
+        answers.append([type(f.message).__name__ for f in frames_of(pair.host.data_to_send())])
+    assert answers == [["Ack"]] * 4
+    # telemetry on BULK (to a 1.1 host) is acknowledged as any sequenced frame is
+    pair.device.send(STATUS, pair.now)
+    pair.host.receive(pair.device.data_to_send(), pair.now)
+    assert [type(f.message) for f in frames_of(pair.host.data_to_send())] == [m.Ack]
+
+
+def test_a_device_ignores_telemetry_sent_to_it() -> None:
+    pair = Pair(host_version=(1, 2), device_version=(1, 2))
+    pair.connect()
+    pair.device.data_to_send()
+    wire = framing.encode(STATUS, lane=m.Lane.CONTROL, version=(1, 2))
+    assert pair.device.receive(wire, pair.now) == []
+    assert pair.device.data_to_send() == b""  # no ACK, no NAK on a made-up seq 0
