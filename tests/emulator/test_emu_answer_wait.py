@@ -63,9 +63,9 @@ def test_a_1_2_host_gets_every_status_unsequenced_and_is_never_waited_for() -> N
     assert stats.answer_waits == 0 and stats.answer_timeouts == 0
     assert dev.core.ink_digest() == clean.device.core.ink_digest()
     virtual_s = dev.now / dev.timing.clock_hz
-    # measured 3.07 polls per virtual second (1.1 host: 10.2): the 50-tick slices, plus a
+    # measured 2.74 polls per virtual second (1.1 host: 10.2): the 50-tick slices, plus a
     # few at the job's start and end
-    assert stats.steps / virtual_s < 3.5, (stats.steps, virtual_s)
+    assert stats.steps / virtual_s < 3.2, (stats.steps, virtual_s)
 
 
 class _Deaf:

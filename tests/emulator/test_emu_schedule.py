@@ -70,19 +70,19 @@ SESSIONS = {
     # A noisy line: CRC errors, retransmissions both ways, small batches.
     "faulted": Session(
         square(20.0),
-        step_ratio=0.8,  # measured 321 / 514 steps
+        step_ratio=0.7,  # measured 339 / 579 steps
         faults=FaultSpec(flip=0.01, drop=0.005, dup=0.001),
         batch=2,
     ),
     # The host vanishes mid-drawing with no hold: the buffer runs dry (UNDERRUN), then the
     # watchdog, set to 8 s by CONFIGURE, trips.  Periodic STATUS goes on unsequenced.
-    "silent": Session(step_ratio=0.7, **_SILENT),  # measured 378 / 611 steps
+    "silent": Session(step_ratio=0.7, **_SILENT),  # measured 436 / 731 steps
     # The same with a 1.1 host: periodic STATUS is sequenced, fills the send window, is
     # retransmitted and then skipped.
     "silent_1_1": Session(
         step_ratio=0.5,
         host_version=(1, 1),
-        **_SILENT,  # measured 268 / 626 steps
+        **_SILENT,  # measured 300 / 746 steps
     ),
 }
 
