@@ -13,9 +13,10 @@ Time is an ``int`` in microseconds on any monotonic clock (the emulator passes
 Reliability: two independent go-back-N lanes, BULK and PRIO (:mod:`protocol.lanes`), with
 8-bit sequence numbers, a cumulative ACK carrying both lanes' last in-order seq, duplicate
 suppression and retransmission of every unacked frame of a lane ``rto_us`` after the last
-progress.  CONTROL frames (HELLO, HELLO_REPLY, ACK, VERSION_REJECT, NAK NO_SESSION) are
-unsequenced.  Frames of a lane are delivered exactly once, in the order sent; the two lanes
-are not ordered against each other, which is the point of the priority lane.
+progress.  CONTROL frames (HELLO, HELLO_REPLY, ACK, VERSION_REJECT, NAK NO_SESSION and,
+since 1.2, periodic STATUS telemetry) are unsequenced.  Frames of a lane are delivered
+exactly once, in the order sent; the two lanes are not ordered against each other, which
+is the point of the priority lane.
 
 Sessions: the host's :meth:`Link.connect` sends HELLO(nonce) every ``hello_interval_us``
 until a HELLO_REPLY echoing the nonce arrives (state ``OPEN``, event :class:`Connected`), or
@@ -131,16 +132,27 @@ class Link:
         self._send_hello(now_us)
 
     def send(self, message: m.Message, now_us: int, *, lane: m.Lane | None = None) -> int:
-        """Queue a BULK or PRIO message; returns its sequence number on that lane.
+        """Queue a BULK or PRIO message; returns its sequence number on that lane.  On the
+        CONTROL lane (a device's :data:`~protocol.messages.UNSEQUENCED_APP_TYPES`, i.e.
+        periodic STATUS telemetry to a 1.2 host) the frame is written at once, with no
+        sequence number, acknowledgement or retransmission, and 0 is returned.
 
         Raises SessionError without an open session, CreditError (host) for a batch with
         more points than :attr:`credit` and EncodeError for an unencodable message."""
         self._now = now_us
         lane = lane or m.default_lane(message)
-        if lane not in _SEQUENCED or lane not in type(message).LANES:
+        unsequenced = (
+            lane is m.Lane.CONTROL
+            and message.TYPE in m.UNSEQUENCED_APP_TYPES
+            and self.role is Role.DEVICE
+        )
+        if not (lane in _SEQUENCED or unsequenced) or lane not in type(message).LANES:
             raise EncodeError(f"{type(message).__name__} is not sent on the {lane.value} lane")
         if self.state is not LinkState.OPEN:
             raise SessionError(f"no open session ({self.state.value})")
+        if unsequenced:
+            self._write(message)
+            return 0
         points = len(message.points) if isinstance(message, m.TrajectoryBatch) else 0
         if self.role is Role.HOST and points > self.credit:
             raise CreditError(f"batch of {points} points, credit is {self.credit}")
@@ -352,6 +364,16 @@ class Link:
                 self._reset_session()
                 return [SessionLost(message)]
             return []
+        if message.TYPE in m.UNSEQUENCED_APP_TYPES:
+            if not self._session_open():
+                return []  # telemetry of a session that is not (or no longer) open
+            if self.role is Role.DEVICE:
+                return []  # device-to-host telemetry has no meaning on a device
+            # The host answers telemetry with its ACK: the device waits for none, but it
+            # keeps the device's watchdog fed, in device time, by a host that has nothing
+            # else to send (e.g. at --speed max, where the host's wall-clock keepalive comes
+            # far apart in device time).
+            self._ack_due = True
         return [Delivered(message, m.Lane.CONTROL, 0)]
 
     def _on_ack(self, ack: m.Ack, now_us: int) -> list[LinkEvent]:
