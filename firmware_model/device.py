@@ -56,7 +56,7 @@ from typing import Any, NamedTuple
 import numpy as np
 from numpy.typing import NDArray
 
-from firmware_model import ctrl_fixed, ctrl_float, fastrun
+from firmware_model import ctrl_fixed, ctrl_float, fastrun, jobstore
 from firmware_model.buffer import IndexBuffer
 from firmware_model.ctrl_layout import (
     CS_DT,
@@ -233,6 +233,7 @@ class DeviceCore:
         self._no_rows = np.zeros((0, fastrun.N_FIELDS))
         self._no_regs = np.zeros((0, N_ARCH), dtype=np.int64)
         self._kerr = np.zeros((_FAST_TICKS, 2))
+        self._kcuts = np.zeros(_FAST_TICKS, dtype=np.int64)
         self._ks = np.zeros(fastrun.KS_SIZE, dtype=np.int64)
         self.fast_ticks = 0  # Tc ticks run by the kernel (the rest went tick by tick)
         self._path = RowLog(3, 1 << 18 if record else 0)  # the pen tip (x, y, contact) per Ts
@@ -367,13 +368,14 @@ class DeviceCore:
         n = len(points)
         if not n:
             return self._buffer.take(first_index, 0, end_of_job)
+        raw = None
         try:
             raw = np.asarray(points, dtype=np.int64).reshape(n, 3)
-            xy = raw[:, :2]
-            lo, hi = int(xy.min()), int(xy.max())
+            lo, hi = jobstore.xy_bounds(raw)
             small = lo > -(1 << 40) and hi < 1 << 40  # the shift cannot overflow
         except OverflowError:
             small = False
+        clip = False
         if not small:  # Python ints of any size, one by one
             mm = np.array([(x / 1e3, y / 1e3) for x, y, _ in points], dtype=np.float64)
             fx = self.fixed  # the reference controller takes mm (below), not these
@@ -384,16 +386,10 @@ class DeviceCore:
                 ],
                 dtype=np.int64,
             )
-        else:
-            mm = xy / 1e3
-            conv = raw.copy()
-            if self.fixed:
-                pos = xy << POS.frac
-                conv[:, :2] = pos
-                if lo << POS.frac < _POS_MIN or hi << POS.frac > _POS_MAX:
-                    self._cs[CS_FLAGS] |= ctrl_fixed.FLAG_TARGET
-                    conv[:, :2] = np.clip(pos, _POS_MIN, _POS_MAX)
-        conv[:, 2] = conv[:, 2] != 0
+            conv[:, 2] = conv[:, 2] != 0
+        elif self.fixed and (lo << POS.frac < _POS_MIN or hi << POS.frac > _POS_MAX):
+            self._cs[CS_FLAGS] |= ctrl_fixed.FLAG_TARGET
+            clip = True
         first_new = self._buffer.next_index
         taken = self._buffer.take(first_index, n, end_of_job)
         if taken:
@@ -404,8 +400,23 @@ class DeviceCore:
                 job_mm[:first_new] = self._job_mm[:first_new]
                 self._job, self._job_mm = job, job_mm
             src = first_new - first_index
-            self._job[first_new : first_new + taken] = conv[src : src + taken]
-            self._job_mm[first_new : first_new + taken] = mm[src : src + taken]
+            if raw is not None and small:
+                jobstore.store_points(
+                    raw,
+                    self._job,
+                    self._job_mm,
+                    first_new,
+                    src,
+                    taken,
+                    POS.frac,
+                    _POS_MIN,
+                    _POS_MAX,
+                    self.fixed,
+                    clip,
+                )
+            else:
+                self._job[first_new : first_new + taken] = conv[src : src + taken]
+                self._job_mm[first_new : first_new + taken] = mm[src : src + taken]
         return taken
 
     def _point_at(self, i: int) -> _Point:
@@ -555,6 +566,7 @@ class DeviceCore:
             self._executing,
             0,
             0,
+            0,
         )
         buf = self._buffer
         k = min(k, _FAST_TICKS)
@@ -584,14 +596,15 @@ class DeviceCore:
             kpath,
             krows,
             self._kerr,
+            self._kcuts,
             self._no_regs,
         )
         if not ticks:
             return False
         self.fast_ticks += ticks
-        target, pen, contact, contact_at, since, settle, err_ref, _, executing, popped, n_err = (
-            ks.tolist()
-        )
+        out = ks.tolist()
+        target, pen, contact, contact_at, since, settle, err_ref, _, executing = out[:9]
+        popped, n_err, n_cuts = out[9:]
         buf.drop(popped)
         if popped:
             self._underrun = False
@@ -607,9 +620,9 @@ class DeviceCore:
             self._err_new.append(self._kerr[:n_err].copy())
         n = ticks * n_ts
         path = kpath[:n]
-        cuts = np.flatnonzero(path[1:, 2] != path[:-1, 2]) + 1
+        cuts = self._kcuts[:n_cuts].tolist()  # where the contact changes
         row0 = len(self._path)
-        for a, b in zip([0, *cuts.tolist()], [*cuts.tolist(), n], strict=True):
+        for a, b in zip([0, *cuts], [*cuts, n], strict=True):
             if self.record:  # the log's filled rows never change: the ink keeps views
                 self._ink.add_rows(self._path.data, row0 + a, row0 + b, bool(path[a, 2]))
             else:
@@ -932,7 +945,9 @@ class DeviceCore:
     def true_path(self) -> tuple[NDArray[np.int64], NDArray[np.float64]]:
         """``record=True`` only: PID tick cycles and the pen tip (x_mm, y_mm, contact) at each."""
         data = self._path.rows()
-        cycles = self._path_cycle0 + self._ts * np.arange(len(data), dtype=np.int64)
+        cycles = np.arange(len(data), dtype=np.int64)  # in place: one array of the path's length
+        cycles *= self._ts
+        cycles += self._path_cycle0
         return cycles, data
 
 

@@ -164,11 +164,29 @@ def simulate(
     wheel radii), leaving the physical robot built from ``profile``.  ``max_ticks`` bounds the run
     (default: four ticks per point plus 1000); ``SimResult.done`` says whether it finished.
     """
-    if not math.isfinite(theta0) or not math.isfinite(delta):
-        raise ConfigError("theta0 and delta must be finite")
     core = DeviceCore(profile, seed=seed, fixed=fixed, record=True, plant=plant)
     if firmware:
         core.configure(**firmware)
+    cycle0, done = drive(
+        core, reference, theta0=theta0, delta=delta, start_mm=start_mm, max_ticks=max_ticks
+    )
+    return _result(core, reference, profile, fixed, seed, cycle0, done)
+
+
+def drive(
+    core: DeviceCore,
+    reference: Reference,
+    *,
+    theta0: float = 0.0,
+    delta: float = 0.0,
+    start_mm: tuple[float, float] | None = None,
+    max_ticks: int | None = None,
+) -> tuple[int, bool]:
+    """:func:`simulate`'s job on a fresh ``core`` the caller built (e.g. one that records
+    its registers): place the robot, set the pose, stream ``reference`` and run until EVENT
+    done or the tick limit.  Returns the cycle the job started at and whether it finished."""
+    if not math.isfinite(theta0) or not math.isfinite(delta):
+        raise ConfigError("theta0 and delta must be finite")
     wd_ticks = _watchdog_ticks(core)
     if wd_ticks >= 1:
         # The host below kicks the watchdog at least every `wd_ticks` ticks, so it never
@@ -185,8 +203,7 @@ def simulate(
     limit = max_ticks if max_ticks is not None else 4 * n + 1000
     cycle0 = core.cycle
     sent = core.push_points(0, pts[: core.free_slots], end_of_job=n <= core.free_slots)
-    done = False
-    tc = profile.tc_cycles
+    tc = core.plant_profile.tc_cycles  # the profile it was built from, as simulate's
     ticks = 0
     while ticks < limit:
         # Several ticks per call while nothing can differ from going tick by tick: DONE needs
@@ -203,9 +220,8 @@ def simulate(
             room = core.free_slots
             sent += core.push_points(sent, pts[sent : sent + room], end_of_job=sent + room >= n)
         if any(ev.kind is EventKind.DONE for ev in core.pop_events()):
-            done = True
-            break
-    return _result(core, reference, profile, fixed, seed, cycle0, done)
+            return cycle0, True
+    return cycle0, False
 
 
 def _wire_points(reference: Reference) -> Any:
@@ -261,12 +277,16 @@ def _result(
     error = np.full(len(rows), np.nan)
     if len(rows) > 1:
         prev = np.flatnonzero(reached[:-1])
-        error[prev + 1] = np.hypot(*(true_xy[prev + 1] - ref_xy[prev]).T)
+        # np.take gathers rows far faster than fancy indexing (the same values).
+        d = np.take(true_xy, prev + 1, axis=0) - np.take(ref_xy, prev, axis=0)
+        error[prev + 1] = np.hypot(d[:, 0], d[:, 1])
     cycles, path = core.true_path()
     last = int(rows[-1, _F["cycle"]]) if len(rows) else cycle0
     # The samples in (cycle0, last]: a slice, as the cycles increase.
     a, b = np.searchsorted(cycles, (cycle0, last), side="right").tolist()
     cycles, path = cycles[a:b], path[a:b]
+    path_t_s = np.subtract(cycles, cycle0, dtype=np.float64)
+    path_t_s /= clock  # in place (the path is long: each temporary is new memory)
     status = core.status()
     return SimResult(
         profile=profile,
@@ -290,7 +310,7 @@ def _result(
         reached=reached,
         pen_down=col("pen_down").astype(bool),
         error_mm=error,
-        path_t_s=np.subtract(cycles, cycle0, dtype=np.float64) / clock,
+        path_t_s=path_t_s,
         path_xy=path[:, :2],
         path_contact=path[:, 2] > 0.5,
         ink=tuple(core.ink_strokes()),
