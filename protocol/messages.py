@@ -435,8 +435,8 @@ MESSAGE_CLASSES: dict[MsgType, type[Message]] = {
 #: Message types of the priority lane (executed on arrival).
 PRIORITY_TYPES = frozenset(t for t, c in MESSAGE_CLASSES.items() if Lane.PRIO in c.LANES)
 
-#: Message types an application may send unsequenced on the CONTROL lane (the link core
-#: writes the other CONTROL frames itself).
+#: Message types a device's application may send unsequenced on the CONTROL lane, to a host
+#: of minor >= TELEMETRY_MINOR (the link core writes the other CONTROL frames itself).
 UNSEQUENCED_APP_TYPES = frozenset({MsgType.STATUS})
 
 

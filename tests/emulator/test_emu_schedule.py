@@ -63,24 +63,24 @@ SESSIONS = {
     # stream, so the steps must end exactly where one falls due.
     "credit": Session(
         zigzag(8),
-        step_ratio=0.2,  # measured 88 / 691 steps
+        step_ratio=0.15,  # measured 88 / 691 steps
         status_hz=0.0,
         link=LinkConfig(ack_interval_us=2_000_000),
     ),
     # A noisy line: CRC errors, retransmissions both ways, small batches.
     "faulted": Session(
         square(20.0),
-        step_ratio=0.7,  # measured 339 / 579 steps
+        step_ratio=0.65,  # measured 339 / 579 steps
         faults=FaultSpec(flip=0.01, drop=0.005, dup=0.001),
         batch=2,
     ),
     # The host vanishes mid-drawing with no hold: the buffer runs dry (UNDERRUN), then the
     # watchdog, set to 8 s by CONFIGURE, trips.  Periodic STATUS goes on unsequenced.
-    "silent": Session(step_ratio=0.7, **_SILENT),  # measured 436 / 731 steps
+    "silent": Session(step_ratio=0.65, **_SILENT),  # measured 436 / 731 steps
     # The same with a 1.1 host: periodic STATUS is sequenced, fills the send window, is
     # retransmitted and then skipped.
     "silent_1_1": Session(
-        step_ratio=0.5,
+        step_ratio=0.45,
         host_version=(1, 1),
         **_SILENT,  # measured 300 / 746 steps
     ),
