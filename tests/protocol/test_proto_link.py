@@ -571,3 +571,30 @@ def test_a_device_ignores_telemetry_sent_to_it() -> None:
     wire = framing.encode(STATUS, lane=m.Lane.CONTROL, version=(1, 2))
     assert pair.device.receive(wire, pair.now) == []
     assert pair.device.data_to_send() == b""  # no ACK, no NAK on a made-up seq 0
+
+
+def test_a_frame_ahead_of_a_lost_one_counts_once_as_out_of_order() -> None:
+    pair = Pair()
+    pair.connect()
+    pair.host.send(m.SetPose(1, 0, 0), pair.now)
+    pair.host.send(m.SetPose(2, 0, 0), pair.now)
+    pair.step(drop_h2d=is_type(m.SetPose))  # the first is lost, the second is ahead of it
+    assert pair.device.stats.out_of_order == 1
+    assert pair.delivered() == []
+
+
+def test_a_new_session_has_no_credit_until_the_device_reports_it_again() -> None:
+    pair = Pair()
+    pair.connect()
+    assert pair.host.credit == IDENTITY.buffer_capacity
+    pair.host.connect(pair.now, nonce=0xD00D)
+    pair.settle(drop_d2h=lambda f: isinstance(f.message, m.Ack))  # HELLO_REPLY, not its ACK
+    assert pair.host.state is LinkState.OPEN
+    assert pair.host.credit == 0  # the old session's ACK says nothing of this one
+
+
+def test_a_device_without_a_session_naks_an_unparsable_sequenced_frame() -> None:
+    device = Link(Role.DEVICE, CFG, identity=IDENTITY)
+    device.receive(_raw_frame(0x06, 3, m.Flag.SEQ, b"\x01"), 0)
+    out = [f.message for f in frames_of(device.data_to_send())]
+    assert out == [m.Nak(m.NakReason.NO_SESSION, 0x06, 3)]
