@@ -19,6 +19,7 @@ are skipped silently.
 from __future__ import annotations
 
 import operator
+import struct
 import zlib
 from dataclasses import dataclass
 
@@ -56,6 +57,17 @@ _LANE_BITS = _SEQ | _PRIO
 _KEEP_BITS = int(~(m.Flag.SEQ | m.Flag.PRIO))  # the other *defined* bits: RETX
 _FLAGS = [m.Flag(v) for v in range(256)]  # m.Flag(v), precomputed
 _VERSION_REJECT = int(m.MsgType.VERSION_REJECT)
+_VERSION = (m.PROTO_MAJOR, m.PROTO_MINOR)  # the default ``version``
+_VERSION_BYTE = m.PROTO_MAJOR << 4 | m.PROTO_MINOR
+_MAX_UNSEALED = HEADER_SIZE + MAX_PAYLOAD
+# Bound C functions, looked up once: encode and decode_frame run once per frame.
+_CRC_PACK = struct.Struct("<I").pack
+_crc = zlib.crc32
+_cobs_encode = cobs.encode
+_cobs_decode = cobs.decode
+_HEADER_UNPACK = struct.Struct("<4B").unpack_from
+#: zlib.crc32(data + CRC-32(data) little-endian) for any data (the CRC's residue).
+_CRC_RESIDUE = 0x2144DF1C
 
 
 def _crc32(data: bytes) -> int:
@@ -82,7 +94,7 @@ class Frame:
 
     @property
     def lane(self) -> m.Lane:
-        return _LANE_OF[self.flags]
+        return LANE_OF[self.flags]
 
 
 # Enum members as module constants: ``m.Lane.CONTROL`` costs a quarter of a microsecond
@@ -107,14 +119,120 @@ def lane_flags(lane: m.Lane) -> m.Flag:
 
 
 _LANE_FLAGS = {lane: int(lane_flags(lane)) for lane in m.Lane}
-_LANE_OF = [lane_of_flags(v) for v in range(256)]  # lane_of_flags, on plain ints
+#: :func:`lane_of_flags` of every flags byte, as a list (indexing it is the fast lookup).
+LANE_OF = [lane_of_flags(v) for v in range(256)]
 _CLASSES = {int(t): cls for t, cls in m.MESSAGE_CLASSES.items()}
 _new = object.__new__
 
 
-def _frame(message: m.Message, seq: int, flags: int, major: int, minor: int) -> Frame:
-    """``Frame(message, seq, m.Flag(flags), major, minor)``, without the frozen dataclass's
-    five ``object.__setattr__`` calls (Frame has no ``__post_init__``)."""
+def encode(
+    message: m.Message,
+    seq: int = 0,
+    flags: int = 0,
+    *,
+    lane: m.Lane | None = None,
+    version: tuple[int, int] = _VERSION,
+) -> bytes:
+    """One wire frame (COBS + delimiter) carrying ``message``.
+
+    The lane is ``lane`` if given, else the one ``flags``' SEQ/PRIO bits name if SEQ is set,
+    else the message's default lane; it must be one the message type allows.  ``seq`` must
+    be 0 on the CONTROL lane.  Raises :class:`~protocol.errors.EncodeError` for a field out
+    of range or a wrong lane.
+    """
+    if type(flags) is not int:
+        flags = operator.index(flags)  # an IntFlag's operators cost microseconds; an int's do not
+    if lane is None:
+        lane = lane_of_flags(flags) if flags & _SEQ else m.default_lane(message)
+    if lane not in type(message).LANES:
+        raise EncodeError(f"{type(message).__name__} cannot travel on the {lane.value} lane")
+    if flags & _LANE_BITS and lane_of_flags(flags) is not lane:
+        raise EncodeError(f"flags 0x{flags:02x} contradict the {lane.value} lane")
+    if not 0 <= seq <= 255 or (lane is _CONTROL and seq != 0):
+        raise EncodeError(f"seq {seq} invalid on the {lane.value} lane")
+    if not 0 <= flags <= 255:
+        raise EncodeError(f"flags {flags} do not fit a byte")
+    flags = (flags & _KEEP_BITS) | _LANE_FLAGS[lane]
+    if version == _VERSION:
+        version_byte = _VERSION_BYTE
+    else:
+        major, minor = version
+        version_byte = major << 4 | minor if 0 <= major <= 15 and 0 <= minor <= 15 else -1
+    payload = encode_payload(message) if version_byte >= 0 else None
+    if payload is not None:  # the same bytes as HEADER and BODY build (fastcodec)
+        body = bytes((version_byte, int(message.TYPE), seq, flags)) + payload
+    else:
+        major, minor = version
+        header = {
+            "version": {"major": major, "minor": minor},
+            "type": int(message.TYPE),
+            "seq": seq,
+            "flags": flags,
+        }
+        try:
+            body = BODY.build({"header": header, "payload": message, "rest": b""})
+        except (ConstructError, TypeError, ValueError, OverflowError) as err:
+            raise EncodeError(f"cannot encode {message!r}: {err}") from err
+    if len(body) > _MAX_UNSEALED:
+        raise EncodeError(f"payload of {len(body) - HEADER_SIZE} bytes exceeds {MAX_PAYLOAD}")
+    return _cobs_encode(body + _CRC_PACK(_crc(body))) + DELIMITER
+
+
+DecodeResult = Frame | FrameError | VersionError
+
+
+def decode_frame(chunk: bytes, version: tuple[int, int] = _VERSION) -> DecodeResult:
+    """Decode one COBS chunk (the bytes between two delimiters).  Never raises.
+
+    Order of checks: size, COBS, size again, CRC, version, type and lane, payload.  Nothing
+    in the header is trusted before the CRC matches.
+    """
+    if len(chunk) > MAX_ENCODED:
+        return FrameSizeError(f"frame of {len(chunk)} encoded bytes exceeds {MAX_ENCODED}")
+    try:
+        body = _cobs_decode(chunk)
+    except cobs.DecodeError as err:
+        return CobsError(f"bad COBS stuffing: {err}")
+    if len(body) < MIN_BODY:
+        return FrameSizeError(f"frame body of {len(body)} bytes is shorter than {MIN_BODY}")
+    # SEALED's Checksum, without construct: the CRC-32 of a body *with* its trailer is a
+    # constant exactly when the trailer is the CRC-32 of the rest.
+    if _crc(body) != _CRC_RESIDUE:
+        trailer = int.from_bytes(body[-CRC_SIZE:], "little")
+        computed = _crc(body[:-CRC_SIZE])
+        return CrcError(f"CRC-32 mismatch: frame says 0x{trailer:08x}, computed 0x{computed:08x}")
+    # HEADER's fields, read directly: version nibbles, type, seq, flags.
+    v, code, seq, flags = _HEADER_UNPACK(body)
+    major, minor = v >> 4, v & 0xF
+    if major != version[0] and code != _VERSION_REJECT:
+        foreign = VersionError(
+            f"frame of protocol {major}.{minor}, this side speaks {version[0]}.x"
+        )
+        foreign.peer_major, foreign.peer_minor, foreign.msg_type = major, minor, code
+        return foreign
+    if flags & _LANE_BITS == _PRIO:
+        return _payload_error(f"flags 0x{flags:02x}: PRIO without SEQ", code, seq, flags)
+    cls = _CLASSES.get(code)
+    if cls is None:
+        return _payload_error(f"unknown message type 0x{code:02x}", code, seq, flags)
+    lane = LANE_OF[flags]
+    if lane not in cls.LANES:
+        return _payload_error(f"{cls.__name__} on the {lane.value} lane", code, seq, flags)
+    fast = decode_payload(code, body[HEADER_SIZE:-CRC_SIZE])
+    if fast is not None:  # what BODY.parse gives, when it parses (fastcodec)
+        message, rest = fast
+    else:
+        try:
+            parsed = BODY.parse(body[:-CRC_SIZE])
+        except (ConstructError, UnicodeDecodeError) as err:
+            text = str(err).splitlines()[-1]
+            return _payload_error(f"{cls.__name__} payload: {text}", code, seq, flags)
+        message, rest = parsed.payload, len(parsed.rest)
+    # A newer minor may append fields; the same or an older one must not.
+    if rest and (major, minor) <= (version[0], version[1]):
+        return _payload_error(f"{cls.__name__} payload has {rest} trailing bytes", code, seq, flags)
+    # Frame(message, seq, m.Flag(flags), major, minor), without the frozen dataclass's five
+    # object.__setattr__ calls (Frame has no __post_init__).
     frame = _new(Frame)
     d = frame.__dict__
     d["message"], d["seq"], d["flags"], d["major"], d["minor"] = (
@@ -127,125 +245,10 @@ def _frame(message: m.Message, seq: int, flags: int, major: int, minor: int) -> 
     return frame
 
 
-def encode(
-    message: m.Message,
-    seq: int = 0,
-    flags: int = 0,
-    *,
-    lane: m.Lane | None = None,
-    version: tuple[int, int] = (m.PROTO_MAJOR, m.PROTO_MINOR),
-) -> bytes:
-    """One wire frame (COBS + delimiter) carrying ``message``.
-
-    The lane is ``lane`` if given, else the one ``flags``' SEQ/PRIO bits name if SEQ is set,
-    else the message's default lane; it must be one the message type allows.  ``seq`` must
-    be 0 on the CONTROL lane.  Raises :class:`~protocol.errors.EncodeError` for a field out
-    of range or a wrong lane.
-    """
-    flags = operator.index(flags)  # an IntFlag's operators cost microseconds; an int's do not
-    if lane is None:
-        lane = lane_of_flags(flags) if flags & _SEQ else m.default_lane(message)
-    if lane not in type(message).LANES:
-        raise EncodeError(f"{type(message).__name__} cannot travel on the {lane.value} lane")
-    if flags & _LANE_BITS and lane_of_flags(flags) is not lane:
-        raise EncodeError(f"flags 0x{flags:02x} contradict the {lane.value} lane")
-    if not 0 <= seq <= 255 or (lane is _CONTROL and seq != 0):
-        raise EncodeError(f"seq {seq} invalid on the {lane.value} lane")
-    if not 0 <= flags <= 255:
-        raise EncodeError(f"flags {flags} do not fit a byte")
-    major, minor = version
-    code = int(message.TYPE)
-    flags = (flags & _KEEP_BITS) | _LANE_FLAGS[lane]
-    payload = encode_payload(message) if 0 <= major <= 15 and 0 <= minor <= 15 else None
-    if payload is not None:  # the same bytes as HEADER and BODY build (fastcodec)
-        body = bytes((major << 4 | minor, code, seq, flags)) + payload
-    else:
-        header = {
-            "version": {"major": major, "minor": minor},
-            "type": code,
-            "seq": seq,
-            "flags": flags,
-        }
-        try:
-            body = BODY.build({"header": header, "payload": message, "rest": b""})
-        except (ConstructError, TypeError, ValueError, OverflowError) as err:
-            raise EncodeError(f"cannot encode {message!r}: {err}") from err
-    if len(body) - HEADER_SIZE > MAX_PAYLOAD:
-        raise EncodeError(f"payload of {len(body) - HEADER_SIZE} bytes exceeds {MAX_PAYLOAD}")
-    return bytes(cobs.encode(body + zlib.crc32(body).to_bytes(CRC_SIZE, "little"))) + DELIMITER
-
-
-DecodeResult = Frame | FrameError | VersionError
-
-
-def decode_frame(
-    chunk: bytes, version: tuple[int, int] = (m.PROTO_MAJOR, m.PROTO_MINOR)
-) -> DecodeResult:
-    """Decode one COBS chunk (the bytes between two delimiters).  Never raises.
-
-    Order of checks: size, COBS, size again, CRC, version, type and lane, payload.  Nothing
-    in the header is trusted before the CRC matches.
-    """
-    if len(chunk) > MAX_ENCODED:
-        return FrameSizeError(f"frame of {len(chunk)} encoded bytes exceeds {MAX_ENCODED}")
-    try:
-        body = cobs.decode(chunk)
-    except cobs.DecodeError as err:
-        return CobsError(f"bad COBS stuffing: {err}")
-    if len(body) < MIN_BODY:
-        return FrameSizeError(f"frame body of {len(body)} bytes is shorter than {MIN_BODY}")
-    inner, trailer = body[:-CRC_SIZE], int.from_bytes(body[-CRC_SIZE:], "little")
-    computed = zlib.crc32(inner)  # the same check as SEALED's Checksum, without construct
-    if computed != trailer:
-        return CrcError(f"CRC-32 mismatch: frame says 0x{trailer:08x}, computed 0x{computed:08x}")
-    # HEADER's fields, read directly: version nibbles, type, seq, flags.
-    major, minor, code, seq, flags = inner[0] >> 4, inner[0] & 0xF, inner[1], inner[2], inner[3]
-    if major != version[0] and code != _VERSION_REJECT:
-        foreign = VersionError(
-            f"frame of protocol {major}.{minor}, this side speaks {version[0]}.x"
-        )
-        foreign.peer_major, foreign.peer_minor, foreign.msg_type = major, minor, code
-        return foreign
-    return _decode_payload(inner, major, minor, code, seq, flags, version)
-
-
 def _payload_error(text: str, code: int, seq: int, flags: int) -> PayloadError:
     err = PayloadError(text)
     err.msg_type, err.seq, err.flags = code, seq, flags
     return err
-
-
-def _decode_payload(
-    inner: bytes,
-    major: int,
-    minor: int,
-    code: int,
-    seq: int,
-    flags: int,
-    version: tuple[int, int],
-) -> DecodeResult:
-    if flags & _LANE_BITS == _PRIO:
-        return _payload_error(f"flags 0x{flags:02x}: PRIO without SEQ", code, seq, flags)
-    cls = _CLASSES.get(code)
-    if cls is None:
-        return _payload_error(f"unknown message type 0x{code:02x}", code, seq, flags)
-    lane = _LANE_OF[flags]
-    if lane not in cls.LANES:
-        return _payload_error(f"{cls.__name__} on the {lane.value} lane", code, seq, flags)
-    fast = decode_payload(code, inner[HEADER_SIZE:])
-    if fast is not None:  # what BODY.parse gives, when it parses (fastcodec)
-        message, rest = fast
-    else:
-        try:
-            parsed = BODY.parse(inner)
-        except (ConstructError, UnicodeDecodeError) as err:
-            text = str(err).splitlines()[-1]
-            return _payload_error(f"{cls.__name__} payload: {text}", code, seq, flags)
-        message, rest = parsed.payload, len(parsed.rest)
-    # A newer minor may append fields; the same or an older one must not.
-    if rest and (major, minor) <= (version[0], version[1]):
-        return _payload_error(f"{cls.__name__} payload has {rest} trailing bytes", code, seq, flags)
-    return _frame(message, seq, flags, major, minor)
 
 
 def decode(wire: bytes, version: tuple[int, int] = (m.PROTO_MAJOR, m.PROTO_MINOR)) -> Frame:

@@ -36,7 +36,7 @@ class TxLane:
     Messages beyond the window wait in the same queue (their seq is already assigned; it is
     at most ``window - 1`` ahead of the oldest unacked one by the time it is sent).  The
     transmitted entries are always a prefix of the queue (sent in order, acked from the
-    front, retransmitted together), so the lane counts them instead of scanning.
+    front, retransmitted together), so the lane counts them (:attr:`in_flight`) instead of scanning.
     """
 
     def __init__(self, window: int, rto_us: int) -> None:
@@ -51,7 +51,8 @@ class TxLane:
         self.queue: deque[Outgoing] = deque()
         self.timer_start: int | None = None
         self.retries = 0
-        self._sent = 0  # the queue's first _sent entries were transmitted
+        #: Transmitted, not yet acknowledged: the queue's first ``in_flight`` entries.
+        self.in_flight = 0
         self._points = 0  # trajectory points in the queue
 
     def push(self, message: m.Message) -> Outgoing:
@@ -62,20 +63,15 @@ class TxLane:
         self._points += points
         return item
 
-    @property
-    def in_flight(self) -> int:
-        """Transmitted, not yet acknowledged."""
-        return self._sent
-
     def due(self, now_us: int) -> list[Outgoing]:
         """Queue entries that the window now admits for their first transmission."""
         end = min(self.window, len(self.queue))
-        if self._sent >= end:
+        if self.in_flight >= end:
             return []
-        out = list(islice(self.queue, self._sent, end))
+        out = list(islice(self.queue, self.in_flight, end))
         for item in out:
             item.sent_at = now_us
-        self._sent = end
+        self.in_flight = end
         if self.timer_start is None:
             self.timer_start = now_us
         return out
@@ -87,15 +83,15 @@ class TxLane:
         n = (last_seq - self.last_acked) & 0xFF
         if n == 0:
             return []
-        if n > self._sent:
+        if n > self.in_flight:
             return None
         pop = self.queue.popleft
         done = [pop() for _ in range(n)]
-        self._sent -= n
+        self.in_flight -= n
         self._points -= sum(item.points for item in done)
         self.last_acked = last_seq
         self.retries = 0
-        self.timer_start = now_us if self._sent else None
+        self.timer_start = now_us if self.in_flight else None
         return done
 
     def deadline(self) -> int | None:
@@ -106,7 +102,7 @@ class TxLane:
         deadline = self.deadline()
         if deadline is None or now_us < deadline:
             return []
-        items = list(islice(self.queue, self._sent))
+        items = list(islice(self.queue, self.in_flight))
         for item in items:
             item.sent_at = now_us
         self.timer_start = now_us

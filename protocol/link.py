@@ -35,6 +35,7 @@ from __future__ import annotations
 
 import dataclasses
 import enum
+from typing import Any
 
 from protocol import framing
 from protocol import messages as m
@@ -78,6 +79,33 @@ class LinkState(enum.Enum):
     REJECTED = "rejected"  # the peer speaks another major version
 
 
+# Enum members as module constants: reading ``LinkState.OPEN`` goes through EnumType's
+# attribute lookup (about 0.1 µs), and the link core tests its state several times a frame.
+_HOST, _DEVICE = Role.HOST, Role.DEVICE
+_IDLE, _CONNECTING, _OPEN, _REJECTED = (
+    LinkState.IDLE,
+    LinkState.CONNECTING,
+    LinkState.OPEN,
+    LinkState.REJECTED,
+)
+_CONTROL, _BULK, _PRIO = m.Lane.CONTROL, m.Lane.BULK, m.Lane.PRIO
+_NEW, _DUPLICATE = Arrival.NEW, Arrival.DUPLICATE
+_NO_SESSION = m.NakReason.NO_SESSION
+_RETX = int(m.Flag.RETX)
+_LANE_OF = framing.LANE_OF
+_Frame = framing.Frame
+_new = object.__new__
+
+
+def _event(cls: type[Delivered | Acked], message: m.Message, lane: m.Lane, seq: int) -> Any:
+    """``cls(message, lane, seq)`` for the two per-frame events, filling the frozen
+    dataclass's ``__dict__`` in field order instead of three ``object.__setattr__`` calls."""
+    ev = _new(cls)
+    d = ev.__dict__
+    d["message"], d["lane"], d["seq"] = message, lane, seq
+    return ev
+
+
 class Link:
     """One endpoint of the link.  ``identity`` (device only) is the HELLO_REPLY to answer
     with; the link fills in ``host_nonce``, ``proto_major`` and ``proto_minor``."""
@@ -105,6 +133,9 @@ class Link:
         self._decoder = framing.FrameDecoder(version)
         self._tx = {lane: TxLane(self.config.window, self.config.rto_us) for lane in _SEQUENCED}
         self._rx = {lane: RxLane() for lane in _SEQUENCED}
+        self._tx_bulk, self._tx_prio = self._tx[_BULK], self._tx[_PRIO]
+        self._rx_bulk, self._rx_prio = self._rx[_BULK], self._rx[_PRIO]
+        self._ack_interval_us = self.config.ack_interval_us
         self._out = bytearray()
         self._now = 0
         self._last_tx_us = 0
@@ -142,20 +173,19 @@ class Link:
         self._now = now_us
         lane = lane or m.default_lane(message)
         unsequenced = (
-            lane is m.Lane.CONTROL
-            and message.TYPE in m.UNSEQUENCED_APP_TYPES
-            and self.role is Role.DEVICE
+            lane is _CONTROL and message.TYPE in m.UNSEQUENCED_APP_TYPES and self.role is _DEVICE
         )
         if not (lane in _SEQUENCED or unsequenced) or lane not in type(message).LANES:
             raise EncodeError(f"{type(message).__name__} is not sent on the {lane.value} lane")
-        if self.state is not LinkState.OPEN:
+        if self.state is not _OPEN:
             raise SessionError(f"no open session ({self.state.value})")
         if unsequenced:
             self._write(message)
             return 0
-        points = len(message.points) if isinstance(message, m.TrajectoryBatch) else 0
-        if self.role is Role.HOST and points > self.credit:
-            raise CreditError(f"batch of {points} points, credit is {self.credit}")
+        if self.role is _HOST and isinstance(message, m.TrajectoryBatch):
+            points = len(message.points)
+            if points > self.credit:
+                raise CreditError(f"batch of {points} points, credit is {self.credit}")
         framing.encode(message, 0, lane=lane, version=self.version)  # fail early if invalid
         item = self._tx[lane].push(message)
         self._pump(now_us)
@@ -180,10 +210,10 @@ class Link:
         self._now = now_us
         events: list[LinkEvent] = []
         for result in self._decoder.feed(data):
-            if isinstance(result, framing.Frame):
+            if isinstance(result, _Frame):
                 self.stats.frames_received += 1
                 self.last_rx_us = now_us
-                events.extend(self._on_frame(result, now_us))
+                events += self._on_frame(result, now_us)
             elif isinstance(result, FrameError):
                 events.extend(self._on_frame_error(result, now_us))
             else:
@@ -195,18 +225,23 @@ class Link:
         """Run the timers: retransmission, HELLO retry, keepalive ACK."""
         self._now = now_us
         events: list[LinkEvent] = []
-        hello_due = self.next_hello_us()
-        if hello_due is not None and now_us >= hello_due:
-            self._send_hello(now_us)
-        if self.state is LinkState.OPEN:
+        state = self.state
+        if state is _CONNECTING:
+            hello_due = self.next_hello_us()
+            if hello_due is not None and now_us >= hello_due:
+                self._send_hello(now_us)
+        elif state is _OPEN:
             for lane, tx in self._tx.items():
+                start = tx.timer_start  # TxLane.expire has nothing to do before its deadline
+                if start is None or now_us < start + tx.rto_us:
+                    continue
                 items = tx.expire(now_us)
                 for item in items:
                     self._emit(item, lane, retransmit=True)
                 self.stats.retransmits += len(items)
                 if items and tx.retries == self.config.stall_retries:
                     events.append(LinkStalled(lane, tx.retries))
-            if now_us >= self._last_tx_us + self.config.ack_interval_us:
+            if now_us >= self._last_tx_us + self._ack_interval_us:
                 self._ack_due = True
         return events
 
@@ -215,19 +250,23 @@ class Link:
         its ACK first (it frees the device's send window, so behind a burst of batches it
         would arrive that burst's line time late); the device puts it last, behind a
         HELLO_REPLY (the host applies ACKs only in an open session)."""
-        if self._ack_due and self.state is LinkState.OPEN:
+        if not self._ack_due:
+            if not self._out:
+                return b""
+        elif self.state is _OPEN:
             frames = b""
-            if self.role is Role.HOST:
+            if self.role is _HOST:
                 frames = bytes(self._out)
                 self._out.clear()
-            self._write(
-                m.Ack(
-                    last_seq=self._rx[m.Lane.BULK].last_seq,
-                    last_prio_seq=self._rx[m.Lane.PRIO].last_seq,
-                    executing_index=self._executing_index,
-                    free_slots=self._free_slots,
-                )
-            )
+            # m.Ack(last_seq, last_prio_seq, executing_index, free_slots), its __dict__
+            # filled directly (fastcodec's unpack does the same), once per ACK frame.
+            ack = _new(m.Ack)
+            d = ack.__dict__
+            d["last_seq"] = (self._rx_bulk.expected - 1) & 0xFF  # RxLane.last_seq
+            d["last_prio_seq"] = (self._rx_prio.expected - 1) & 0xFF
+            d["executing_index"] = self._executing_index
+            d["free_slots"] = self._free_slots
+            self._write(ack)
             self._out += frames
             self.stats.acks_sent += 1
             self._advertised_free = self._free_slots
@@ -238,22 +277,27 @@ class Link:
 
     def next_deadline(self) -> int | None:
         """The earliest time (µs) at which :meth:`tick` has work, or None."""
-        times: list[int] = []
-        if (hello_due := self.next_hello_us()) is not None:
-            times.append(hello_due)
-        if self.state is LinkState.OPEN:
-            if (retransmit := self.retransmit_deadline()) is not None:
-                times.append(retransmit)
-            times.append(self._last_tx_us + self.config.ack_interval_us)
-        return min(times) if times else None
+        state = self.state
+        if state is _CONNECTING:
+            return self.next_hello_us()
+        if state is not _OPEN:
+            return None
+        due = self._last_tx_us + self._ack_interval_us
+        for tx in (self._tx_bulk, self._tx_prio):  # TxLane.deadline, inline
+            if tx.timer_start is not None and tx.timer_start + tx.rto_us < due:
+                due = tx.timer_start + tx.rto_us
+        return due
 
     def retransmit_deadline(self) -> int | None:
         """The earliest time (µs) at which a lane retransmits for want of an ACK, or None
         (nothing in flight, or no session)."""
-        if self.state is not LinkState.OPEN:
+        if self.state is not _OPEN:
             return None
-        times = [t for tx in self._tx.values() if (t := tx.deadline()) is not None]
-        return min(times) if times else None
+        due = None
+        for tx in (self._tx_bulk, self._tx_prio):  # TxLane.deadline, inline
+            if tx.timer_start is not None and (due is None or tx.timer_start + tx.rto_us < due):
+                due = tx.timer_start + tx.rto_us
+        return due
 
     # ----------------------------------------------------------------- queries
 
@@ -266,9 +310,9 @@ class Link:
     @property
     def credit(self) -> int:
         """Host: trajectory points that may still be sent without overrunning the device."""
-        if self.last_ack is None or self.state is not LinkState.OPEN:
+        if self.last_ack is None or self.state is not _OPEN:
             return 0
-        return max(0, self.last_ack.free_slots - self._tx[m.Lane.BULK].queued_points)
+        return max(0, self.last_ack.free_slots - self._tx_bulk.queued_points)
 
     def unacked(self, lane: m.Lane = m.Lane.BULK) -> int:
         """Messages queued on ``lane`` and not yet acknowledged (sent or waiting)."""
@@ -306,15 +350,16 @@ class Link:
         self._last_tx_us = self._now
 
     def _emit(self, item: Outgoing, lane: m.Lane, *, retransmit: bool) -> None:
-        flags = m.Flag.RETX if retransmit else 0
+        flags = _RETX if retransmit else 0
         self._write(item.message, item.seq, lane=lane, flags=flags)
 
     def _pump(self, now_us: int) -> None:
-        if self.state is not LinkState.OPEN:
+        if self.state is not _OPEN:
             return
         for lane, tx in self._tx.items():
-            for item in tx.due(now_us):
-                self._emit(item, lane, retransmit=False)
+            if tx.in_flight < len(tx.queue) and tx.in_flight < tx.window:  # else due() is []
+                for item in tx.due(now_us):
+                    self._emit(item, lane, retransmit=False)
 
     def _send_hello(self, now_us: int) -> None:
         assert self._nonce is not None
@@ -322,26 +367,27 @@ class Link:
         self._write(m.Hello(self._nonce))
 
     def _session_open(self) -> bool:
-        return self.state is LinkState.OPEN
+        return self.state is _OPEN
 
     def _on_frame(self, frame: framing.Frame, now_us: int) -> list[LinkEvent]:
-        lane = frame.lane
-        if lane is m.Lane.CONTROL:
-            if isinstance(frame.message, m.Hello) and self.role is Role.DEVICE:
+        lane = _LANE_OF[frame.flags]  # frame.lane
+        message = frame.message
+        if lane is _CONTROL:
+            if self.role is _DEVICE and isinstance(message, m.Hello):
                 self.peer_minor = frame.minor  # additions go only to a new-enough host
-            return self._on_control(frame.message, now_us)
-        if not self._session_open():
-            if self.role is Role.DEVICE:
-                self._nak_no_session(int(frame.message.TYPE), frame.seq)
+            return self._on_control(message, now_us)
+        if self.state is not _OPEN:
+            if self.role is _DEVICE:
+                self._nak_no_session(int(message.TYPE), frame.seq)
             return []
         arrival = self._rx[lane].accept(frame.seq)
         self._ack_due = True
-        if arrival is Arrival.NEW:
-            if self.role is Role.DEVICE and isinstance(frame.message, m.TrajectoryBatch):
+        if arrival is _NEW:
+            if self.role is _DEVICE and isinstance(message, m.TrajectoryBatch):
                 # Conservative until the app calls set_credit: these points may occupy slots.
-                self._free_slots = max(0, self._free_slots - len(frame.message.points))
-            return [Delivered(frame.message, lane, frame.seq)]
-        if arrival is Arrival.DUPLICATE:
+                self._free_slots = max(0, self._free_slots - len(message.points))
+            return [_event(Delivered, message, lane, frame.seq)]
+        if arrival is _DUPLICATE:
             self.stats.duplicates += 1
         else:
             self.stats.out_of_order += 1
@@ -355,37 +401,40 @@ class Link:
         if isinstance(message, m.HelloReply):
             return self._on_hello_reply(message)
         if isinstance(message, m.VersionReject):
-            if self.role is Role.HOST:
-                self.state = LinkState.REJECTED
+            if self.role is _HOST:
+                self.state = _REJECTED
             return [VersionRejected(message)]
-        if isinstance(message, m.Nak) and message.reason is m.NakReason.NO_SESSION:
-            if self.role is Role.HOST and self.state is LinkState.OPEN:
-                self.state = LinkState.IDLE
+        if isinstance(message, m.Nak) and message.reason is _NO_SESSION:
+            if self.role is _HOST and self.state is _OPEN:
+                self.state = _IDLE
                 self._reset_session()
                 return [SessionLost(message)]
             return []
         if message.TYPE in m.UNSEQUENCED_APP_TYPES:
-            if not self._session_open():
+            if self.state is not _OPEN:
                 return []  # telemetry of a session that is not (or no longer) open
-            if self.role is Role.DEVICE:
+            if self.role is _DEVICE:
                 return []  # device-to-host telemetry has no meaning on a device
             # The host answers telemetry with its ACK: the device waits for none, but it
             # keeps the device's watchdog fed, in device time, by a host that has nothing
             # else to send (e.g. at --speed max, where the host's wall-clock keepalive comes
             # far apart in device time).
             self._ack_due = True
-        return [Delivered(message, m.Lane.CONTROL, 0)]
+        return [_event(Delivered, message, _CONTROL, 0)]
 
     def _on_ack(self, ack: m.Ack, now_us: int) -> list[LinkEvent]:
-        if not self._session_open():
+        if self.state is not _OPEN:
             return []
-        events: list[LinkEvent] = []
-        bulk = self._tx[m.Lane.BULK].ack(ack.last_seq, now_us)
-        prio = self._tx[m.Lane.PRIO].ack(ack.last_prio_seq, now_us)
-        for lane, done in ((m.Lane.BULK, bulk), (m.Lane.PRIO, prio)):
-            events.extend(Acked(item.message, lane, item.seq) for item in done or ())
+        bulk = self._tx_bulk.ack(ack.last_seq, now_us)
+        prio = self._tx_prio.ack(ack.last_prio_seq, now_us)
         if bulk is not None:  # free_slots is only meaningful against a known ack point
             self.last_ack = ack
+        if not bulk and not prio:  # the keepalive ACK: nothing newly acknowledged
+            return []
+        events: list[LinkEvent] = [
+            _event(Acked, item.message, _BULK, item.seq) for item in bulk or ()
+        ]
+        events += [_event(Acked, item.message, _PRIO, item.seq) for item in prio or ()]
         return events
 
     def _on_hello(self, hello: m.Hello) -> list[LinkEvent]:

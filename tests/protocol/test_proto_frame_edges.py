@@ -14,7 +14,7 @@ from proto_reference import ref_cobs, ref_cobs_decode, ref_crc32
 
 from protocol import framing
 from protocol import messages as m
-from protocol.errors import EncodeError, FrameSizeError, PayloadError, VersionError
+from protocol.errors import CrcError, EncodeError, FrameSizeError, PayloadError, VersionError
 
 DOC = (Path(__file__).resolve().parents[2] / "docs" / "PROTOCOL.md").read_text()
 HELLO = bytes([m.MsgType.HELLO])
@@ -210,3 +210,15 @@ def test_a_non_ascii_firmware_id_is_a_one_line_payload_error() -> None:
 def test_a_construct_refusal_is_named_by_its_last_line(body: bytes, text: str) -> None:
     got = framing.decode_frame(ref_cobs(body + ref_crc32(body).to_bytes(4, "little")))
     assert isinstance(got, PayloadError) and str(got) == text
+
+
+@pytest.mark.parametrize("flip", [0, 7, 31])
+def test_a_wrong_crc_trailer_is_named_with_the_crc_of_the_body(flip: int) -> None:
+    """decode_frame checks the CRC by its residue over body and trailer; the error still
+    gives the trailer and the CRC of the body (the reference CRC-32 here)."""
+    inner = bytes([0x12]) + HELLO + b"\x00\x00" + NONCE
+    crc = ref_crc32(inner)
+    wrong = crc ^ (1 << flip)
+    result = framing.decode_frame(ref_cobs(inner + wrong.to_bytes(4, "little")))
+    assert isinstance(result, CrcError)
+    assert str(result) == f"CRC-32 mismatch: frame says 0x{wrong:08x}, computed 0x{crc:08x}"
