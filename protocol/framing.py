@@ -178,6 +178,19 @@ def encode(
     return _cobs_encode(body + _CRC_PACK(_crc(body))) + DELIMITER
 
 
+def check_encodable(message: m.Message, lane: m.Lane, version: tuple[int, int] = _VERSION) -> None:
+    """Raise what ``encode(message, 0, lane=lane, version=version)`` would raise, if anything.
+
+    The link core calls it when a message is queued (the frame itself is built when it goes
+    out, with its sequence number); a message with a fast payload of a legal size on a lane
+    its type allows needs no frame built."""
+    if version == _VERSION and lane in type(message).LANES:
+        payload = encode_payload(message)  # kept for the encode that follows (fastcodec)
+        if payload is not None and len(payload) <= MAX_PAYLOAD:
+            return
+    encode(message, 0, lane=lane, version=version)
+
+
 DecodeResult = Frame | FrameError | VersionError
 
 
@@ -292,7 +305,8 @@ class FrameDecoder:
             # With nothing held, a piece is the whole chunk: decode_frame reports an
             # oversized one exactly as _complete would.
             out += [decode_frame(piece, version) for piece in pieces if piece]
-        self._hold(last)
+        if last:  # (holding nothing changes nothing: the buffer never exceeds its room)
+            self._hold(last)
         return out
 
     def _hold(self, piece: bytes) -> None:

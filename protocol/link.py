@@ -186,7 +186,7 @@ class Link:
             points = len(message.points)
             if points > self.credit:
                 raise CreditError(f"batch of {points} points, credit is {self.credit}")
-        framing.encode(message, 0, lane=lane, version=self.version)  # fail early if invalid
+        framing.check_encodable(message, lane, self.version)  # fail early if invalid
         item = self._tx[lane].push(message)
         self._pump(now_us)
         return item.seq

@@ -389,6 +389,23 @@ def test_misuse_is_refused() -> None:
         host.connect(1, nonce=3)
 
 
+@pytest.mark.parametrize("version", [(1, 0), (m.PROTO_MAJOR, m.PROTO_MINOR)])
+def test_an_unencodable_message_is_refused_at_send_and_queues_nothing(
+    version: tuple[int, int],
+) -> None:
+    """Link.send checks a message by its payload alone where it can (the frame is built
+    when it goes out); an int32 field out of range is still refused there."""
+    pair = Pair(version, version)
+    pair.host.connect(pair.now, nonce=1)
+    pair.settle()
+    assert pair.host.state is LinkState.OPEN
+    with pytest.raises(EncodeError):
+        pair.host.send(m.SetPose(2**31, 0, 0), pair.now)
+    assert pair.host.unacked() == 0
+    assert not [f for f in frames_of(pair.host.data_to_send()) if f.lane is not m.Lane.CONTROL]
+    assert pair.host.send(m.SetPose(2**31 - 1, 0, 0), pair.now) == 0  # the edge goes
+
+
 def test_stale_ack_is_ignored() -> None:
     pair = Pair()
     pair.connect()
