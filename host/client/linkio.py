@@ -6,11 +6,20 @@ reads what has arrived (blocking at most the port's read timeout), feeds it to t
 link wants to send.  A port error while reading or writing (EIO from a hung-up pty or
 Bluetooth link, a vanished USB device, a closed socket) raises :class:`PortHangup`, which the
 session turns into a reconnect.
+
+On a POSIX serial port or pty (pyserial's ``Serial``) the round goes to the file descriptor
+directly: one ``select`` for the port's read timeout and one ``read`` of all that has
+arrived, one ``write``.  pyserial's ``read(n)`` costs an ``ioctl`` for ``in_waiting`` and a
+``select`` per call (the client made two, the first for one byte) and its ``write`` a
+``select`` after every write; the bytes are the same.  Other ports (``socket://``, ``spy://``,
+test doubles) go through pyserial's ``read``/``write``.
 """
 
 from __future__ import annotations
 
 import contextlib
+import os
+import select
 import time
 from collections.abc import Callable
 
@@ -22,6 +31,19 @@ from protocol.link import Link
 
 class PortHangup(Exception):
     """The port failed mid-session (internal to the client; never reaches the user)."""
+
+
+#: Most bytes one read takes from a file descriptor (a pty holds a few kB).
+READ_CHUNK = 65536
+
+
+def _posix_fd(port: serial.SerialBase) -> int | None:
+    """The descriptor to read and write directly: a plain POSIX ``Serial`` that is open,
+    with a finite read timeout; else None (use pyserial's methods)."""
+    if type(port) is not serial.Serial or port.timeout is None:
+        return None
+    fd = getattr(port, "fd", None)
+    return fd if isinstance(fd, int) and port.is_open else None
 
 
 def now_us(clock: Callable[[], float] = time.monotonic) -> int:
@@ -54,12 +76,7 @@ class LinkIO:
         With ``flush=False`` nothing is written yet: a caller that answers with more frames
         (the next batches) writes them in one go with the ACK, so the device has the
         whole answer at once."""
-        try:
-            data = self.port.read(max(1, self.port.in_waiting))
-            if data and self.port.in_waiting:
-                data += self.port.read(self.port.in_waiting)
-        except (serial.SerialException, OSError) as err:
-            raise PortHangup(str(err)) from err
+        data = self._read()
         t = self.now()
         events: list[LinkEvent] = []
         if data:
@@ -70,13 +87,41 @@ class LinkIO:
             self.flush()
         return events
 
+    def _read(self) -> bytes:
+        """What has arrived, waiting at most the port's read timeout for the first byte."""
+        port = self.port
+        try:
+            fd = _posix_fd(port)
+            if fd is None:
+                data = port.read(max(1, port.in_waiting))
+                if data and port.in_waiting:
+                    data += port.read(port.in_waiting)
+                return data
+            if not select.select([fd], [], [], port.timeout)[0]:
+                return b""
+            try:
+                data = os.read(fd, READ_CHUNK)
+            except (BlockingIOError, InterruptedError):
+                return b""  # (pyserial ignores these too)
+        except (serial.SerialException, OSError) as err:
+            raise PortHangup(str(err)) from err
+        if not data:  # pyserial's words for it
+            raise PortHangup("device reports readiness to read but returned no data")
+        return data
+
     def flush(self) -> None:
         """Write whatever the link has queued."""
         out = self.link.data_to_send()
         if not out:
             return
         try:
-            self.port.write(out)
+            fd = _posix_fd(self.port)
+            written = 0
+            if fd is not None:
+                with contextlib.suppress(BlockingIOError, InterruptedError):
+                    written = os.write(fd, out)
+            if written < len(out):  # the rest (or all) with pyserial's write timeout
+                self.port.write(out[written:])
         except (serial.SerialException, OSError) as err:
             raise PortHangup(str(err)) from err
         self.bytes_out += len(out)
