@@ -40,7 +40,7 @@ from typing import IO
 import numpy as np
 from numpy.typing import NDArray
 
-from host.client.journal import Journal, plan_digest, write_journal
+from host.client.journal import Journal, JournalWriter, plan_digest
 from host.client.linkio import PortHangup
 from host.client.progress import Progress, cumulative_ink_mm
 from host.client.robot import RobotSettings
@@ -153,6 +153,8 @@ class DrawJob:
         self.digest = plan_digest(self.streamer.points, tc_s)
         self._journal: Journal | None = None
         self._journal_at = -1.0
+        path = self.options.journal
+        self._journal_writer = JournalWriter(path) if path is not None else None
         self._paused = False  # PAUSE sent (by a key) and not yet resumed
         self._shown_state: m.DeviceState | None = None
         self._stop_key = "ctrl-c"
@@ -228,6 +230,8 @@ class DrawJob:
             if self._bar is not None:
                 self._bar.close()
             self.session.close()
+            if self._journal_writer is not None:
+                self._journal_writer.flush()
 
     def _run(self, info: DeviceInfo) -> JobResult:
         self.say(f"connected to {self.session.url}: {info.describe()}")
@@ -356,10 +360,12 @@ class DrawJob:
         return last
 
     def _write_journal(self, *, force: bool = False, completed: bool = False) -> None:
-        """Rewrite the job journal if the acknowledged index moved (at most every interval)."""
-        path = self.options.journal
+        """Rewrite the job journal if the acknowledged index moved (at most every interval);
+        ``force``: at once, and return when it is on disk (else it is written on the
+        :class:`JournalWriter`'s thread)."""
+        writer = self._journal_writer
         device = self.session.device
-        if path is None or device is None or self._start_tick is None:
+        if writer is None or device is None or self._start_tick is None:
             return
         now = self.clock()
         if not force and now - self._journal_at < self.options.journal_interval_s:
@@ -374,8 +380,10 @@ class DrawJob:
             completed=completed,
         )
         if journal != self._journal:
-            write_journal(path, journal)
+            writer.submit(journal)
             self._journal = journal
+        if force:
+            writer.flush()
         self._journal_at = now
 
     def _on_key(self, key: str) -> None:

@@ -7,6 +7,10 @@ acknowledged index advances.  ``omnipen draw PLAN --port P --resume`` in a new p
 it back: same plan digest and same boot epoch mean the device still holds the job; the stream
 then restarts at the journal's index, and the device, which appends only the index it expects
 next, skips what it already has, so no point is executed twice or skipped.
+
+While streaming, :class:`JournalWriter` does the rewriting on a worker thread: the rename of
+a file over another waits for its data on ext4 (2-4 ms on the machine these figures come
+from), time the streaming loop would otherwise not spend answering the device.
 """
 
 from __future__ import annotations
@@ -15,6 +19,7 @@ import dataclasses
 import hashlib
 import json
 import os
+import threading
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -56,6 +61,55 @@ def write_journal(path: str | Path, journal: Journal) -> None:
     doc = {"format": FORMAT, "version": VERSION, **dataclasses.asdict(journal)}
     tmp.write_text(json.dumps(doc, indent=1) + "\n")
     os.replace(tmp, p)
+
+
+class JournalWriter:
+    """Rewrites the journal at ``path`` on a worker thread (see the module docstring).
+
+    :meth:`submit` hands a journal over and returns at once; while a write is under way only
+    the newest journal submitted is written next.  :meth:`flush` waits until the newest one
+    is on disk.  Both raise the OSError a write met since the last call.  The thread ends
+    whenever nothing is left to write."""
+
+    def __init__(self, path: str | Path) -> None:
+        self.path = Path(path)
+        self._cond = threading.Condition()
+        self._pending: Journal | None = None
+        self._running = False
+        self._error: OSError | None = None
+
+    def submit(self, journal: Journal) -> None:
+        with self._cond:
+            self._raise()
+            self._pending = journal
+            if not self._running:
+                self._running = True
+                threading.Thread(target=self._run, name="omnipen-journal", daemon=True).start()
+
+    def flush(self) -> None:
+        with self._cond:
+            while self._running:
+                self._cond.wait()
+            self._raise()
+
+    def _raise(self) -> None:
+        error, self._error = self._error, None
+        if error is not None:
+            raise error
+
+    def _run(self) -> None:
+        while True:
+            with self._cond:
+                journal, self._pending = self._pending, None
+                if journal is None:
+                    self._running = False
+                    self._cond.notify_all()
+                    return
+            try:
+                write_journal(self.path, journal)
+            except OSError as err:
+                with self._cond:
+                    self._error = err
 
 
 def read_journal(path: str | Path) -> Journal:

@@ -11,7 +11,13 @@ import numpy as np
 import pytest
 
 from host.client.job import DrawJob
-from host.client.journal import Journal, plan_digest, read_journal, write_journal
+from host.client.journal import (
+    Journal,
+    JournalWriter,
+    plan_digest,
+    read_journal,
+    write_journal,
+)
 from host.client.keyboard import Keyboard
 from host.client.stream import to_wire_points
 from protocol import messages as m
@@ -72,3 +78,20 @@ def test_journal_round_trip_and_errors(tmp_path: Path) -> None:
         read_journal(path)
     with pytest.raises(PlanError, match="no job journal: nothing to resume"):
         read_journal(tmp_path / "none.json")
+
+
+def test_the_journal_writer_leaves_the_newest_journal_and_reports_a_failed_write(
+    tmp_path: Path,
+) -> None:
+    path = tmp_path / "job.json"
+    writer = JournalWriter(path)
+    journals = [Journal("ab" * 32, 100, "/dev/pts/9", 7, 77, acked_index=k) for k in range(20)]
+    for journal in journals:
+        writer.submit(journal)
+    writer.flush()
+    assert read_journal(path) == journals[-1]
+    lost = JournalWriter(tmp_path / "gone" / "job.json")
+    lost.submit(journals[0])
+    with pytest.raises(FileNotFoundError):
+        lost.flush()
+    lost.flush()  # reported once
