@@ -231,7 +231,7 @@ class DrawJob:
                 self._bar.close()
             self.session.close()
             if self._journal_writer is not None:
-                self._journal_writer.flush()
+                self._journal_writer.close()
 
     def _run(self, info: DeviceInfo) -> JobResult:
         self.say(f"connected to {self.session.url}: {info.describe()}")

@@ -68,28 +68,45 @@ class JournalWriter:
 
     :meth:`submit` hands a journal over and returns at once; while a write is under way only
     the newest journal submitted is written next.  :meth:`flush` waits until the newest one
-    is on disk.  Both raise the OSError a write met since the last call.  The thread ends
-    whenever nothing is left to write."""
+    is on disk, :meth:`close` also ends the thread (started by the first submit, so that
+    starting it, which waits for the new thread to run, does not fall inside the stream).
+    All three raise the OSError a write met since the last call."""
 
     def __init__(self, path: str | Path) -> None:
         self.path = Path(path)
         self._cond = threading.Condition()
         self._pending: Journal | None = None
-        self._running = False
+        self._busy = False  # the worker is writing
         self._error: OSError | None = None
+        self._thread: threading.Thread | None = None
+        self._closing = False
 
     def submit(self, journal: Journal) -> None:
         with self._cond:
             self._raise()
             self._pending = journal
-            if not self._running:
-                self._running = True
-                threading.Thread(target=self._run, name="omnipen-journal", daemon=True).start()
+            if self._thread is None:
+                self._closing = False
+                self._thread = threading.Thread(
+                    target=self._run, name="omnipen-journal", daemon=True
+                )
+                self._thread.start()
+            self._cond.notify_all()
 
     def flush(self) -> None:
         with self._cond:
-            while self._running:
+            while self._pending is not None or self._busy:
                 self._cond.wait()
+            self._raise()
+
+    def close(self) -> None:
+        with self._cond:
+            thread, self._thread = self._thread, None
+            self._closing = True
+            self._cond.notify_all()
+        if thread is not None:
+            thread.join()  # after writing what was pending
+        with self._cond:
             self._raise()
 
     def _raise(self) -> None:
@@ -100,16 +117,21 @@ class JournalWriter:
     def _run(self) -> None:
         while True:
             with self._cond:
+                while self._pending is None and not self._closing:
+                    self._cond.wait()
                 journal, self._pending = self._pending, None
                 if journal is None:
-                    self._running = False
-                    self._cond.notify_all()
                     return
+                self._busy = True
             try:
                 write_journal(self.path, journal)
             except OSError as err:
                 with self._cond:
                     self._error = err
+            finally:
+                with self._cond:
+                    self._busy = False
+                    self._cond.notify_all()
 
 
 def read_journal(path: str | Path) -> Journal:

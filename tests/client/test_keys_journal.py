@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import io
 import os
+import threading
 from pathlib import Path
 from typing import Any
 
@@ -90,8 +91,12 @@ def test_the_journal_writer_leaves_the_newest_journal_and_reports_a_failed_write
         writer.submit(journal)
     writer.flush()
     assert read_journal(path) == journals[-1]
+    writer.submit(journals[0])
+    writer.close()  # writes what is pending, then ends the thread
+    assert read_journal(path) == journals[0]
+    assert "omnipen-journal" not in {t.name for t in threading.enumerate()}
     lost = JournalWriter(tmp_path / "gone" / "job.json")
     lost.submit(journals[0])
     with pytest.raises(FileNotFoundError):
         lost.flush()
-    lost.flush()  # reported once
+    lost.close()  # reported once
