@@ -56,11 +56,18 @@ def plan_digest(points: Sequence[m.Point], tc_s: float) -> str:
 
 def write_journal(path: str | Path, journal: Journal) -> None:
     """Replace the journal at ``path`` in one rename (a crash leaves the old or the new one)."""
-    p = Path(path)
-    tmp = p.with_name(p.name + ".tmp")
+    _replace(Path(path), _text(journal))
+
+
+def _text(journal: Journal) -> str:
     doc = {"format": FORMAT, "version": VERSION, **dataclasses.asdict(journal)}
-    tmp.write_text(json.dumps(doc, indent=1) + "\n")
-    os.replace(tmp, p)
+    return json.dumps(doc, indent=1) + "\n"
+
+
+def _replace(path: Path, text: str) -> None:
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(text)
+    os.replace(tmp, path)
 
 
 class JournalWriter:
@@ -70,21 +77,23 @@ class JournalWriter:
     the newest journal submitted is written next.  :meth:`flush` waits until the newest one
     is on disk, :meth:`close` also ends the thread (started by the first submit, so that
     starting it, which waits for the new thread to run, does not fall inside the stream).
-    All three raise the OSError a write met since the last call."""
+    All three raise the OSError a write met since the last call.  The JSON text is made by
+    the caller: the worker holds the GIL for little more than its system calls."""
 
     def __init__(self, path: str | Path) -> None:
         self.path = Path(path)
         self._cond = threading.Condition()
-        self._pending: Journal | None = None
+        self._pending: str | None = None  # the newest journal's text, not yet written
         self._busy = False  # the worker is writing
         self._error: OSError | None = None
         self._thread: threading.Thread | None = None
         self._closing = False
 
     def submit(self, journal: Journal) -> None:
+        text = _text(journal)
         with self._cond:
             self._raise()
-            self._pending = journal
+            self._pending = text
             if self._thread is None:
                 self._closing = False
                 self._thread = threading.Thread(
@@ -119,12 +128,12 @@ class JournalWriter:
             with self._cond:
                 while self._pending is None and not self._closing:
                     self._cond.wait()
-                journal, self._pending = self._pending, None
-                if journal is None:
+                text, self._pending = self._pending, None
+                if text is None:
                     return
                 self._busy = True
             try:
-                write_journal(self.path, journal)
+                _replace(self.path, text)
             except OSError as err:
                 with self._cond:
                     self._error = err
