@@ -145,7 +145,8 @@ class RegisterTrace(NamedTuple):
     cs0: NDArray[np.int64]
 
 
-#: Most Tc ticks per kernel call of :meth:`DeviceCore.run_until`'s fast path.
+#: Most Tc ticks per kernel call of :meth:`DeviceCore.run_until`'s fast path (whole ticks'
+#: worth of Ts strobes; a call that begins mid-tick touches one tick more).
 _FAST_TICKS = 256
 
 
@@ -229,11 +230,13 @@ class DeviceCore:
         self._commit_at = 0  # cycle at which the last Tc strobe's results commit
         self._rows = RowLog(len(TICK_FIELDS), 1 << 14 if record else 0)  # one row per Tc tick
         self._fast = fast and fixed and not self.record_registers
-        self._kpath = np.zeros((_FAST_TICKS * (self._tc // self._ts), 3))
+        self._n_ts = self._tc // self._ts
+        self._fast_max = _FAST_TICKS * self._n_ts  # most strobes per kernel call
+        self._kpath = np.zeros((self._fast_max, 3))
         self._no_rows = np.zeros((0, fastrun.N_FIELDS))
         self._no_regs = np.zeros((0, N_ARCH), dtype=np.int64)
         self._kerr = np.zeros((_FAST_TICKS, 2))
-        self._kcuts = np.zeros(_FAST_TICKS, dtype=np.int64)
+        self._kcuts = np.zeros(_FAST_TICKS + 1, dtype=np.int64)
         self._ks = np.zeros(fastrun.KS_SIZE, dtype=np.int64)
         self.fast_ticks = 0  # Tc ticks run by the kernel (the rest went tick by tick)
         self._path = RowLog(3, 1 << 18 if record else 0)  # the pen tip (x, y, contact) per Ts
@@ -512,12 +515,15 @@ class DeviceCore:
             raise ValueError(f"time runs forward: {cycle} < {self._cycle}")
         ts = self._ts
         tc = self._tc
+        fast = self._fast
         while self._next_pid <= cycle:
             c = self._next_pid
             self._cycle = c
+            if fast:
+                ran, fast = self._run_fast(c, cycle)
+                if ran:
+                    continue
             traj = c % tc == 0
-            if traj and self._fast and self._run_fast(c, cycle):
-                continue
             point = self._select_point(c) if traj and self._state is DeviceState.RUNNING else None
             n = (min(cycle, (c // tc + 1) * tc - 1) - c) // ts + 1
             if self._state is DeviceState.RUNNING and self._wd_cycles:
@@ -541,20 +547,21 @@ class DeviceCore:
             self._next_pid = c + n * ts
         self._cycle = cycle
 
-    def _run_fast(self, c: int, cycle: int) -> bool:
-        """Whole Tc ticks of a RUNNING device from the strobe ``c`` up to ``cycle`` in one
-        kernel call (:mod:`firmware_model.fastrun`); False if it could run none."""
+    def _run_fast(self, c: int, cycle: int) -> tuple[bool, bool]:
+        """The strobes of a RUNNING device from the strobe ``c`` up to ``cycle`` in one kernel
+        call (:mod:`firmware_model.fastrun`).  Returns whether it ran any, and whether the
+        kernel may take the next strobe (False: it stopped at one the Python loop must take,
+        an UNDERRUN, DONE or the watchdog, and nothing in this call can change that)."""
         if self._state is not DeviceState.RUNNING:
-            return False
-        tc, ts = self._tc, self._ts
-        last = tc - ts  # the last Ts strobe of a tick, from its start
-        k = (cycle - c - last) // tc + 1
+            return False, False
+        ts = self._ts
+        n = (cycle - c) // ts + 1
         if self._wd_cycles:  # every strobe of the stretch precedes the watchdog's expiry
-            k = min(k, (self._last_kick + self._wd_cycles - 1 - c - last) // tc + 1)
-        if k <= 0:
-            return False
+            n = min(n, -(-(self._last_kick + self._wd_cycles - c) // ts))
+        if n <= 0:
+            return False, False
         ks = self._ks
-        ks[:] = (
+        ks[:9] = (
             self._target,
             self._pen_cmd,
             self._contact,
@@ -564,20 +571,16 @@ class DeviceCore:
             self._err_ref,
             int(self.status_state()),
             self._executing,
-            0,
-            0,
-            0,
         )
         buf = self._buffer
-        k = min(k, _FAST_TICKS)
-        n_ts = tc // ts
+        n = min(n, self._fast_max)
         # Recording, the kernel writes the path and rows into the logs themselves.
-        kpath = self._path.reserve(k * n_ts) if self.record else self._kpath
-        krows = self._rows.reserve(k) if self.record else self._no_rows
-        ticks = fastrun.run_ticks(
-            k,
+        kpath = self._path.reserve(n) if self.record else self._kpath
+        krows = self._rows.reserve(n // self._n_ts + 1) if self.record else self._no_rows
+        done = fastrun.run_ticks(
+            n,
             c,
-            tc,
+            self._tc,
             ts,
             self._settle_cycles,
             int(DeviceState.RUNNING),
@@ -599,14 +602,14 @@ class DeviceCore:
             self._kcuts,
             self._no_regs,
         )
-        if not ticks:
-            return False
-        self.fast_ticks += ticks
+        if not done:
+            return False, False
         out = ks.tolist()
         target, pen, contact, contact_at, since, settle, err_ref, _, executing = out[:9]
-        popped, n_err, n_cuts = out[9:]
-        buf.drop(popped)
+        popped, n_err, n_cuts, ticks = out[9:]
+        self.fast_ticks += ticks
         if popped:
+            buf.drop(popped)
             self._underrun = False
         self._target = target
         self._pen_cmd = bool(pen)
@@ -618,23 +621,26 @@ class DeviceCore:
         self._executing = executing
         if n_err:
             self._err_new.append(self._kerr[:n_err].copy())
-        n = ticks * n_ts
-        path = kpath[:n]
-        cuts = self._kcuts[:n_cuts].tolist()  # where the contact changes
+        path = kpath[:done]
         row0 = len(self._path)
-        for a, b in zip([0, *cuts], [*cuts, n], strict=True):
+        runs: list[tuple[int, int]] = [(0, done)]
+        if n_cuts:  # the contact changes: one ink run per stretch of one contact
+            cuts = self._kcuts[:n_cuts].tolist()
+            runs = list(zip([0, *cuts], [*cuts, done], strict=True))
+        for a, b in runs:
             if self.record:  # the log's filled rows never change: the ink keeps views
                 self._ink.add_rows(self._path.data, row0 + a, row0 + b, bool(path[a, 2]))
             else:
                 self._ink.add(path[a:b, :2], bool(path[a, 2]))
         if self.record:
-            self._path.commit(n)
+            self._path.commit(done)
             self._rows.commit(ticks)
-        end = c + (ticks - 1) * tc
-        self._cycle = end + last
-        self._commit_at = end + min(L_TRAJ, ts)
-        self._next_pid = end + tc
-        return True
+        last = c + (done - 1) * ts
+        if ticks:
+            self._commit_at = last - last % self._tc + min(L_TRAJ, ts)
+        self._cycle = last
+        self._next_pid = last + ts
+        return True, done == n
 
     def _servo(self, n: int, traj: int, point: _Point | None) -> int:
         """``n`` Ts periods in one kernel call from the strobe at the present cycle."""
@@ -854,14 +860,19 @@ class DeviceCore:
 
     def status(self) -> DeviceStatus:
         """A snapshot of the device registers."""
-        cs = self._visible()
         if self.fixed:
-            x_um, y_um = pos_to_um(int(cs[CS_PX])), pos_to_um(int(cs[CS_PY]))
-            theta = int(cs[CS_TH])
+            px, py, theta, sp1, sp2, flags, n_dmax, n_clamp, w1, w2 = self._status_regs()
+            x_um, y_um = pos_to_um(px), pos_to_um(py)
+            setpoint1, setpoint2 = math.floor(float(sp1) + 0.5), math.floor(float(sp2) + 0.5)
         else:
+            cs = self._visible()
             x_um = math.floor(float(cs[CS_PX]) * 1000.0 + 0.5)
             y_um = math.floor(float(cs[CS_PY]) * 1000.0 + 0.5)
             theta = math.floor(float(cs[CS_TH]) * _BAM_PER_RAD + 0.5) & 0xFFFF_FFFF
+            setpoint1 = math.floor(float(cs[CS_SP]) + 0.5)
+            setpoint2 = math.floor(float(cs[CS_SP + 1]) + 0.5)
+            flags, n_dmax, n_clamp = 0, int(cs[CS_N_DMAX]), int(cs[CS_N_CLAMP])
+            w1, w2 = int(encoder(self._ps, self._fp, 0)), int(encoder(self._ps, self._fp, 1))
         return DeviceStatus(
             cycle=self._cycle,
             tick=self._cycle // self._tc,
@@ -872,18 +883,59 @@ class DeviceCore:
             x_um=x_um,
             y_um=y_um,
             theta_bam=theta,
-            wheel1=int(encoder(self._ps, self._fp, 0)),
-            wheel2=int(encoder(self._ps, self._fp, 1)),
-            setpoint1=math.floor(float(cs[CS_SP]) + 0.5),
-            setpoint2=math.floor(float(cs[CS_SP + 1]) + 0.5),
+            wheel1=w1,
+            wheel2=w2,
+            setpoint1=setpoint1,
+            setpoint2=setpoint2,
             buffer_level=self._buffer.level,
             free_slots=self._buffer.free_slots,
             next_index=self._buffer.next_index,
             executing_index=self._executing,
             underruns=self._underruns,
-            overflow_flags=int(cs[CS_FLAGS]) if self.fixed else 0,
-            dmax_steps=int(cs[CS_N_DMAX]),
-            clamp_steps=int(cs[CS_N_CLAMP]),
+            overflow_flags=flags,
+            dmax_steps=n_dmax,
+            clamp_steps=n_clamp,
+        )
+
+    def _status_regs(self) -> tuple[int, int, int, int, int, int, int, int, int, int]:
+        """The fixed model's registers a read sees now (:func:`fastrun.status_regs`)."""
+        seen = self._cs if self._cycle >= self._commit_at else self._pre
+        return fastrun.status_regs(self._cs, seen, self._ps, self._fp)
+
+    def telemetry(self) -> tuple[int, DeviceState, bool, int, int, int, int, int, int, int]:
+        """What a STATUS message carries, cheaper than :meth:`status`: (tick, state as STATUS
+        reports it, pen command, x_um, y_um, theta_bam, wheel1, wheel2, buffer level,
+        executing index), each as in :meth:`status`."""
+        if not self.fixed:
+            st = self.status()
+            return (
+                st.tick,
+                st.state,
+                st.pen_down,
+                st.x_um,
+                st.y_um,
+                st.theta_bam,
+                st.wheel1,
+                st.wheel2,
+                st.buffer_level,
+                st.executing_index,
+            )
+        px, py, theta, _, _, _, _, _, w1, w2 = self._status_regs()
+        state = self._state
+        if state is DeviceState.RUNNING and self._underrun:
+            state = DeviceState.UNDERRUN
+        half = 1 << (POS.frac - 1)  # params.pos_to_um, inline
+        return (
+            self._cycle // self._tc,
+            state,
+            self._pen_cmd,
+            (px + half) >> POS.frac,
+            (py + half) >> POS.frac,
+            theta,
+            w1,
+            w2,
+            self._buffer.next_index - self._buffer.head,
+            self._executing,
         )
 
     def true_pen(self) -> tuple[float, float, float]:

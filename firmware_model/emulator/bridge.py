@@ -197,18 +197,18 @@ class CoreBridge:
     def status(
         self, *, crc_errors: int, frame_errors: int, duplicates: int, retransmits: int
     ) -> m.Status:
-        st = self.core.status()
+        tick, state, pen, x_um, y_um, theta, w1, w2, level, executing = self.core.telemetry()
         return m.Status(
-            tick=st.tick & 0xFFFF_FFFF,
-            state=st.state,
-            pen_down=st.pen_down,
-            x_um=st.x_um,
-            y_um=st.y_um,
-            theta_bam=st.theta_bam,
-            wheel1=_s32(st.wheel1),
-            wheel2=_s32(st.wheel2),
-            buffer_level=st.buffer_level,
-            executing_index=st.executing_index,
+            tick=tick & 0xFFFF_FFFF,
+            state=state,
+            pen_down=pen,
+            x_um=x_um,
+            y_um=y_um,
+            theta_bam=theta,
+            wheel1=_s32(w1),
+            wheel2=_s32(w2),
+            buffer_level=level,
+            executing_index=executing,
             crc_errors=crc_errors & 0xFFFF_FFFF,
             frame_errors=frame_errors & 0xFFFF_FFFF,
             duplicates=duplicates & 0xFFFF_FFFF,

@@ -38,10 +38,11 @@ def _run(script: Callable[[DeviceCore, list[Any]], None], fast: bool, **kw: Any)
     script(core, log)
     rows = core.tick_records()
     cycles, path = core.true_path()
-    # The partial ticks at checkpoints and the underrun ticks go tick by tick: the kernel
-    # ran 82-97 % of the RUNNING ticks (197 of 239, 286 of 335, 79 of 81).
+    # The kernel runs partial ticks too (checkpoints end mid-tick); only the underrun and
+    # finishing ticks go tick by tick: it ran 97-100 % of the RUNNING ticks (327 of 335,
+    # 81 of 81, 239 of 239).
     running = int((rows[:, 1] == DeviceState.RUNNING).sum())
-    log.append(core.fast_ticks > 0.75 * running if fast else core.fast_ticks == 0)
+    log.append(core.fast_ticks > 0.95 * running if fast else core.fast_ticks == 0)
     log += [
         np.nan_to_num(rows, nan=-9e99).tobytes(),
         cycles.tobytes(),
@@ -57,7 +58,21 @@ def _run(script: Callable[[DeviceCore, list[Any]], None], fast: bool, **kw: Any)
 
 def _checkpoint(core: DeviceCore, log: list[Any], cycle: int) -> None:
     core.run_until(cycle)
-    log.append((core.status(), core.pop_events(), core.ink_length_um()))
+    st = core.status()
+    # telemetry() (the emulator's STATUS) is status()'s projection, read the cheap way.
+    assert core.telemetry() == (
+        st.tick,
+        st.state,
+        st.pen_down,
+        st.x_um,
+        st.y_um,
+        st.theta_bam,
+        st.wheel1,
+        st.wheel2,
+        st.buffer_level,
+        st.executing_index,
+    )
+    log.append((st, core.pop_events(), core.ink_length_um()))
 
 
 def _event_kinds(log: list[Any]) -> set[str]:
