@@ -96,6 +96,8 @@ from protocol.errors import DeviceStateError
 from protocol.messages import DeviceState, EventKind, FaultReason
 
 _BAM_PER_RAD = 2.0**32 / (2.0 * math.pi)
+_RUNNING = int(DeviceState.RUNNING)
+_UNDERRUN = int(DeviceState.UNDERRUN)
 _POS_PER_MM = 1000.0 * 2**POS.frac
 _POS_MIN = POS.min_int
 _POS_MAX = POS.max_int
@@ -232,7 +234,11 @@ class DeviceCore:
         self._fast = fast and fixed and not self.record_registers
         self._n_ts = self._tc // self._ts
         self._fast_max = _FAST_TICKS * self._n_ts  # most strobes per kernel call
-        self._kpath = np.zeros((self._fast_max, 3))
+        # Not recording, the kernel writes the pen samples into a block that the ink keeps
+        # views of (its filled rows never change); a full block is left to those views.
+        self._kblock = np.empty((4 * self._fast_max, 3))
+        self._kpos = 0  # the block's first free row
+        self._ks_in: tuple[int, ...] = ()  # the job-control state last put into _ks
         self._no_rows = np.zeros((0, fastrun.N_FIELDS))
         self._no_regs = np.zeros((0, N_ARCH), dtype=np.int64)
         self._kerr = np.zeros((_FAST_TICKS, 2))
@@ -373,7 +379,10 @@ class DeviceCore:
             return self._buffer.take(first_index, 0, end_of_job)
         raw = None
         try:
-            raw = np.asarray(points, dtype=np.int64).reshape(n, 3)
+            if isinstance(points, np.ndarray):
+                raw = np.asarray(points, dtype=np.int64).reshape(n, 3)
+            else:  # a flat list converts at about half the cost of a list of tuples
+                raw = np.array([v for p in points for v in p], dtype=np.int64).reshape(n, 3)
             lo, hi = jobstore.xy_bounds(raw)
             small = lo > -(1 << 40) and hi < 1 << 40  # the shift cannot overflow
         except OverflowError:
@@ -561,7 +570,7 @@ class DeviceCore:
         if n <= 0:
             return False, False
         ks = self._ks
-        ks[:9] = (
+        ks_in = (
             self._target,
             self._pen_cmd,
             self._contact,
@@ -569,21 +578,33 @@ class DeviceCore:
             self._contact_since,
             -1 if self._settle_until is None else self._settle_until,
             self._err_ref,
-            int(self.status_state()),
+            _UNDERRUN if self._underrun else _RUNNING,
             self._executing,
         )
+        if ks_in != self._ks_in:  # else ks[:9] holds it already (the last call's way out)
+            ks[:9] = ks_in
+            self._ks_in = ks_in
         buf = self._buffer
         n = min(n, self._fast_max)
         # Recording, the kernel writes the path and rows into the logs themselves.
-        kpath = self._path.reserve(n) if self.record else self._kpath
-        krows = self._rows.reserve(n // self._n_ts + 1) if self.record else self._no_rows
+        if self.record:
+            kpath = self._path.reserve(n)
+            data, row0 = self._path.data, len(self._path)
+            krows = self._rows.reserve(n // self._n_ts + 1)
+        else:
+            if self._kpos + n > len(self._kblock):
+                self._kblock = np.empty_like(self._kblock)
+                self._kpos = 0
+            data, row0 = self._kblock, self._kpos
+            kpath = data[row0 : row0 + n]
+            krows = self._no_rows
         done = fastrun.run_ticks(
             n,
             c,
             self._tc,
             ts,
             self._settle_cycles,
-            int(DeviceState.RUNNING),
+            _RUNNING,
             ks,
             self._cs,
             self._params,
@@ -605,7 +626,8 @@ class DeviceCore:
         if not done:
             return False, False
         out = ks.tolist()
-        target, pen, contact, contact_at, since, settle, err_ref, _, executing = out[:9]
+        self._ks_in = tuple(out[:9])
+        target, pen, contact, contact_at, since, settle, err_ref, _, executing = self._ks_in
         popped, n_err, n_cuts, ticks = out[9:]
         self.fast_ticks += ticks
         if popped:
@@ -621,20 +643,17 @@ class DeviceCore:
         self._executing = executing
         if n_err:
             self._err_new.append(self._kerr[:n_err].copy())
-        path = kpath[:done]
-        row0 = len(self._path)
         runs: list[tuple[int, int]] = [(0, done)]
         if n_cuts:  # the contact changes: one ink run per stretch of one contact
             cuts = self._kcuts[:n_cuts].tolist()
             runs = list(zip([0, *cuts], [*cuts, done], strict=True))
-        for a, b in runs:
-            if self.record:  # the log's filled rows never change: the ink keeps views
-                self._ink.add_rows(self._path.data, row0 + a, row0 + b, bool(path[a, 2]))
-            else:
-                self._ink.add(path[a:b, :2], bool(path[a, 2]))
+        for a, b in runs:  # the filled rows never change: the ink keeps views
+            self._ink.add_rows(data, row0 + a, row0 + b, bool(kpath[a, 2]))
         if self.record:
             self._path.commit(done)
             self._rows.commit(ticks)
+        else:
+            self._kpos = row0 + done
         last = c + (done - 1) * ts
         if ticks:
             self._commit_at = last - last % self._tc + min(L_TRAJ, ts)
@@ -811,12 +830,19 @@ class DeviceCore:
     @property
     def free_slots(self) -> int:
         """Free trajectory buffer slots."""
-        return self._buffer.free_slots
+        b = self._buffer  # IndexBuffer.free_slots, inline: the emulator asks at every step
+        return b.capacity - b.next_index + b.head
 
     @property
     def buffer_level(self) -> int:
         """Points buffered (as STATUS reports it, without building a whole status)."""
-        return self._buffer.level
+        b = self._buffer
+        return b.next_index - b.head
+
+    @property
+    def watchdog_cycles(self) -> int:
+        """The watchdog's timeout in cycles as the firmware is configured, 0 if off."""
+        return self._wd_cycles
 
     @property
     def executing_index(self) -> int:

@@ -86,6 +86,7 @@ class CoreBridge:
         plant: PlantProfile = IDEAL_PLANT,
     ) -> None:
         self.core = DeviceCore(profile, seed=seed, record=record, plant=plant)
+        self._tc = profile.tc_cycles  # fixed at power-up (DeviceCore.configure)
         self._last_kick = 0
         #: Every point appended to the buffer in this job, in index order (x_um, y_um, pen):
         #: what the device was given to execute, for checking that nothing corrupt got in.
@@ -189,9 +190,12 @@ class CoreBridge:
 
     def pop_events(self) -> list[tuple[m.Event, int]]:
         """Events since the last call, each with the cycle it happened at."""
+        events = self.core.pop_events()
+        if not events:  # nearly every call: skip building a list
+            return []
         return [
             (m.Event(ev.kind, int(ev.reason), ev.index, ev.tick & 0xFFFF_FFFF), ev.cycle)
-            for ev in self.core.pop_events()
+            for ev in events
         ]
 
     def status(
@@ -244,14 +248,14 @@ class CoreBridge:
         if core.state is not S.RUNNING:
             return None, None
         underrun = None if core.end_of_job_buffered else self._buffer_runs_dry(now)
-        wd = core.profile.cycles(core.profile.watchdog_ms)
+        wd = core.watchdog_cycles
         return underrun, (self._last_kick + wd if wd else None)
 
     def _buffer_runs_dry(self, now: int) -> int:
         """The first Tc tick that could find the buffer empty: the core takes at most one
         point per tick, so not before the next tick plus the buffer level."""
-        tc = self.core.profile.tc_cycles
-        return (now // tc + 1) * tc + self.core.buffer_level * tc
+        tc = self._tc
+        return (now // tc + 1 + self.core.buffer_level) * tc
 
     def quiet_until(self, now: int) -> int | None:
         """While running: up to that tick the core raises no event (DONE and UNDERRUN need an
