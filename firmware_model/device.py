@@ -216,7 +216,10 @@ class DeviceCore:
         self._events: list[DeviceEvent] = []
         self._ink = Ink()
         self._err_ref = -1  # the point reached at the last tick, -1 if none
-        self._err_new: list[NDArray[np.float64]] = []  # true pen - reached point, mm
+        # True pen - reached point (mm), rows [0, _err_fill) not folded yet; the kernel and
+        # the Python loop both append here, so the samples stay in tick order.
+        self._err_new = np.zeros((16 * _FAST_TICKS, 2))
+        self._err_fill = 0
         self._err_max = 0.0
         self._err_sq = 0.0
         self._err_n = 0
@@ -241,7 +244,6 @@ class DeviceCore:
         self._ks_in: tuple[int, ...] = ()  # the job-control state last put into _ks
         self._no_rows = np.zeros((0, fastrun.N_FIELDS))
         self._no_regs = np.zeros((0, N_ARCH), dtype=np.int64)
-        self._kerr = np.zeros((_FAST_TICKS, 2))
         self._kcuts = np.zeros(_FAST_TICKS + 1, dtype=np.int64)
         self._ks = np.zeros(fastrun.KS_SIZE, dtype=np.int64)
         self.fast_ticks = 0  # Tc ticks run by the kernel (the rest went tick by tick)
@@ -451,7 +453,7 @@ class DeviceCore:
         self._last_kick = self._cycle
         self._ink.start_job()
         self._err_ref = -1
-        self._err_new = []
+        self._err_fill = 0
         self._err_max = self._err_sq = 0.0
         self._err_n = 0
 
@@ -586,6 +588,8 @@ class DeviceCore:
             self._ks_in = ks_in
         buf = self._buffer
         n = min(n, self._fast_max)
+        if self._err_fill + _FAST_TICKS > len(self._err_new):  # room for a sample per tick
+            self._fold_errors()
         # Recording, the kernel writes the path and rows into the logs themselves.
         if self.record:
             kpath = self._path.reserve(n)
@@ -619,7 +623,7 @@ class DeviceCore:
             _BAM_PER_RAD,
             kpath,
             krows,
-            self._kerr,
+            self._err_new[self._err_fill :],
             self._kcuts,
             self._no_regs,
         )
@@ -641,8 +645,7 @@ class DeviceCore:
         self._settle_until = None if settle < 0 else settle
         self._err_ref = err_ref
         self._executing = executing
-        if n_err:
-            self._err_new.append(self._kerr[:n_err].copy())
+        self._err_fill += n_err
         runs: list[tuple[int, int]] = [(0, done)]
         if n_cuts:  # the contact changes: one ink run per stretch of one contact
             cuts = self._kcuts[:n_cuts].tolist()
@@ -718,10 +721,11 @@ class DeviceCore:
         if self._err_ref >= 0:
             x, y = pen_position(self._ps, self._fp)
             rx, ry = self._job_mm[self._err_ref].tolist()
-            self._err_new.append(np.array([[x - rx, y - ry]]))
-            self._err_ref = -1
-            if len(self._err_new) > 4096:
+            if self._err_fill == len(self._err_new):
                 self._fold_errors()
+            self._err_new[self._err_fill] = (x - rx, y - ry)
+            self._err_fill += 1
+            self._err_ref = -1
         true_x, true_y = pen_position(self._ps, self._fp)
         true_yaw = float(self._ps[PS_YAW])
         wheels = (
@@ -994,13 +998,12 @@ class DeviceCore:
     def _fold_errors(self) -> None:
         """Fold the pending error offsets into the running max, sum of squares and count,
         in tick order, as the samples came."""
-        for d in self._err_new:
-            for dx, dy in d.tolist():
-                e = math.hypot(dx, dy)
-                self._err_max = max(self._err_max, e)
-                self._err_sq += e * e
-                self._err_n += 1
-        self._err_new = []
+        for dx, dy in self._err_new[: self._err_fill].tolist():
+            e = math.hypot(dx, dy)
+            self._err_max = max(self._err_max, e)
+            self._err_sq += e * e
+            self._err_n += 1
+        self._err_fill = 0
 
     def register_trace(self) -> RegisterTrace:
         """``record_registers=True`` only: the architectural registers after every Ts strobe
