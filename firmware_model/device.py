@@ -1042,3 +1042,4 @@ def warm_up(profile: RobotProfile, *, fixed: bool = True) -> None:
     core = DeviceCore(profile, fixed=fixed)
     core.push_points(0, [(0, 0, False), (500, 0, True), (1000, 0, False)], True)
     core.run_until(core.cycle + 40 * profile.tc_cycles)
+    core.telemetry()  # the STATUS read-out (fastrun.status_regs for the fixed model)
