@@ -147,7 +147,7 @@ class RegisterTrace(NamedTuple):
     cs0: NDArray[np.int64]
 
 
-#: Most Tc ticks per kernel call of :meth:`DeviceCore.run_until`'s fast path (whole ticks'
+#: Most Tc ticks per kernel call of :meth:`DeviceCore.run_until`'s fast path (as many ticks'
 #: worth of Ts strobes; a call that begins mid-tick touches one tick more).
 _FAST_TICKS = 256
 
@@ -170,7 +170,8 @@ class DeviceCore:
     (:data:`TICK_FIELDS`) and the whole 1 ms true path, for :mod:`firmware_model.sim`;
     ``record_registers=True`` (fixed model) keeps :meth:`register_trace`.
     ``fast=False`` steps every Tc tick in Python (the reference for :mod:`firmware_model.fastrun`,
-    which otherwise runs a RUNNING fixed-point device's plain ticks in one kernel call).
+    which otherwise runs a RUNNING fixed-point device's strobes, whole ticks or not, in kernel
+    calls of up to ``_FAST_TICKS`` ticks, leaving UNDERRUN, DONE and the watchdog to Python).
     """
 
     def __init__(
