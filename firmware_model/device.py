@@ -102,6 +102,10 @@ _POS_PER_MM = 1000.0 * 2**POS.frac
 _POS_MIN = POS.min_int
 _POS_MAX = POS.max_int
 
+#: What :meth:`DeviceCore.telemetry` returns: tick, state (as STATUS reports it), pen command,
+#: x_um, y_um, theta_bam, wheel1, wheel2, buffer level, executing index.
+Telemetry = tuple[int, DeviceState, bool, int, int, int, int, int, int, int]
+
 #: Columns of :meth:`DeviceCore.tick_records` (one row per Tc tick while a job is active).
 TICK_FIELDS = (
     "cycle",
@@ -933,24 +937,10 @@ class DeviceCore:
         seen = self._cs if self._cycle >= self._commit_at else self._pre
         return fastrun.status_regs(self._cs, seen, self._ps, self._fp)
 
-    def telemetry(self) -> tuple[int, DeviceState, bool, int, int, int, int, int, int, int]:
-        """What a STATUS message carries, cheaper than :meth:`status`: (tick, state as STATUS
-        reports it, pen command, x_um, y_um, theta_bam, wheel1, wheel2, buffer level,
-        executing index), each as in :meth:`status`."""
+    def telemetry(self) -> Telemetry:
+        """What a STATUS message carries (:func:`telemetry_of` :meth:`status`), cheaper."""
         if not self.fixed:
-            st = self.status()
-            return (
-                st.tick,
-                st.state,
-                st.pen_down,
-                st.x_um,
-                st.y_um,
-                st.theta_bam,
-                st.wheel1,
-                st.wheel2,
-                st.buffer_level,
-                st.executing_index,
-            )
+            return telemetry_of(self.status())
         px, py, theta, _, _, _, _, _, w1, w2 = self._status_regs()
         state = self._state
         if state is DeviceState.RUNNING and self._underrun:
@@ -1031,6 +1021,22 @@ class DeviceCore:
         cycles *= self._ts
         cycles += self._path_cycle0
         return cycles, data
+
+
+def telemetry_of(st: DeviceStatus) -> Telemetry:
+    """The fields of ``st`` that a STATUS message carries, in :data:`Telemetry` order."""
+    return (
+        st.tick,
+        st.state,
+        st.pen_down,
+        st.x_um,
+        st.y_um,
+        st.theta_bam,
+        st.wheel1,
+        st.wheel2,
+        st.buffer_level,
+        st.executing_index,
+    )
 
 
 def warm_up(profile: RobotProfile, *, fixed: bool = True) -> None:

@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 import pytest
 
-from firmware_model.device import DeviceCore
+from firmware_model.device import DeviceCore, telemetry_of
 from firmware_model.plant_profile import load_plant
 from firmware_model.profile import DEFAULT_PROFILE
 from protocol.messages import DeviceState
@@ -60,18 +60,7 @@ def _checkpoint(core: DeviceCore, log: list[Any], cycle: int) -> None:
     core.run_until(cycle)
     st = core.status()
     # telemetry() (the emulator's STATUS) is status()'s projection, read the cheap way.
-    assert core.telemetry() == (
-        st.tick,
-        st.state,
-        st.pen_down,
-        st.x_um,
-        st.y_um,
-        st.theta_bam,
-        st.wheel1,
-        st.wheel2,
-        st.buffer_level,
-        st.executing_index,
-    )
+    assert core.telemetry() == telemetry_of(st)
     log.append((st, core.pop_events(), core.ink_length_um()))
 
 
