@@ -124,3 +124,26 @@ def test_fast_loop_without_settle_time() -> None:
     fast = _run(_drawing, True, profile=profile)
     assert fast == _run(_drawing, False, profile=profile)
     assert _event_kinds(fast) == {"UNDERRUN", "DONE"}
+
+
+def _unrecorded(core: DeviceCore) -> list[Any]:
+    log: list[Any] = []
+    _drawing(core, log)
+    strokes = core.ink_strokes(all_jobs=True)
+    ink = [s.tobytes() for s in strokes]
+    return [*log, len(strokes), *ink, core.ink_digest(), core.tracking_error(), core._cs.tobytes()]
+
+
+@pytest.mark.parametrize("small", [False, True])
+def test_fast_loop_without_recording(small: bool) -> None:
+    """Not recording, the kernel writes the pen samples into blocks the ink keeps views of;
+    the strokes must be the per-tick loop's (which copies them).  ``small``: kernel calls of
+    at most 64 strobes into blocks of 71 rows, so that calls stop at that bound mid-tick and
+    most of them start a new block."""
+    core = DeviceCore(fast=True, seed=2)
+    if small:
+        core._fast_max = 64
+        core._kblock = np.empty((71, 3))
+    fast = _unrecorded(core)
+    assert fast == _unrecorded(DeviceCore(fast=False, seed=2))
+    assert core.fast_ticks > 300  # measured 327 (of 335 RUNNING ticks, as recording)
