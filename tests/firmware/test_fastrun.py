@@ -131,7 +131,8 @@ def _unrecorded(core: DeviceCore) -> list[Any]:
     _drawing(core, log)
     strokes = core.ink_strokes(all_jobs=True)
     ink = [s.tobytes() for s in strokes]
-    return [*log, len(strokes), *ink, core.ink_digest(), core.tracking_error(), core._cs.tobytes()]
+    state = [core._cs.tobytes(), core._ps.tobytes()]
+    return [*log, len(strokes), *ink, core.ink_digest(), core.tracking_error(), *state]
 
 
 @pytest.mark.parametrize("small", [False, True])
