@@ -98,6 +98,7 @@ from protocol.messages import DeviceState, EventKind, FaultReason
 _BAM_PER_RAD = 2.0**32 / (2.0 * math.pi)
 _RUNNING = int(DeviceState.RUNNING)
 _UNDERRUN = int(DeviceState.UNDERRUN)
+_IDLE = int(DeviceState.IDLE)
 _POS_PER_MM = 1000.0 * 2**POS.frac
 _POS_MIN = POS.min_int
 _POS_MAX = POS.max_int
@@ -561,21 +562,26 @@ class DeviceCore:
             else:
                 self._servo(n, 0, None)
             self._next_pid = c + n * ts
+            if self._state is not DeviceState.RUNNING:
+                fast = self._fast  # after DONE or a trip the kernel can take the strobes again
         self._cycle = cycle
 
     def _run_fast(self, c: int, cycle: int) -> tuple[bool, bool]:
-        """The strobes of a RUNNING device from the strobe ``c`` up to ``cycle`` in one kernel
-        call (:mod:`firmware_model.fastrun`).  Returns whether it ran any, and whether the
+        """The strobes from the strobe ``c`` up to ``cycle`` in one kernel call
+        (:mod:`firmware_model.fastrun`).  Returns whether it ran any, and whether the
         kernel may take the next strobe (False: it stopped at one the Python loop must take,
         an UNDERRUN, DONE or the watchdog, and nothing in this call can change that)."""
-        if self._state is not DeviceState.RUNNING:
-            return False, False
         ts = self._ts
         n = (cycle - c) // ts + 1
-        if self._wd_cycles:  # every strobe of the stretch precedes the watchdog's expiry
-            n = min(n, -(-(self._last_kick + self._wd_cycles - c) // ts))
-        if n <= 0:
-            return False, False
+        on = self._state is DeviceState.RUNNING
+        if on:
+            state = _UNDERRUN if self._underrun else _RUNNING
+            if self._wd_cycles:  # every strobe of the stretch precedes the watchdog's expiry
+                n = min(n, -(-(self._last_kick + self._wd_cycles - c) // ts))
+                if n <= 0:
+                    return False, False
+        else:
+            state = int(self._state)
         ks = self._ks
         ks_in = (
             self._target,
@@ -585,7 +591,7 @@ class DeviceCore:
             self._contact_since,
             -1 if self._settle_until is None else self._settle_until,
             self._err_ref,
-            _UNDERRUN if self._underrun else _RUNNING,
+            state,
             self._executing,
         )
         if ks_in != self._ks_in:  # else ks[:9] holds it already (the last call's way out)
@@ -614,6 +620,8 @@ class DeviceCore:
             ts,
             self._settle_cycles,
             _RUNNING,
+            on,
+            _IDLE,
             ks,
             self._cs,
             self._params,
@@ -637,7 +645,7 @@ class DeviceCore:
         out = ks.tolist()
         self._ks_in = tuple(out[:9])
         target, pen, contact, contact_at, since, settle, err_ref, _, executing = self._ks_in
-        popped, n_err, n_cuts, ticks = out[9:]
+        popped, n_err, n_cuts, ticks, rows = out[9:]
         self.fast_ticks += ticks
         if popped:
             buf.drop(popped)
@@ -659,7 +667,7 @@ class DeviceCore:
             self._ink.add_rows(data, row0 + a, row0 + b, bool(kpath[a, 2]))
         if self.record:
             self._path.commit(done)
-            self._rows.commit(ticks)
+            self._rows.commit(rows)
         else:
             self._kpos = row0 + done
         last = c + (done - 1) * ts

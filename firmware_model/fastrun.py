@@ -1,6 +1,6 @@
 """The device core's strobe loop in one jitted kernel, for stretches where no event can happen.
 
-:meth:`firmware_model.device.DeviceCore.run_until` steps a RUNNING fixed-point device through
+:meth:`firmware_model.device.DeviceCore.run_until` steps the fixed-point device through
 its Ts strobes here, many Tc ticks at a time, from any strobe (a tick may begin in one call
 and end in the next, as the emulator's steps end wherever a host byte arrives), instead of
 one Python-level pass per tick.  The kernel does exactly what the Python loop does at each of
@@ -8,10 +8,11 @@ those strobes (the same :func:`~firmware_model.ctrl_fixed.tick_run` strobes on t
 state, in the same order), so every register, plant state, pen sample and per-tick row is
 bit-identical; it only runs strobes at which the Python loop would take the plain path:
 
-* the device is RUNNING; pen commands, pen-settle holds and contact changes are followed;
-* each Tc strobe outside a hold executes a point: the latched target, or else the next
-  buffered one (an empty buffer, that is DONE or UNDERRUN, is left to the Python loop, which
-  the kernel returns to);
+* pen commands, pen-settle holds and contact changes are followed;
+* a RUNNING device's Tc strobes outside a hold execute a point: the latched target, or else
+  the next buffered one (an empty buffer, that is DONE or UNDERRUN, is left to the Python
+  loop, which the kernel returns to); a stopped device's (PAUSED, IDLE, DONE, ESTOP, FAULT)
+  only hold the set-points;
 * the caller bounds the stretch so that the watchdog cannot expire within it.
 
 Outputs go into preallocated arrays: the pen samples (one per Ts, as ``tick_run``'s path),
@@ -57,13 +58,14 @@ KS_CONTACT_AT = 3  # cycle of a pending contact change
 KS_CONTACT_SINCE = 4  # cycle the present contact state began
 KS_SETTLE = 5  # end of a pen-settle hold
 KS_ERR_REF = 6  # the point reached at the last tick
-KS_STATE = 7  # the state rows report (RUNNING or UNDERRUN)
+KS_STATE = 7  # the state rows report (DeviceCore.status_state)
 KS_EXEC = 8  # the executing index (the last point taken from the buffer)
 KS_POPPED = 9  # out: points taken from the buffer
 KS_N_ERR = 10  # out: error samples written
 KS_N_CUTS = 11  # out: contact changes written
-KS_TICKS = 12  # out: Tc strobes run (rows written)
-KS_SIZE = 13
+KS_TICKS = 12  # out: Tc strobes run
+KS_ROWS = 13  # out: rows written
+KS_SIZE = 14
 
 
 @njit(cache=True, **_NO_NRT)
@@ -74,6 +76,8 @@ def run_ticks(
     ts: int,
     settle: int,
     running: int,
+    job_on: int,
+    idle: int,
     ks: NDArray[np.int64],
     cs: NDArray[np.int64],
     ip: NDArray[np.int64],
@@ -92,8 +96,11 @@ def run_ticks(
     cuts: NDArray[np.int64],
     none: NDArray[np.int64],
 ) -> int:
-    """Up to ``n_max`` Ts strobes of a RUNNING device from the strobe ``c_start`` (a Tc
-    strobe or any strobe within a tick); returns how many ran.
+    """Up to ``n_max`` Ts strobes from the strobe ``c_start`` (a Tc strobe or any strobe
+    within a tick); returns how many ran.  ``job_on``: the device is RUNNING (``running`` is
+    that state's number) and its Tc strobes execute points; else (PAUSED, IDLE, DONE, ESTOP,
+    FAULT) they only hold the set-points, and they write rows unless the state ``ks[KS_STATE]``
+    is ``idle``.
 
     ``job[i] = (x, y, pen)`` (POS, POS, 0/1) and ``job_mm[i]`` (mm) are point ``i`` of the
     job; the buffer holds points ``head .. head + level - 1``; ``ks`` (``KS_*``) carries the
@@ -121,11 +128,13 @@ def run_ticks(
     c = c_start - j * ts  # that tick's Tc strobe
     s = 0  # strobes run
     k = 0  # Tc strobes run
+    n_rows = 0
+    rowing = record and (job_on != 0 or ks[KS_STATE] != idle)
     while s < n_max:
         tick = j == 0
         point = -1
         x = y = yaw = w1 = w2 = 0.0
-        if tick:
+        if tick and job_on:
             # DeviceCore._select_point
             hold = settle_until >= 0 and c < settle_until
             if not hold:
@@ -145,6 +154,7 @@ def run_ticks(
                         hold = True
                 if not hold:
                     point = target
+        if tick:
             # DeviceCore._traj_tick
             x, y = pen_position(ps, fp)
             if err_ref >= 0:
@@ -186,8 +196,9 @@ def run_ticks(
             s += end - j
             j = end
         if tick:
-            if record:
-                row = rows[k]
+            if rowing:
+                row = rows[n_rows]
+                n_rows += 1
                 row[0] = c
                 row[1] = ks[KS_STATE]
                 row[2] = ks[KS_EXEC]
@@ -230,6 +241,7 @@ def run_ticks(
     ks[KS_N_ERR] = n_err
     ks[KS_N_CUTS] = n_cuts
     ks[KS_TICKS] = k
+    ks[KS_ROWS] = n_rows
     return s
 
 

@@ -19,7 +19,6 @@ import pytest
 from firmware_model.device import DeviceCore, telemetry_of
 from firmware_model.plant_profile import load_plant
 from firmware_model.profile import DEFAULT_PROFILE
-from protocol.messages import DeviceState
 
 TC = DEFAULT_PROFILE.tc_cycles
 
@@ -38,11 +37,11 @@ def _run(script: Callable[[DeviceCore, list[Any]], None], fast: bool, **kw: Any)
     script(core, log)
     rows = core.tick_records()
     cycles, path = core.true_path()
-    # The kernel runs partial ticks too (checkpoints end mid-tick); only the underrun and
-    # finishing ticks go tick by tick: it ran 97-100 % of the RUNNING ticks (327 of 335,
-    # 81 of 81, 239 of 239).
-    running = int((rows[:, 1] == DeviceState.RUNNING).sum())
-    log.append(core.fast_ticks > 0.95 * running if fast else core.fast_ticks == 0)
+    # The kernel runs partial ticks (checkpoints end mid-tick) and stopped devices too; only
+    # underrun ticks, the end of a job and a watchdog trip go tick by tick: it ran 93-100 %
+    # of all ticks (472 of 509, 140 of 140, 472 of 509).
+    ticks = core.cycle // TC
+    log.append(core.fast_ticks > 0.9 * ticks if fast else core.fast_ticks == 0)
     log += [
         np.nan_to_num(rows, nan=-9e99).tobytes(),
         cycles.tobytes(),
@@ -147,4 +146,4 @@ def test_fast_loop_without_recording(small: bool) -> None:
         core._kblock = np.empty((71, 3))
     fast = _unrecorded(core)
     assert fast == _unrecorded(DeviceCore(fast=False, seed=2))
-    assert core.fast_ticks > 300  # measured 327 (of 335 RUNNING ticks, as recording)
+    assert core.fast_ticks > 450  # measured 472 of 509 ticks, as recording
