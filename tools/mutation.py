@@ -107,6 +107,13 @@ MODULES: dict[str, tuple[str, ...]] = {
 OTHER_MODULES: dict[str, tuple[str, ...]] = {
     "host/planner/motion.py": ("tests/planner/test_motion.py",),
     "host/client/outputs.py": ("tests/client/test_report_errors.py",),
+    "firmware_model/emulator/device.py": (
+        "tests/emulator/test_emu_free_run.py",
+        "tests/emulator/test_emu_device.py",
+        "tests/emulator/test_emu_schedule.py",
+        "tests/emulator/test_emu_versions.py",
+        "tests/emulator/test_emu_answer_wait.py",
+    ),
 }
 
 #: Helpers whose call can be replaced by one argument: name -> index of the passed-through

@@ -9,8 +9,8 @@ then cProfile's top entries of one more run.  The drawing is
 yardstick.
 
 Usage: ``python tools/profile_emulator.py [--drawing-s 60] [--plant realistic|ideal]
-[--top 20] [--runs 3]``.  The machine's other load makes the CPU figures noisy; the
-minimum of ``--runs`` is printed.
+[--top 20] [--runs 3] [--traffic free-run|default]``.  The machine's other load makes the
+CPU figures noisy; the minimum of ``--runs`` is printed.
 """
 
 from __future__ import annotations
@@ -50,8 +50,11 @@ def _timed(key: str, fn: Callable[..., Any]) -> Callable[..., Any]:
     return wrapper
 
 
-def _pair(pts: list[m.Point], plant: str) -> tuple[EmulatedDevice, ScriptedHost]:
-    return EmulatedDevice(DeviceConfig(plant=load_plant(plant))), ScriptedHost(pts)
+def _pair(pts: list[m.Point], plant: str, traffic: str) -> tuple[EmulatedDevice, ScriptedHost]:
+    config = DeviceConfig(plant=load_plant(plant))
+    if traffic == "free-run":
+        config = config.free_run()
+    return EmulatedDevice(config), ScriptedHost(pts)
 
 
 def _run(pair: tuple[EmulatedDevice, ScriptedHost]) -> WallRun:
@@ -64,18 +67,25 @@ def main() -> None:
     ap.add_argument("--plant", default="realistic", help="ideal or realistic (default)")
     ap.add_argument("--top", type=int, default=20, help="cProfile entries to print")
     ap.add_argument("--runs", type=int, default=3)
+    ap.add_argument(
+        "--traffic",
+        choices=("free-run", "default"),
+        default="free-run",
+        help="the device's periodic traffic: as the emulator sends it at --speed max "
+        "(free-run, default) or at finite speeds (STATUS 10 Hz, 100 ms keepalive)",
+    )
     args = ap.parse_args()
     pts = drawing(args.drawing_s)
     virtual, _, cpu = headless(pts, args.plant)
     print(f"headless model: {virtual:.2f} s in {cpu:.3f} s of CPU ({virtual / cpu:.0f}x)")
-    _run(_pair(pts, args.plant))  # warm-up: numba's compiled kernels are loaded
+    _run(_pair(pts, args.plant, args.traffic))  # warm-up: numba's compiled kernels are loaded
     step, core_run = Runner.step, core_mod.DeviceCore.run_until
     Runner.step = _timed("runner", step)  # type: ignore[method-assign]
     core_mod.DeviceCore.run_until = _timed("core", core_run)  # type: ignore[method-assign]
     best: tuple[float, float, float, WallRun] | None = None
     try:
         for _ in range(args.runs):
-            pair = _pair(pts, args.plant)
+            pair = _pair(pts, args.plant, args.traffic)
             _spent.update(runner=0.0, core=0.0)
             t0 = time.process_time()
             run = _run(pair)
@@ -101,7 +111,7 @@ def main() -> None:
         f"model), {dev.link.stats.frames_sent} frames sent, "
         f"{dev.link.stats.frames_received} received, {s.answer_waits} answer waits"
     )
-    pair = _pair(pts, args.plant)
+    pair = _pair(pts, args.plant, args.traffic)
     prof = cProfile.Profile()
     prof.enable()
     _run(pair)

@@ -133,9 +133,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     g.add_argument(
         "--status-hz",
         type=_nonneg_float,
-        default=10.0,
+        default=None,
         metavar="HZ",
-        help="unsolicited STATUS rate, 0 = only on request (default 10)",
+        help="unsolicited STATUS rate, 0 = only on request (default 10; at --speed max 2, "
+        "with a 1 s keepalive and a credit ACK per 64 freed slots)",
     )
 
     g = parser.add_argument_group("device")
@@ -189,11 +190,13 @@ def build(args: argparse.Namespace) -> tuple[DeviceConfig, FrontendOptions]:
         raise ConfigError("--boot-epoch must fit 32 bits")
     config = DeviceConfig(
         profile=profile,
-        status_hz=args.status_hz,
+        status_hz=10.0 if args.status_hz is None else args.status_hz,
         boot_epoch=epoch,
         plant=load_plant(args.plant),
         plant_seed=args.plant_seed,
     )
+    if args.speed is None:
+        config = config.free_run(status_hz=args.status_hz)
     enabled = {"on": True, "off": False, "auto": args.speed != 1.0}[args.hold]
     margin = max(1, round(args.hold_margin_ms * profile.clock_hz / 1000))
     wd_margin = max(1, round(args.hold_watchdog_margin_ms * profile.clock_hz / 1000))

@@ -63,6 +63,20 @@ FIRMWARE_ID = "omnipen-emulator/0.1"
 _FOREVER = 1 << 62
 
 
+#: The device's periodic traffic at ``--speed max`` (:meth:`DeviceConfig.free_run`).  The
+#: defaults (STATUS at 10 Hz, a keepalive ACK after 100 ms without traffic, a credit ACK per
+#: 16 freed slots) are chosen for a person and a 115200 baud link in real time; at a few
+#: hundred times real time they would be thousands of frames per wall second that nobody
+#: reads, and each ends a step of the emulator.  STATUS at 2 Hz (every 25 Tc ticks, so it
+#: still falls on a tick's last strobe) still feeds the default 1 s watchdog through the
+#: host's answers, and comes hundreds of times per wall second; with it, a 1 s keepalive
+#: never falls due while the session is open; a credit ACK per 64 slots is a quarter of the
+#: paper robot's buffer.  None of them changes what the robot draws.
+FREE_RUN_STATUS_HZ = 2.0
+FREE_RUN_ACK_INTERVAL_US = 1_000_000
+FREE_RUN_CREDIT_STEP = 64
+
+
 @dataclass(frozen=True)
 class DeviceConfig:
     """Everything that determines the emulated device's behaviour (recorded for replay)."""
@@ -91,6 +105,21 @@ class DeviceConfig:
             "firmware_id": self.firmware_id,
             "link": dataclasses.asdict(self.link),
         }
+
+    def free_run(self, *, status_hz: float | None = None) -> DeviceConfig:
+        """This configuration for ``--speed max``: the periodic traffic of
+        :data:`FREE_RUN_STATUS_HZ` and friends (``status_hz`` if given), the credit step at
+        most a quarter of the buffer."""
+        link = dataclasses.replace(
+            self.link,
+            ack_interval_us=max(self.link.ack_interval_us, FREE_RUN_ACK_INTERVAL_US),
+            credit_step=max(
+                self.link.credit_step,
+                min(FREE_RUN_CREDIT_STEP, self.profile.buffer_capacity // 4),
+            ),
+        )
+        hz = FREE_RUN_STATUS_HZ if status_hz is None else status_hz
+        return dataclasses.replace(self, status_hz=hz, link=link)
 
     @classmethod
     def from_json(cls, data: dict[str, Any]) -> DeviceConfig:
@@ -222,38 +251,72 @@ class EmulatedDevice:
 
     # ----------------------------------------------------------------- time
 
-    def run_until(self, target: int, *, until_output: bool = False) -> None:
+    def run_until(
+        self, target: int, *, until_output: bool = False, until_reply: bool = False
+    ) -> None:
         """Advance virtual time to ``target`` (inclusive), handling everything due on the way.
 
         With ``until_output``, return early at the end of the first step that put bytes on
-        the line to the host (a front-end then runs on to their arrival and hands them over).
+        the line to the host (a front-end then runs on to their arrival and hands them over);
+        with ``until_reply``, the same but not counting the periodic STATUS and keepalive
+        ACKs to a 1.2 host, which ask for no answer (:meth:`_timers_before`).
         """
         t = self.timing
-        tc = t.tc_cycles
         while self.now < target:
-            step = (self.now // tc + 1) * tc
-            if not self.per_tick:
-                step = self._quiet_until(step)
-            step = min(target, step)
+            inline = not self.per_tick and not until_output and self._telemetry_inline()
+            bound = target
             delim = self.rx.next_arrival_of(0)
             if delim is not None:
-                step = min(step, max(delim, self.now + 1))
-            deadline = self.link.next_deadline()
+                bound = min(bound, max(delim, self.now + 1))
+            deadline = self.link.retransmit_deadline() if inline else self.link.next_deadline()
             if deadline is not None:
-                step = min(step, max(t.cycle_of_us(deadline), self.now + 1))
-            if self._next_status is not None:
-                step = min(step, max(self._next_status, self.now + 1))
+                bound = min(bound, max(t.cycle_of_us(deadline), self.now + 1))
+            if self._next_status is not None and not inline:
+                bound = min(bound, max(self._next_status, self.now + 1))
             watchdog = self.core.host_deadlines(self.now)[1]
             if watchdog is not None:
                 # The watchdog trips at the first PID tick at or after its expiry: end the
                 # step there so its EVENT leaves at that cycle, not at the next Tc tick.
                 trip = -(-watchdog // t.ts_cycles) * t.ts_cycles
                 if trip > self.now:
-                    step = min(step, trip)
+                    bound = min(bound, trip)
+            step = self._tick_bound(bound)
+            if inline:
+                step = self._timers_before(step, bound)
             sent = self.counters.bytes_sent
             self._step(step)
-            if until_output and self.counters.bytes_sent != sent:
+            if (until_output or until_reply) and self.counters.bytes_sent != sent:
                 return
+
+    def _tick_bound(self, bound: int) -> int:
+        """The step's end: ``bound`` or, earlier, the next Tc tick (with ``per_tick``) or
+        the next one at which the device may send something (:meth:`_quiet_until`)."""
+        step = (self.now // self.timing.tc_cycles + 1) * self.timing.tc_cycles
+        if not self.per_tick:
+            step = self._quiet_until(step)
+        return min(bound, step)
+
+    def _telemetry_inline(self) -> bool:
+        """Periodic STATUS and keepalive ACKs need not be bounds of the step computation:
+        to a 1.2 host they are unsequenced, so sending one changes no other bound but the
+        credit ACK's (:meth:`_quiet_until`, taken again after it)."""
+        return self.link.state is LinkState.OPEN and self._telemetry_unsequenced()
+
+    def _timers_before(self, step: int, bound: int) -> int:
+        """Take the steps that a periodic STATUS or the link's keepalive timer ends before
+        ``step``, where ``bound`` (no host frame, watchdog or retransmission before it) holds
+        throughout; return the step's end after them.  The steps end at the same cycles as
+        when each is computed from scratch, so the same bytes leave at the same cycles."""
+        t = self.timing
+        while True:
+            at = step if self._next_status is None else max(self._next_status, self.now + 1)
+            deadline = self.link.next_deadline()
+            if deadline is not None:
+                at = min(at, max(t.cycle_of_us(deadline), self.now + 1))
+            if at >= step:
+                return step
+            self._step(at)
+            step = self._tick_bound(bound)
 
     def _quiet_until(self, next_tick: int) -> int:
         """The last Tc tick, from ``next_tick`` on, before which no tick can make the device

@@ -233,7 +233,7 @@ class Runner:
             stop = self._answer_stop(limit)
             if stop <= dev.now:
                 return
-            dev.run_until(stop, until_output=True)
+            dev.run_until(stop, until_reply=True)
 
     def _answer_left(self) -> float:
         """Wall seconds left to wait for the host's answer; starts the wait if needed."""

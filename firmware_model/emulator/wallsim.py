@@ -100,9 +100,9 @@ def run_two_clocks(
     run_until = device.run_until
     clock_hz = device.timing.clock_hz
 
-    def costed(target: int, *, until_output: bool = False) -> None:
+    def costed(target: int, **kw: bool) -> None:
         c0 = device.now
-        run_until(target, until_output=until_output)
+        run_until(target, **kw)
         emu.t += (device.now - c0) / clock_hz / rate
 
     device.run_until = costed  # type: ignore[method-assign]

@@ -58,6 +58,8 @@ _SILENT: dict[str, Any] = dict(
     ),
 )
 
+_FREE_RUN = DeviceConfig().free_run()
+
 SESSIONS = {
     # No telemetry and a 2 s keepalive: the credit ACKs (every 16 freed slots) pace the
     # stream, so the steps must end exactly where one falls due.
@@ -66,6 +68,14 @@ SESSIONS = {
         step_ratio=0.15,  # measured 88 / 691 steps
         status_hz=0.0,
         link=LinkConfig(ack_interval_us=2_000_000),
+    ),
+    # The periodic traffic of --speed max: STATUS at 2 Hz, taken inside stretches that a
+    # 1 s keepalive never ends.
+    "free_run": Session(
+        zigzag(8),
+        step_ratio=0.17,  # measured 104 / 729 steps
+        status_hz=_FREE_RUN.status_hz,
+        link=_FREE_RUN.link,
     ),
     # A noisy line: CRC errors, retransmissions both ways, small batches.
     "faulted": Session(

@@ -1,0 +1,66 @@
+"""At ``--speed max`` the device's periodic traffic is set for compressed time, and the robot
+draws the same ink with a fraction of the emulator's steps (``DeviceConfig.free_run``)."""
+
+from __future__ import annotations
+
+import argparse
+
+import pytest
+
+from firmware_model.emulator import cli
+from firmware_model.emulator.cosim import cosimulate
+from firmware_model.emulator.device import DeviceConfig, EmulatedDevice
+from firmware_model.emulator.scripted_host import ScriptedHost
+from firmware_model.profile import DEFAULT_PROFILE
+from protocol.events import LinkConfig
+
+from .helpers import zigzag
+
+_DEFAULT = LinkConfig()
+
+
+@pytest.mark.parametrize(
+    ("argv", "status_hz", "ack_interval_us", "credit_step"),
+    [
+        ([], 10.0, _DEFAULT.ack_interval_us, _DEFAULT.credit_step),
+        (["--speed", "50"], 10.0, _DEFAULT.ack_interval_us, _DEFAULT.credit_step),
+        (["--speed", "1", "--status-hz", "3"], 3.0, _DEFAULT.ack_interval_us, 16),
+        (["--speed", "max"], 2.0, 1_000_000, 64),
+        (["--speed", "max", "--status-hz", "10"], 10.0, 1_000_000, 64),
+        (["--speed", "max", "--status-hz", "0"], 0.0, 1_000_000, 64),
+    ],
+)
+def test_speed_max_sets_the_periodic_traffic(
+    argv: list[str], status_hz: float, ack_interval_us: int, credit_step: int
+) -> None:
+    parser = argparse.ArgumentParser()
+    cli.add_arguments(parser)
+    config, _ = cli.build(parser.parse_args([*argv, "--boot-epoch", "1"]))
+    assert config.status_hz == status_hz
+    assert config.link.ack_interval_us == ack_interval_us
+    assert config.link.credit_step == credit_step
+
+
+def test_the_credit_step_stays_within_a_quarter_of_a_small_buffer() -> None:
+    small = DeviceConfig(profile=DEFAULT_PROFILE.replace(buffer_capacity=100))
+    assert small.free_run().link.credit_step == 25
+    tiny = DeviceConfig(profile=DEFAULT_PROFILE.replace(buffer_capacity=40))
+    assert tiny.free_run().link.credit_step == _DEFAULT.credit_step  # never below the default
+
+
+def test_free_run_traffic_draws_the_same_ink_in_a_fraction_of_the_steps() -> None:
+    points = zigzag(10)
+    runs = {}
+    for name, config in (("default", DeviceConfig()), ("free_run", DeviceConfig().free_run())):
+        res = cosimulate(EmulatedDevice(config), ScriptedHost(points), speed=None)
+        assert res.finished
+        dev = res.device
+        assert [e["kind"] for e in dev.event_log] == ["done"]
+        runs[name] = (dev.core.ink_digest(), dev.steps, dev.counters.status_sent)
+    assert runs["free_run"][0] == runs["default"][0]
+    # Measured 164 / 304 device steps here (a short drawing: the session's set-up and end
+    # weigh in); 299 / 1167 on tools/profile_emulator.py's 60 s zigzag.
+    steps = runs["free_run"][1], runs["default"][1]
+    assert steps[0] < 0.6 * steps[1], steps
+    statuses = runs["free_run"][2], runs["default"][2]
+    assert 4 * statuses[0] <= statuses[1] <= 6 * statuses[0], statuses
