@@ -11,7 +11,8 @@ result back, equal (the STATUS messages, events, credits and, at the end, the in
 and SIM_REPORT), or the tool stops: a speed-up of the model moved no bit.
 
 Usage: ``python tools/bench_core_calls.py [--drawing-s 60] [--plant realistic|ideal]
-[--runs 15]``.
+[--runs 15] [--traffic free-run|default]`` (the device's periodic traffic, as in
+``tools/profile_emulator.py``).
 """
 
 from __future__ import annotations
@@ -61,9 +62,10 @@ class _Recorder:
         return call
 
 
-def record(seconds: float, plant: str) -> tuple[DeviceConfig, list[Call]]:
+def record(seconds: float, plant: str, traffic: str) -> tuple[DeviceConfig, list[Call]]:
     """The CoreLike calls of one emulated drawing, then its ink digest and SIM_REPORT."""
-    dev = EmulatedDevice(DeviceConfig(plant=load_plant(plant)))
+    config = DeviceConfig(plant=load_plant(plant))
+    dev = EmulatedDevice(config.free_run() if traffic == "free-run" else config)
     bridge = dev.core
     assert isinstance(bridge, CoreBridge)
     log: list[Call] = []
@@ -93,8 +95,15 @@ def main() -> None:
     ap.add_argument("--drawing-s", type=float, default=60.0)
     ap.add_argument("--plant", default="realistic", help="ideal or realistic (default)")
     ap.add_argument("--runs", type=int, default=15)
+    ap.add_argument(
+        "--traffic",
+        choices=("free-run", "default"),
+        default="free-run",
+        help="the device's periodic traffic: as at --speed max (free-run, default) or at "
+        "finite speeds (STATUS 10 Hz, 100 ms keepalive)",
+    )
     args = ap.parse_args()
-    cfg, log = record(args.drawing_s, args.plant)
+    cfg, log = record(args.drawing_s, args.plant, args.traffic)
     replay(cfg, log, check=True)  # also the warm-up
     runs = [replay(cfg, log, check=False) for _ in range(args.runs)]
     counts: dict[str, int] = {}
@@ -103,7 +112,8 @@ def main() -> None:
     best = {name: min(r[name] for r in runs) for name in counts}
     total = min(sum(r.values()) for r in runs)
     print(
-        f"{len(log)} CoreLike calls of a {args.drawing_s:.0f} s drawing ({args.plant} plant) "
+        f"{len(log)} CoreLike calls of a {args.drawing_s:.0f} s drawing ({args.plant} plant, "
+        f"{args.traffic} traffic) "
         f"replayed, every result as recorded; {total * 1e3:.1f} ms in all (min of {args.runs})"
     )
     print("method            calls   ms (min)   us per call")
