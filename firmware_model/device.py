@@ -96,9 +96,16 @@ from protocol.errors import DeviceStateError
 from protocol.messages import DeviceState, EventKind, FaultReason
 
 _BAM_PER_RAD = 2.0**32 / (2.0 * math.pi)
+_RUNNING = int(DeviceState.RUNNING)
+_UNDERRUN = int(DeviceState.UNDERRUN)
+_IDLE = int(DeviceState.IDLE)
 _POS_PER_MM = 1000.0 * 2**POS.frac
 _POS_MIN = POS.min_int
 _POS_MAX = POS.max_int
+
+#: What :meth:`DeviceCore.telemetry` returns: tick, state (as STATUS reports it), pen command,
+#: x_um, y_um, theta_bam, wheel1, wheel2, buffer level, executing index.
+Telemetry = tuple[int, DeviceState, bool, int, int, int, int, int, int, int]
 
 #: Columns of :meth:`DeviceCore.tick_records` (one row per Tc tick while a job is active).
 TICK_FIELDS = (
@@ -145,7 +152,8 @@ class RegisterTrace(NamedTuple):
     cs0: NDArray[np.int64]
 
 
-#: Most Tc ticks per kernel call of :meth:`DeviceCore.run_until`'s fast path.
+#: Most Tc ticks per kernel call of :meth:`DeviceCore.run_until`'s fast path (as many ticks'
+#: worth of Ts strobes; a call that begins mid-tick touches one tick more).
 _FAST_TICKS = 256
 
 
@@ -167,7 +175,8 @@ class DeviceCore:
     (:data:`TICK_FIELDS`) and the whole 1 ms true path, for :mod:`firmware_model.sim`;
     ``record_registers=True`` (fixed model) keeps :meth:`register_trace`.
     ``fast=False`` steps every Tc tick in Python (the reference for :mod:`firmware_model.fastrun`,
-    which otherwise runs a RUNNING fixed-point device's plain ticks in one kernel call).
+    which otherwise runs a RUNNING fixed-point device's strobes, whole ticks or not, in kernel
+    calls of up to ``_FAST_TICKS`` ticks, leaving UNDERRUN, DONE and the watchdog to Python).
     """
 
     def __init__(
@@ -213,7 +222,10 @@ class DeviceCore:
         self._events: list[DeviceEvent] = []
         self._ink = Ink()
         self._err_ref = -1  # the point reached at the last tick, -1 if none
-        self._err_new: list[NDArray[np.float64]] = []  # true pen - reached point, mm
+        # True pen - reached point (mm), rows [0, _err_fill) not folded yet; the kernel and
+        # the Python loop both append here, so the samples stay in tick order.
+        self._err_new = np.zeros((16 * _FAST_TICKS, 2))
+        self._err_fill = 0
         self._err_max = 0.0
         self._err_sq = 0.0
         self._err_n = 0
@@ -229,11 +241,16 @@ class DeviceCore:
         self._commit_at = 0  # cycle at which the last Tc strobe's results commit
         self._rows = RowLog(len(TICK_FIELDS), 1 << 14 if record else 0)  # one row per Tc tick
         self._fast = fast and fixed and not self.record_registers
-        self._kpath = np.zeros((_FAST_TICKS * (self._tc // self._ts), 3))
+        self._n_ts = self._tc // self._ts
+        self._fast_max = _FAST_TICKS * self._n_ts  # most strobes per kernel call
+        # Not recording, the kernel writes the pen samples into a block that the ink keeps
+        # views of (its filled rows never change); a full block is left to those views.
+        self._kblock = np.empty((4 * self._fast_max, 3))
+        self._kpos = 0  # the block's first free row
+        self._ks_in: tuple[int, ...] = ()  # the job-control state last put into _ks
         self._no_rows = np.zeros((0, fastrun.N_FIELDS))
         self._no_regs = np.zeros((0, N_ARCH), dtype=np.int64)
-        self._kerr = np.zeros((_FAST_TICKS, 2))
-        self._kcuts = np.zeros(_FAST_TICKS, dtype=np.int64)
+        self._kcuts = np.zeros(_FAST_TICKS + 1, dtype=np.int64)
         self._ks = np.zeros(fastrun.KS_SIZE, dtype=np.int64)
         self.fast_ticks = 0  # Tc ticks run by the kernel (the rest went tick by tick)
         self._path = RowLog(3, 1 << 18 if record else 0)  # the pen tip (x, y, contact) per Ts
@@ -370,7 +387,10 @@ class DeviceCore:
             return self._buffer.take(first_index, 0, end_of_job)
         raw = None
         try:
-            raw = np.asarray(points, dtype=np.int64).reshape(n, 3)
+            if isinstance(points, np.ndarray):
+                raw = np.asarray(points, dtype=np.int64).reshape(n, 3)
+            else:  # a flat list converts at about half the cost of a list of tuples
+                raw = np.array([v for p in points for v in p], dtype=np.int64).reshape(n, 3)
             lo, hi = jobstore.xy_bounds(raw)
             small = lo > -(1 << 40) and hi < 1 << 40  # the shift cannot overflow
         except OverflowError:
@@ -439,7 +459,7 @@ class DeviceCore:
         self._last_kick = self._cycle
         self._ink.start_job()
         self._err_ref = -1
-        self._err_new = []
+        self._err_fill = 0
         self._err_max = self._err_sq = 0.0
         self._err_n = 0
 
@@ -512,12 +532,15 @@ class DeviceCore:
             raise ValueError(f"time runs forward: {cycle} < {self._cycle}")
         ts = self._ts
         tc = self._tc
+        fast = self._fast
         while self._next_pid <= cycle:
             c = self._next_pid
             self._cycle = c
+            if fast:
+                ran, fast = self._run_fast(c, cycle)
+                if ran:
+                    continue
             traj = c % tc == 0
-            if traj and self._fast and self._run_fast(c, cycle):
-                continue
             point = self._select_point(c) if traj and self._state is DeviceState.RUNNING else None
             n = (min(cycle, (c // tc + 1) * tc - 1) - c) // ts + 1
             if self._state is DeviceState.RUNNING and self._wd_cycles:
@@ -539,22 +562,28 @@ class DeviceCore:
             else:
                 self._servo(n, 0, None)
             self._next_pid = c + n * ts
+            if self._state is not DeviceState.RUNNING:
+                fast = self._fast  # after DONE or a trip the kernel can take the strobes again
         self._cycle = cycle
 
-    def _run_fast(self, c: int, cycle: int) -> bool:
-        """Whole Tc ticks of a RUNNING device from the strobe ``c`` up to ``cycle`` in one
-        kernel call (:mod:`firmware_model.fastrun`); False if it could run none."""
-        if self._state is not DeviceState.RUNNING:
-            return False
-        tc, ts = self._tc, self._ts
-        last = tc - ts  # the last Ts strobe of a tick, from its start
-        k = (cycle - c - last) // tc + 1
-        if self._wd_cycles:  # every strobe of the stretch precedes the watchdog's expiry
-            k = min(k, (self._last_kick + self._wd_cycles - 1 - c - last) // tc + 1)
-        if k <= 0:
-            return False
+    def _run_fast(self, c: int, cycle: int) -> tuple[bool, bool]:
+        """The strobes from the strobe ``c`` up to ``cycle`` in one kernel call
+        (:mod:`firmware_model.fastrun`).  Returns whether it ran any, and whether the
+        kernel may take the next strobe (False: it stopped at one the Python loop must take,
+        an UNDERRUN, DONE or the watchdog, and nothing in this call can change that)."""
+        ts = self._ts
+        n = (cycle - c) // ts + 1
+        on = self._state is DeviceState.RUNNING
+        if on:
+            state = _UNDERRUN if self._underrun else _RUNNING
+            if self._wd_cycles:  # every strobe of the stretch precedes the watchdog's expiry
+                n = min(n, -(-(self._last_kick + self._wd_cycles - c) // ts))
+                if n <= 0:
+                    return False, False
+        else:
+            state = int(self._state)
         ks = self._ks
-        ks[:] = (
+        ks_in = (
             self._target,
             self._pen_cmd,
             self._contact,
@@ -562,25 +591,37 @@ class DeviceCore:
             self._contact_since,
             -1 if self._settle_until is None else self._settle_until,
             self._err_ref,
-            int(self.status_state()),
+            state,
             self._executing,
-            0,
-            0,
-            0,
         )
+        if ks_in != self._ks_in:  # else ks[:9] holds it already (the last call's way out)
+            ks[:9] = ks_in
+            self._ks_in = ks_in
         buf = self._buffer
-        k = min(k, _FAST_TICKS)
-        n_ts = tc // ts
+        n = min(n, self._fast_max)
+        if self._err_fill + _FAST_TICKS > len(self._err_new):  # room for a sample per tick
+            self._fold_errors()
         # Recording, the kernel writes the path and rows into the logs themselves.
-        kpath = self._path.reserve(k * n_ts) if self.record else self._kpath
-        krows = self._rows.reserve(k) if self.record else self._no_rows
-        ticks = fastrun.run_ticks(
-            k,
+        if self.record:
+            kpath = self._path.reserve(n)
+            data, row0 = self._path.data, len(self._path)
+            krows = self._rows.reserve(n // self._n_ts + 1)
+        else:
+            if self._kpos + n > len(self._kblock):
+                self._kblock = np.empty_like(self._kblock)
+                self._kpos = 0
+            data, row0 = self._kblock, self._kpos
+            kpath = data[row0 : row0 + n]
+            krows = self._no_rows
+        done = fastrun.run_ticks(
+            n,
             c,
-            tc,
+            self._tc,
             ts,
             self._settle_cycles,
-            int(DeviceState.RUNNING),
+            _RUNNING,
+            on,
+            _IDLE,
             ks,
             self._cs,
             self._params,
@@ -595,18 +636,19 @@ class DeviceCore:
             _BAM_PER_RAD,
             kpath,
             krows,
-            self._kerr,
+            self._err_new[self._err_fill :],
             self._kcuts,
             self._no_regs,
         )
-        if not ticks:
-            return False
-        self.fast_ticks += ticks
+        if not done:
+            return False, False
         out = ks.tolist()
-        target, pen, contact, contact_at, since, settle, err_ref, _, executing = out[:9]
-        popped, n_err, n_cuts = out[9:]
-        buf.drop(popped)
+        self._ks_in = tuple(out[:9])
+        target, pen, contact, contact_at, since, settle, err_ref, _, executing = self._ks_in
+        popped, n_err, n_cuts, ticks, rows = out[9:]
+        self.fast_ticks += ticks
         if popped:
+            buf.drop(popped)
             self._underrun = False
         self._target = target
         self._pen_cmd = bool(pen)
@@ -616,25 +658,24 @@ class DeviceCore:
         self._settle_until = None if settle < 0 else settle
         self._err_ref = err_ref
         self._executing = executing
-        if n_err:
-            self._err_new.append(self._kerr[:n_err].copy())
-        n = ticks * n_ts
-        path = kpath[:n]
-        cuts = self._kcuts[:n_cuts].tolist()  # where the contact changes
-        row0 = len(self._path)
-        for a, b in zip([0, *cuts], [*cuts, n], strict=True):
-            if self.record:  # the log's filled rows never change: the ink keeps views
-                self._ink.add_rows(self._path.data, row0 + a, row0 + b, bool(path[a, 2]))
-            else:
-                self._ink.add(path[a:b, :2], bool(path[a, 2]))
+        self._err_fill += n_err
+        runs: list[tuple[int, int]] = [(0, done)]
+        if n_cuts:  # the contact changes: one ink run per stretch of one contact
+            cuts = self._kcuts[:n_cuts].tolist()
+            runs = list(zip([0, *cuts], [*cuts, done], strict=True))
+        for a, b in runs:  # the filled rows never change: the ink keeps views
+            self._ink.add_rows(data, row0 + a, row0 + b, bool(kpath[a, 2]))
         if self.record:
-            self._path.commit(n)
-            self._rows.commit(ticks)
-        end = c + (ticks - 1) * tc
-        self._cycle = end + last
-        self._commit_at = end + min(L_TRAJ, ts)
-        self._next_pid = end + tc
-        return True
+            self._path.commit(done)
+            self._rows.commit(rows)
+        else:
+            self._kpos = row0 + done
+        last = c + (done - 1) * ts
+        if ticks:
+            self._commit_at = last - last % self._tc + min(L_TRAJ, ts)
+        self._cycle = last
+        self._next_pid = last + ts
+        return True, done == n
 
     def _servo(self, n: int, traj: int, point: _Point | None) -> int:
         """``n`` Ts periods in one kernel call from the strobe at the present cycle."""
@@ -693,10 +734,11 @@ class DeviceCore:
         if self._err_ref >= 0:
             x, y = pen_position(self._ps, self._fp)
             rx, ry = self._job_mm[self._err_ref].tolist()
-            self._err_new.append(np.array([[x - rx, y - ry]]))
-            self._err_ref = -1
-            if len(self._err_new) > 4096:
+            if self._err_fill == len(self._err_new):
                 self._fold_errors()
+            self._err_new[self._err_fill] = (x - rx, y - ry)
+            self._err_fill += 1
+            self._err_ref = -1
         true_x, true_y = pen_position(self._ps, self._fp)
         true_yaw = float(self._ps[PS_YAW])
         wheels = (
@@ -805,12 +847,19 @@ class DeviceCore:
     @property
     def free_slots(self) -> int:
         """Free trajectory buffer slots."""
-        return self._buffer.free_slots
+        b = self._buffer  # IndexBuffer.free_slots, inline: the emulator asks at every step
+        return b.capacity - b.next_index + b.head
 
     @property
     def buffer_level(self) -> int:
         """Points buffered (as STATUS reports it, without building a whole status)."""
-        return self._buffer.level
+        b = self._buffer
+        return b.next_index - b.head
+
+    @property
+    def watchdog_cycles(self) -> int:
+        """The watchdog's timeout in cycles as the firmware is configured, 0 if off."""
+        return self._wd_cycles
 
     @property
     def executing_index(self) -> int:
@@ -854,14 +903,19 @@ class DeviceCore:
 
     def status(self) -> DeviceStatus:
         """A snapshot of the device registers."""
-        cs = self._visible()
         if self.fixed:
-            x_um, y_um = pos_to_um(int(cs[CS_PX])), pos_to_um(int(cs[CS_PY]))
-            theta = int(cs[CS_TH])
+            px, py, theta, sp1, sp2, flags, n_dmax, n_clamp, w1, w2 = self._status_regs()
+            x_um, y_um = pos_to_um(px), pos_to_um(py)
+            setpoint1, setpoint2 = math.floor(float(sp1) + 0.5), math.floor(float(sp2) + 0.5)
         else:
+            cs = self._visible()
             x_um = math.floor(float(cs[CS_PX]) * 1000.0 + 0.5)
             y_um = math.floor(float(cs[CS_PY]) * 1000.0 + 0.5)
             theta = math.floor(float(cs[CS_TH]) * _BAM_PER_RAD + 0.5) & 0xFFFF_FFFF
+            setpoint1 = math.floor(float(cs[CS_SP]) + 0.5)
+            setpoint2 = math.floor(float(cs[CS_SP + 1]) + 0.5)
+            flags, n_dmax, n_clamp = 0, int(cs[CS_N_DMAX]), int(cs[CS_N_CLAMP])
+            w1, w2 = int(encoder(self._ps, self._fp, 0)), int(encoder(self._ps, self._fp, 1))
         return DeviceStatus(
             cycle=self._cycle,
             tick=self._cycle // self._tc,
@@ -872,18 +926,45 @@ class DeviceCore:
             x_um=x_um,
             y_um=y_um,
             theta_bam=theta,
-            wheel1=int(encoder(self._ps, self._fp, 0)),
-            wheel2=int(encoder(self._ps, self._fp, 1)),
-            setpoint1=math.floor(float(cs[CS_SP]) + 0.5),
-            setpoint2=math.floor(float(cs[CS_SP + 1]) + 0.5),
+            wheel1=w1,
+            wheel2=w2,
+            setpoint1=setpoint1,
+            setpoint2=setpoint2,
             buffer_level=self._buffer.level,
             free_slots=self._buffer.free_slots,
             next_index=self._buffer.next_index,
             executing_index=self._executing,
             underruns=self._underruns,
-            overflow_flags=int(cs[CS_FLAGS]) if self.fixed else 0,
-            dmax_steps=int(cs[CS_N_DMAX]),
-            clamp_steps=int(cs[CS_N_CLAMP]),
+            overflow_flags=flags,
+            dmax_steps=n_dmax,
+            clamp_steps=n_clamp,
+        )
+
+    def _status_regs(self) -> tuple[int, int, int, int, int, int, int, int, int, int]:
+        """The fixed model's registers a read sees now (:func:`fastrun.status_regs`)."""
+        seen = self._cs if self._cycle >= self._commit_at else self._pre
+        return fastrun.status_regs(self._cs, seen, self._ps, self._fp)
+
+    def telemetry(self) -> Telemetry:
+        """What a STATUS message carries (:func:`telemetry_of` :meth:`status`), cheaper."""
+        if not self.fixed:
+            return telemetry_of(self.status())
+        px, py, theta, _, _, _, _, _, w1, w2 = self._status_regs()
+        state = self._state
+        if state is DeviceState.RUNNING and self._underrun:
+            state = DeviceState.UNDERRUN
+        half = 1 << (POS.frac - 1)  # params.pos_to_um, inline
+        return (
+            self._cycle // self._tc,
+            state,
+            self._pen_cmd,
+            (px + half) >> POS.frac,
+            (py + half) >> POS.frac,
+            theta,
+            w1,
+            w2,
+            self._buffer.next_index - self._buffer.head,
+            self._executing,
         )
 
     def true_pen(self) -> tuple[float, float, float]:
@@ -916,13 +997,12 @@ class DeviceCore:
     def _fold_errors(self) -> None:
         """Fold the pending error offsets into the running max, sum of squares and count,
         in tick order, as the samples came."""
-        for d in self._err_new:
-            for dx, dy in d.tolist():
-                e = math.hypot(dx, dy)
-                self._err_max = max(self._err_max, e)
-                self._err_sq += e * e
-                self._err_n += 1
-        self._err_new = []
+        for dx, dy in self._err_new[: self._err_fill].tolist():
+            e = math.hypot(dx, dy)
+            self._err_max = max(self._err_max, e)
+            self._err_sq += e * e
+            self._err_n += 1
+        self._err_fill = 0
 
     def register_trace(self) -> RegisterTrace:
         """``record_registers=True`` only: the architectural registers after every Ts strobe
@@ -951,6 +1031,22 @@ class DeviceCore:
         return cycles, data
 
 
+def telemetry_of(st: DeviceStatus) -> Telemetry:
+    """The fields of ``st`` that a STATUS message carries, in :data:`Telemetry` order."""
+    return (
+        st.tick,
+        st.state,
+        st.pen_down,
+        st.x_um,
+        st.y_um,
+        st.theta_bam,
+        st.wheel1,
+        st.wheel2,
+        st.buffer_level,
+        st.executing_index,
+    )
+
+
 def warm_up(profile: RobotProfile, *, fixed: bool = True) -> None:
     """Compile the device kernels now, by running a throw-away core through a short job.
 
@@ -961,3 +1057,4 @@ def warm_up(profile: RobotProfile, *, fixed: bool = True) -> None:
     core = DeviceCore(profile, fixed=fixed)
     core.push_points(0, [(0, 0, False), (500, 0, True), (1000, 0, False)], True)
     core.run_until(core.cycle + 40 * profile.tc_cycles)
+    core.telemetry()  # the STATUS read-out (fastrun.status_regs for the fixed model)

@@ -16,10 +16,9 @@ from typing import Any
 import numpy as np
 import pytest
 
-from firmware_model.device import DeviceCore
+from firmware_model.device import DeviceCore, telemetry_of
 from firmware_model.plant_profile import load_plant
 from firmware_model.profile import DEFAULT_PROFILE
-from protocol.messages import DeviceState
 
 TC = DEFAULT_PROFILE.tc_cycles
 
@@ -38,10 +37,11 @@ def _run(script: Callable[[DeviceCore, list[Any]], None], fast: bool, **kw: Any)
     script(core, log)
     rows = core.tick_records()
     cycles, path = core.true_path()
-    # The partial ticks at checkpoints and the underrun ticks go tick by tick: the kernel
-    # ran 82-97 % of the RUNNING ticks (197 of 239, 286 of 335, 79 of 81).
-    running = int((rows[:, 1] == DeviceState.RUNNING).sum())
-    log.append(core.fast_ticks > 0.75 * running if fast else core.fast_ticks == 0)
+    # The kernel runs partial ticks (checkpoints end mid-tick) and stopped devices too; only
+    # underrun ticks, the end of a job and a watchdog trip go tick by tick: it ran 93-100 %
+    # of all ticks (472 of 509, 140 of 140, 472 of 509).
+    ticks = core.cycle // TC
+    log.append(core.fast_ticks > 0.9 * ticks if fast else core.fast_ticks == 0)
     log += [
         np.nan_to_num(rows, nan=-9e99).tobytes(),
         cycles.tobytes(),
@@ -57,7 +57,10 @@ def _run(script: Callable[[DeviceCore, list[Any]], None], fast: bool, **kw: Any)
 
 def _checkpoint(core: DeviceCore, log: list[Any], cycle: int) -> None:
     core.run_until(cycle)
-    log.append((core.status(), core.pop_events(), core.ink_length_um()))
+    st = core.status()
+    # telemetry() (the emulator's STATUS) is status()'s projection, read the cheap way.
+    assert core.telemetry() == telemetry_of(st)
+    log.append((st, core.pop_events(), core.ink_length_um()))
 
 
 def _event_kinds(log: list[Any]) -> set[str]:
@@ -120,3 +123,27 @@ def test_fast_loop_without_settle_time() -> None:
     fast = _run(_drawing, True, profile=profile)
     assert fast == _run(_drawing, False, profile=profile)
     assert _event_kinds(fast) == {"UNDERRUN", "DONE"}
+
+
+def _unrecorded(core: DeviceCore) -> list[Any]:
+    log: list[Any] = []
+    _drawing(core, log)
+    strokes = core.ink_strokes(all_jobs=True)
+    ink = [s.tobytes() for s in strokes]
+    state = [core._cs.tobytes(), core._ps.tobytes()]
+    return [*log, len(strokes), *ink, core.ink_digest(), core.tracking_error(), *state]
+
+
+@pytest.mark.parametrize("small", [False, True])
+def test_fast_loop_without_recording(small: bool) -> None:
+    """Not recording, the kernel writes the pen samples into blocks the ink keeps views of;
+    the strokes must be the per-tick loop's (which copies them).  ``small``: kernel calls of
+    at most 64 strobes into blocks of 71 rows, so that calls stop at that bound mid-tick and
+    most of them start a new block."""
+    core = DeviceCore(fast=True, seed=2)
+    if small:
+        core._fast_max = 64
+        core._kblock = np.empty((71, 3))
+    fast = _unrecorded(core)
+    assert fast == _unrecorded(DeviceCore(fast=False, seed=2))
+    assert core.fast_ticks > 450  # measured 472 of 509 ticks, as recording
