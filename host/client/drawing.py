@@ -47,6 +47,11 @@ EMU = "emu"
 #: with window 1 it has not.  One batch per round trip is still far more than the 50 points/s
 #: a drawing consumes.
 FAST_EMU_LINK = LinkConfig(rto_us=50_000, window=1)
+#: The same on a clean emulated line (no ``faults``): window 4, as the link core's default.
+#: At ``--speed max`` one batch per round trip made the round trips, not the emulator, set
+#: the pace: the 315 x 213 photo of tools/emulator_realtime.py streamed in 0.10-0.13 s with
+#: window 1 and 0.08-0.09 s with window 4 (two runs each, load 3).
+FAST_CLEAN_EMU_LINK = LinkConfig(rto_us=50_000)
 
 
 def link_config(request: DrawRequest) -> LinkConfig:
@@ -54,7 +59,8 @@ def link_config(request: DrawRequest) -> LinkConfig:
     if request.link is not None:
         return request.link
     if request.port == EMU and request.speed != "1":
-        return FAST_EMU_LINK
+        noisy = request.faults or any(a.startswith("--faults") for a in request.emulator_args)
+        return FAST_EMU_LINK if noisy else FAST_CLEAN_EMU_LINK
     return LinkConfig()
 
 

@@ -1,0 +1,33 @@
+"""Which link settings ``omnipen draw`` uses for which port (host.client.drawing.link_config)."""
+
+from __future__ import annotations
+
+import pytest
+
+from host.client.drawing import DrawRequest, link_config
+from protocol.events import LinkConfig
+
+
+@pytest.mark.parametrize(
+    ("port", "speed", "faults", "emulator_args", "window", "rto_us"),
+    [
+        ("emu", "max", "", (), 4, 50_000),  # a clean emulated line: the default window
+        ("emu", "10", "", (), 4, 50_000),
+        ("emu", "max", "drop=0.005", (), 1, 50_000),  # noisy: one frame in flight
+        ("emu", "max", "", ("--faults", "flip=0.01"), 1, 50_000),
+        ("emu", "max", "", ("--faults=flip=0.01",), 1, 50_000),
+        ("emu", "1", "", (), LinkConfig().window, LinkConfig().rto_us),  # real time
+        ("/dev/rfcomm0", "max", "", (), LinkConfig().window, LinkConfig().rto_us),
+    ],
+)
+def test_link_config_by_port_speed_and_faults(
+    port: str, speed: str, faults: str, emulator_args: tuple[str, ...], window: int, rto_us: int
+) -> None:
+    req = DrawRequest(plan=None, port=port, speed=speed, faults=faults, emulator_args=emulator_args)
+    cfg = link_config(req)
+    assert (cfg.window, cfg.rto_us) == (window, rto_us)
+
+
+def test_an_explicit_link_config_wins() -> None:
+    mine = LinkConfig(window=2)
+    assert link_config(DrawRequest(plan=None, link=mine)) is mine
