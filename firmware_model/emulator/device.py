@@ -309,10 +309,12 @@ class EmulatedDevice:
         when each is computed from scratch, so the same bytes leave at the same cycles."""
         t = self.timing
         while True:
-            at = step if self._next_status is None else max(self._next_status, self.now + 1)
+            # Both lie ahead: a step advances the STATUS it reaches, and the link's timers
+            # fire and rearm in it (the session is open).
+            at = step if self._next_status is None else self._next_status
             deadline = self.link.next_deadline()
             if deadline is not None:
-                at = min(at, max(t.cycle_of_us(deadline), self.now + 1))
+                at = min(at, t.cycle_of_us(deadline))
             if at >= step:
                 return step
             self._step(at)

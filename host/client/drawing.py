@@ -52,6 +52,9 @@ FAST_EMU_LINK = LinkConfig(rto_us=50_000, window=1)
 #: the pace: the 315 x 213 photo of tools/emulator_realtime.py streamed in 0.10-0.13 s with
 #: window 1 and 0.08-0.09 s with window 4 (two runs each, load 3).
 FAST_CLEAN_EMU_LINK = LinkConfig(rto_us=50_000)
+#: firmware_model.emulator.device.FREE_RUN_STATUS_HZ (not imported: it would load the
+#: firmware model into the host; a test checks the two agree).
+EMULATOR_FREE_RUN_STATUS_HZ = 2.0
 
 
 def link_config(request: DrawRequest) -> LinkConfig:
@@ -100,12 +103,32 @@ class DrawOutcome:
     emulator_summary: dict[str, Any] = field(default_factory=dict)
 
 
+def free_run_status_hz(watchdog_ms: int) -> float | None:
+    """The emulator's STATUS rate at ``--speed max`` for a robot whose watchdog is set to
+    ``watchdog_ms`` (0 = off), or None for the emulator's own (2 Hz).  Its STATUS answers
+    are what feeds the watchdog of a host with nothing else to send, so a STATUS must come
+    before the hold rule's watchdog margin (200 ms) begins: with 2 Hz, a 600 ms watchdog
+    made 11 holds in a 31 s drawing; the period here is at most 0.8 of the time left."""
+    if watchdog_ms <= 0:
+        return None
+    room_ms = 0.8 * (watchdog_ms - 200)
+    if room_ms <= 100:
+        return 10.0  # the emulator's default rate
+    hz = 1000.0 / room_ms
+    return None if hz <= EMULATOR_FREE_RUN_STATUS_HZ else math.ceil(hz * 10) / 10
+
+
 def start_emulator(request: DrawRequest, trace: Path) -> StartingEmulator:
     """Start the emulator child for ``request`` (``port == "emu"``) without waiting for it,
     so that it imports and compiles while this process goes on (plans the picture)."""
     from firmware_model.emulator.spawn import start
 
+    status_hz = None
+    own = any(a.startswith("--status-hz") for a in request.emulator_args)
+    if request.speed == "max" and request.robot is not None and not own:
+        status_hz = free_run_status_hz(request.robot.watchdog_ms)
     return start(
+        status_hz=status_hz,
         speed=request.speed,
         faults=request.faults,
         seed=request.seed,

@@ -4,7 +4,12 @@ from __future__ import annotations
 
 import pytest
 
-from host.client.drawing import DrawRequest, link_config
+from host.client.drawing import (
+    EMULATOR_FREE_RUN_STATUS_HZ,
+    DrawRequest,
+    free_run_status_hz,
+    link_config,
+)
 from protocol.events import LinkConfig
 
 
@@ -31,3 +36,28 @@ def test_link_config_by_port_speed_and_faults(
 def test_an_explicit_link_config_wins() -> None:
     mine = LinkConfig(window=2)
     assert link_config(DrawRequest(plan=None, link=mine)) is mine
+
+
+@pytest.mark.parametrize(
+    ("watchdog_ms", "status_hz"),
+    [
+        (0, None),  # watchdog off: the emulator's own rate
+        (1000, None),  # the default watchdog: 2 Hz keeps it fed
+        (65535, None),
+        (800, 2.1),
+        (600, 3.2),
+        (450, 5.0),
+        (300, 10.0),
+        (200, 10.0),
+    ],
+)
+def test_the_emulator_status_rate_keeps_a_short_watchdog_fed(
+    watchdog_ms: int, status_hz: float | None
+) -> None:
+    assert free_run_status_hz(watchdog_ms) == status_hz
+
+
+def test_the_host_knows_the_emulator_free_run_rate() -> None:
+    from firmware_model.emulator.device import FREE_RUN_STATUS_HZ
+
+    assert EMULATOR_FREE_RUN_STATUS_HZ == FREE_RUN_STATUS_HZ

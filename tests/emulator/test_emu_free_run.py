@@ -46,6 +46,8 @@ def test_the_credit_step_stays_within_a_quarter_of_a_small_buffer() -> None:
     assert small.free_run().link.credit_step == 25
     tiny = DeviceConfig(profile=DEFAULT_PROFILE.replace(buffer_capacity=40))
     assert tiny.free_run().link.credit_step == _DEFAULT.credit_step  # never below the default
+    large = DeviceConfig(profile=DEFAULT_PROFILE.replace(buffer_capacity=1024))
+    assert large.free_run().link.credit_step == 64
 
 
 def test_free_run_traffic_draws_the_same_ink_in_a_fraction_of_the_steps() -> None:
@@ -64,3 +66,26 @@ def test_free_run_traffic_draws_the_same_ink_in_a_fraction_of_the_steps() -> Non
     assert steps[0] < 0.6 * steps[1], steps
     statuses = runs["free_run"][2], runs["default"][2]
     assert 4 * statuses[0] <= statuses[1] <= 6 * statuses[0], statuses
+
+
+def test_until_output_stops_at_a_status_and_until_reply_runs_past_it() -> None:
+    """The hold rule hands the host every byte at once (``until_output``); the free run
+    needs to look again only after a frame that asks for an answer (``until_reply``)."""
+    stops = {}
+    for flag in ("until_output", "until_reply"):
+        res = cosimulate(
+            EmulatedDevice(DeviceConfig()),
+            ScriptedHost(zigzag(2)),
+            speed=None,
+            until_done=False,
+            max_cycles=100_000_000,
+        )
+        dev = res.device
+        first_status, sent, start = dev._next_status, dev.counters.status_sent, dev.now
+        assert first_status is not None
+        dev.run_until(start + 50_000_000, **{flag: True})
+        stops[flag] = (dev.now, dev.counters.status_sent - sent, first_status)
+    now, statuses, first_status = stops["until_output"]
+    assert now == first_status and statuses == 1, stops
+    now, statuses, first_status = stops["until_reply"]
+    assert now > first_status and statuses >= 5, stops

@@ -77,6 +77,14 @@ SESSIONS = {
         status_hz=_FREE_RUN.status_hz,
         link=_FREE_RUN.link,
     ),
+    # No telemetry, a 300 ms keepalive between credit ACKs 64 slots apart: the keepalive
+    # alone ends steps taken inside a stretch.
+    "keepalive": Session(
+        zigzag(8),
+        step_ratio=0.16,  # measured 97 / 725 steps
+        status_hz=0.0,
+        link=LinkConfig(ack_interval_us=300_000, credit_step=64),
+    ),
     # A noisy line: CRC errors, retransmissions both ways, small batches.
     "faulted": Session(
         square(20.0),
