@@ -108,8 +108,9 @@ class DeviceConfig:
 
     def free_run(self, *, status_hz: float | None = None) -> DeviceConfig:
         """This configuration for ``--speed max``: the periodic traffic of
-        :data:`FREE_RUN_STATUS_HZ` and friends (``status_hz`` if given), the credit step at
-        most a quarter of the buffer."""
+        :data:`FREE_RUN_STATUS_HZ` (``status_hz`` if given) and friends, the credit step a
+        quarter of the buffer when that is less than :data:`FREE_RUN_CREDIT_STEP`, never
+        below this configuration's own."""
         link = dataclasses.replace(
             self.link,
             ack_interval_us=max(self.link.ack_interval_us, FREE_RUN_ACK_INTERVAL_US),
@@ -259,7 +260,8 @@ class EmulatedDevice:
         With ``until_output``, return early at the end of the first step that put bytes on
         the line to the host (a front-end then runs on to their arrival and hands them over);
         with ``until_reply``, the same but not counting the periodic STATUS and keepalive
-        ACKs to a 1.2 host, which ask for no answer (:meth:`_timers_before`).
+        ACKs to a 1.2 host taken inside the step (:meth:`_timers_before`), which ask for no
+        answer (one that falls on the step's end still counts).
         """
         t = self.timing
         while self.now < target:
