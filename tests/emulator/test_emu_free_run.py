@@ -89,3 +89,26 @@ def test_until_output_stops_at_a_status_and_until_reply_runs_past_it() -> None:
     assert now == first_status and statuses == 1, stops
     now, statuses, first_status = stops["until_reply"]
     assert now > first_status and statuses >= 5, stops
+
+
+@pytest.mark.parametrize("watchdog_ms", [600, 1000])
+def test_free_run_status_keeps_a_configured_watchdog_fed_without_holds(watchdog_ms: int) -> None:
+    """The real runner against the scripted host on a simulated wall clock: with the STATUS
+    rate ``omnipen draw`` passes for the robot's watchdog, the host's answers feed it and
+    virtual time is held once at most (at the job's start).  With 2 Hz, a 600 ms watchdog
+    was held 11 times in this drawing (the review of d6d931b)."""
+    from firmware_model.emulator.wallsim import run_two_clocks
+    from host.client.drawing import free_run_status_hz
+    from host.client.robot import RobotSettings
+
+    configure = RobotSettings(watchdog_ms=watchdog_ms).configure(
+        DEFAULT_PROFILE.counts_per_wheel_rev
+    )
+    config = DeviceConfig().free_run(status_hz=free_run_status_hz(watchdog_ms))
+    run = run_two_clocks(
+        EmulatedDevice(config), ScriptedHost(zigzag(20), configure=configure), rate=400.0
+    )
+    assert run.finished
+    assert [e["kind"] for e in run.device.event_log] == ["done"]
+    assert run.runner.gate.holds <= 1, run.runner.gate.holds
+    assert run.runner.stats.answer_waits == 0
