@@ -49,8 +49,8 @@ EMU = "emu"
 FAST_EMU_LINK = LinkConfig(rto_us=50_000, window=1)
 #: The same on a clean emulated line (no ``faults``): window 4, as the link core's default.
 #: At ``--speed max`` one batch per round trip made the round trips, not the emulator, set
-#: the pace: the 315 x 213 photo of tools/emulator_realtime.py streamed in 0.10-0.13 s with
-#: window 1 and 0.08-0.09 s with window 4 (two runs each, load 3).
+#: the pace (``python tools/profile_client.py``: the client's streaming is mostly waiting in
+#: ``select`` for the emulator's ACKs).
 FAST_CLEAN_EMU_LINK = LinkConfig(rto_us=50_000)
 #: firmware_model.emulator.device.FREE_RUN_STATUS_HZ (not imported: it would load the
 #: firmware model into the host; a test checks the two agree).
