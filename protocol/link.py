@@ -232,14 +232,13 @@ class Link:
                 self._send_hello(now_us)
         elif state is _OPEN:
             for lane, tx in self._tx.items():
-                start = tx.timer_start  # TxLane.expire has nothing to do before its deadline
-                if start is None or now_us < start + tx.rto_us:
-                    continue
                 items = tx.expire(now_us)
+                if not items:
+                    continue
                 for item in items:
                     self._emit(item, lane, retransmit=True)
                 self.stats.retransmits += len(items)
-                if items and tx.retries == self.config.stall_retries:
+                if tx.retries == self.config.stall_retries:
                     events.append(LinkStalled(lane, tx.retries))
             if now_us >= self._last_tx_us + self._ack_interval_us:
                 self._ack_due = True
@@ -262,8 +261,8 @@ class Link:
             # filled directly (fastcodec's unpack does the same), once per ACK frame.
             ack = _new(m.Ack)
             d = ack.__dict__
-            d["last_seq"] = (self._rx_bulk.expected - 1) & 0xFF  # RxLane.last_seq
-            d["last_prio_seq"] = (self._rx_prio.expected - 1) & 0xFF
+            d["last_seq"] = self._rx_bulk.last_seq
+            d["last_prio_seq"] = self._rx_prio.last_seq
             d["executing_index"] = self._executing_index
             d["free_slots"] = self._free_slots
             self._write(ack)
@@ -282,22 +281,19 @@ class Link:
             return self.next_hello_us()
         if state is not _OPEN:
             return None
-        due = self._last_tx_us + self._ack_interval_us
-        for tx in (self._tx_bulk, self._tx_prio):  # TxLane.deadline, inline
-            if tx.timer_start is not None and tx.timer_start + tx.rto_us < due:
-                due = tx.timer_start + tx.rto_us
-        return due
+        keepalive = self._last_tx_us + self._ack_interval_us
+        retransmit = self.retransmit_deadline()
+        return keepalive if retransmit is None else min(keepalive, retransmit)
 
     def retransmit_deadline(self) -> int | None:
         """The earliest time (µs) at which a lane retransmits for want of an ACK, or None
         (nothing in flight, or no session)."""
         if self.state is not _OPEN:
             return None
-        due = None
-        for tx in (self._tx_bulk, self._tx_prio):  # TxLane.deadline, inline
-            if tx.timer_start is not None and (due is None or tx.timer_start + tx.rto_us < due):
-                due = tx.timer_start + tx.rto_us
-        return due
+        bulk, prio = self._tx_bulk.deadline(), self._tx_prio.deadline()
+        if bulk is None or prio is None:
+            return prio if bulk is None else bulk
+        return min(bulk, prio)
 
     # ----------------------------------------------------------------- queries
 

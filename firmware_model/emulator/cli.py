@@ -76,6 +76,11 @@ def _paper_path(text: str) -> Path:
     return p
 
 
+#: Default of ``--hold-watchdog-margin-ms`` (the host's STATUS rate at --speed max is chosen
+#: to answer within it: host.client.drawing.free_run_status_hz).
+HOLD_WATCHDOG_MARGIN_MS = 200.0
+
+
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     g = parser.add_argument_group("time")
     g.add_argument(
@@ -109,7 +114,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     g.add_argument(
         "--hold-watchdog-margin-ms",
         type=_pos_float,
-        default=200.0,
+        default=HOLD_WATCHDOG_MARGIN_MS,
         metavar="MS",
         help="virtual ms before a watchdog expiry at which the hold starts (default 200)",
     )
@@ -188,9 +193,10 @@ def build(args: argparse.Namespace) -> tuple[DeviceConfig, FrontendOptions]:
         epoch = int.from_bytes(os.urandom(4), "little")
     if epoch > 0xFFFF_FFFF:
         raise ConfigError("--boot-epoch must fit 32 bits")
+    rate = {} if args.status_hz is None else {"status_hz": args.status_hz}
     config = DeviceConfig(
         profile=profile,
-        status_hz=10.0 if args.status_hz is None else args.status_hz,
+        **rate,
         boot_epoch=epoch,
         plant=load_plant(args.plant),
         plant_seed=args.plant_seed,

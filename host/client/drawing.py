@@ -107,13 +107,16 @@ def free_run_status_hz(watchdog_ms: int) -> float | None:
     """The emulator's STATUS rate at ``--speed max`` for a robot whose watchdog is set to
     ``watchdog_ms`` (0 = off), or None for the emulator's own (2 Hz).  Its STATUS answers
     are what feeds the watchdog of a host with nothing else to send, so a STATUS must come
-    before the hold rule's watchdog margin (200 ms) begins: with 2 Hz, a 600 ms watchdog
-    made 11 holds in a 31 s drawing; the period here is at most 0.8 of the time left."""
+    before the hold rule's watchdog margin begins (at 2 Hz a 600 ms watchdog was held again
+    and again: tests/emulator/test_emu_free_run.py); the period here is at most 0.8 of the
+    time left, and at least 100 ms."""
+    from firmware_model.emulator.cli import HOLD_WATCHDOG_MARGIN_MS
+
     if watchdog_ms <= 0:
         return None
-    room_ms = 0.8 * (watchdog_ms - 200)
+    room_ms = 0.8 * (watchdog_ms - HOLD_WATCHDOG_MARGIN_MS)
     if room_ms <= 100:
-        return 10.0  # the emulator's default rate
+        return 10.0
     hz = 1000.0 / room_ms
     return None if hz <= EMULATOR_FREE_RUN_STATUS_HZ else math.ceil(hz * 10) / 10
 

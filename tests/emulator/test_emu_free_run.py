@@ -96,7 +96,7 @@ def test_free_run_status_keeps_a_configured_watchdog_fed_without_holds(watchdog_
     """The real runner against the scripted host on a simulated wall clock: with the STATUS
     rate ``omnipen draw`` passes for the robot's watchdog, the host's answers feed it and
     virtual time is held once at most (at the job's start).  With 2 Hz, a 600 ms watchdog
-    was held 11 times in this drawing (the review of d6d931b)."""
+    was held again and again in this drawing (the review of d6d931b)."""
     from firmware_model.emulator.wallsim import run_two_clocks
     from host.client.drawing import free_run_status_hz
     from host.client.robot import RobotSettings
