@@ -14,6 +14,8 @@ point commanded at tick k - 1), which :mod:`firmware_model.sim` keeps beside the
 
 from __future__ import annotations
 
+from concurrent.futures import ThreadPoolExecutor
+
 import numpy as np
 from numpy.typing import NDArray
 from scipy.spatial import cKDTree
@@ -25,18 +27,36 @@ INK_SPACING_MM = 0.005
 def drawn_polyline(
     xy: NDArray[np.float64], pen_down: NDArray[np.bool_], spacing_mm: float = 0.002
 ) -> NDArray[np.float64]:
-    """Points every ``spacing_mm`` along the reference's pen-down segments (and lone points)."""
-    parts: list[NDArray[np.float64]] = []
-    for i in np.flatnonzero(pen_down):
-        if i == 0:
-            parts.append(xy[i : i + 1])
-            continue
-        a, b = xy[i - 1], xy[i]
-        n = max(1, int(np.ceil(np.hypot(*(b - a)) / spacing_mm)))
-        parts.append(a + (b - a) * (np.arange(n + 1)[:, None] / n))
-    if not parts:
-        return np.zeros((0, 2))
-    return np.concatenate(parts)
+    """Points every ``spacing_mm`` along the reference's pen-down segments (and lone points):
+    n + 1 points from point i - 1 to each pen-down point i, n = max(1, ceil(length / spacing)),
+    after point 0 alone if it is pen-down."""
+    down = np.flatnonzero(pen_down)
+    lone = xy[:1] if len(down) and down[0] == 0 else xy[:0]
+    ends = down[down > 0]
+    if not len(ends):
+        return lone.copy() if len(lone) else np.zeros((0, 2))
+    a = xy[ends - 1]
+    ab = xy[ends] - a
+    n = _divisions(ab, spacing_mm)
+    return np.concatenate([lone, _along(a, ab, n + 1, n)])
+
+
+def _divisions(seg: NDArray[np.float64], spacing_mm: float) -> NDArray[np.int64]:
+    """max(1, ceil(length / spacing_mm)) per segment vector of ``seg`` ((m, 2))."""
+    return np.maximum(1, np.ceil(np.hypot(seg[:, 0], seg[:, 1]) / spacing_mm).astype(np.int64))
+
+
+def _along(
+    start: NDArray[np.float64],
+    seg: NDArray[np.float64],
+    counts: NDArray[np.int64],
+    n: NDArray[np.int64],
+) -> NDArray[np.float64]:
+    """``start[k] + seg[k] * (j / n[k])`` for j = 0 .. counts[k] - 1, item after item."""
+    j = np.arange(int(counts.sum())) - np.repeat(np.cumsum(counts) - counts, counts)
+    out = np.repeat(seg, counts, axis=0) * (j / np.repeat(n, counts))[:, None]
+    out += np.repeat(start, counts, axis=0)
+    return out
 
 
 def path_deviation(
@@ -62,10 +82,8 @@ def densify(strokes: list[NDArray[np.float64]], spacing_mm: float) -> NDArray[np
             parts.append(np.asarray(s, np.float64).reshape(-1, 2))
             continue
         seg = np.diff(s, axis=0)
-        n = np.maximum(1, np.ceil(np.hypot(*seg.T) / spacing_mm).astype(np.int64))
-        frac = np.concatenate([np.arange(k) / k for k in n.tolist()])
-        base = np.repeat(np.arange(len(seg)), n)
-        parts.append(np.vstack([s[base] + seg[base] * frac[:, None], s[-1:]]))
+        n = _divisions(seg, spacing_mm)
+        parts.append(np.vstack([_along(s[:-1], seg, n, n), s[-1:]]))
     return np.concatenate(parts) if parts else np.zeros((0, 2))
 
 
@@ -89,7 +107,10 @@ def two_sided(
     dense = densify(ink, INK_SPACING_MM)
     if len(dense) == 0 or len(target) == 0:
         return 0.0, 0.0
-    return directed_max(dense, target), directed_max(target, dense)
+    # The k-d tree queries let go of the GIL: the two directions run side by side.
+    with ThreadPoolExecutor(1) as pool:
+        back = pool.submit(directed_max, target, dense)
+        return directed_max(dense, target), back.result()
 
 
 def _runs(pts: NDArray[np.float64], step: int) -> tuple[NDArray[np.bool_], NDArray[np.intp]]:
