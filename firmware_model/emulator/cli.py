@@ -180,6 +180,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def build(args: argparse.Namespace) -> tuple[DeviceConfig, FrontendOptions]:
     """(DeviceConfig, FrontendOptions) from parsed arguments; ConfigError on bad values."""
+    from firmware_model.numba_start import import_numba
+
+    import_numba()  # before the device's kernels import it
     from firmware_model.emulator.device import DeviceConfig
     from firmware_model.emulator.frontend import FrontendOptions
     from firmware_model.emulator.hold import HoldPolicy

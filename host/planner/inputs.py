@@ -82,6 +82,9 @@ def plan_input(source: str | Path, config: PlanConfig, options: InputOptions | N
         picture = capture.camera_frame(str(source))
     elif is_video(source):
         picture = capture.video_frame(source, opts.frame, sharpest=opts.sharpest)
+    from firmware_model.numba_start import import_numba
+
+    import_numba()  # before the planner's kernels import it (start-up time)
     from host.planner.pipeline import plan_image  # after the frame: bad input fails fast
 
     return plan_image(picture, config)
