@@ -17,8 +17,9 @@ The host runs as ``python tools/profile_draw.py --child ...``: this module, whic
 import hook that times the imports (outermost ones, main thread) and wraps the functions
 above when their modules load, then runs :func:`host.cli.main` as ``python -m host`` does.
 
-Every figure printed is the minimum over the runs (the machine is shared and noisy; the
-minima of different figures may come from different runs).
+The figures printed are those of the fastest run (the smallest whole-process wall time: the
+machine is shared and noisy), so that the timeline is one run's; the CPU times' minima over
+all runs are printed below it.
 
 Usage: ``python tools/profile_draw.py [--runs 3] [--only house|photo] [--plant realistic]``.
 """
@@ -155,6 +156,14 @@ def child(report: Path, argv: list[str]) -> None:
     exit_now(code)
 
 
+CPU_KEYS = (
+    "whole process CPU (3 processes)",
+    "host CPU",
+    "emulator child CPU",
+    "figure child CPU (incl. its fork)",
+)
+
+
 def one_run(picture: Path, work: Path, plant: str) -> dict[str, float]:
     """One profiled ``omnipen draw PICTURE --speed max``: its figures by name (seconds)."""
     out, report = work / picture.stem, work / "profile.json"
@@ -229,9 +238,11 @@ def profile(runs: int, only: str | None, plant: str) -> None:
                 continue
             print(f"  {name}: {runs} runs of omnipen draw {picture.name} --speed max", flush=True)
             results = [one_run(picture, work, plant) for _ in range(runs)]
-            columns[name] = {k: min(r[k] for r in results) for k in results[0]}
+            columns[name] = min(results, key=lambda r: r["whole process wall"])
+            for key in CPU_KEYS:
+                columns[name][f"min over runs: {key}"] = min(r[key] for r in results)
     names = list(columns)
-    print(f"\nminimum of {runs} runs, seconds ({plant} plant; 't': the host's timeline):")
+    print(f"\nthe fastest of {runs} runs, seconds ({plant} plant; 't': the host's timeline):")
     print(f"  {'':42s}" + "".join(f"{n:>9s}" for n in names))
     for key in columns[names[0]]:
         print(f"  {key:42s}" + "".join(f"{columns[n][key]:9.3f}" for n in names))

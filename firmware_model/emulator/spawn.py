@@ -164,12 +164,17 @@ class StartingEmulator(_Stoppable):
         self._timeout = startup_timeout
         self._started: EmulatorProcess | None = None
 
+    @property
+    def ready_file(self) -> Path:
+        """The file the child writes once its pty is open."""
+        return self.workdir / "ready.json"
+
     def ready(self) -> EmulatorProcess:
         """Wait until the child's pty is open; :class:`PortError` if it failed to start."""
         if self._started is not None:
             return self._started
         proc, workdir = self._proc, self.workdir
-        ready_file = workdir / "ready.json"
+        ready_file = self.ready_file
         deadline = time.monotonic() + self._timeout
         while not ready_file.exists():
             if proc.poll() is not None or time.monotonic() > deadline:

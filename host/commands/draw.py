@@ -238,13 +238,16 @@ def run(args: argparse.Namespace) -> int:
         request = dataclasses.replace(request, link=LinkConfig(rto_us=round(args.rto_ms * 1000)))
     with contextlib.ExitStack() as stack:
         # The emulator child, and the child that renders the figures, import and compile
-        # while this process plans the picture.
+        # while this process plans the picture; the latter once either of those is done.
         emulator = figures = None
         if request.port == EMU and not request.resume:
             emulator = stack.enter_context(start_emulator(request, trace_file(request)))
         if request.figures and "matplotlib.figure" not in sys.modules:  # else no import to hide
-            figures = stack.enter_context(FigureProcess())
+            after = emulator.ready_file if emulator is not None else None
+            figures = stack.enter_context(FigureProcess(after=after))
         plan = load_input(args)
+        if figures is not None:
+            figures.begin()
         print_plan(plan, args.port, args.speed)
         request = dataclasses.replace(request, plan=plan)
         return execute(request, emulator=emulator, figures=figures)

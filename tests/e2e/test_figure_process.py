@@ -2,16 +2,18 @@
 
 The child imports matplotlib itself and renders the first figure in a forked copy; the files
 must be byte for byte the ones :func:`render_here` writes from the same arguments, and a
-child that died leaves the host to render them (never a missing figure).
+child that died leaves the host to render them (never a missing figure).  A child told to
+wait for a file (the emulator's ready file) starts at the host's word, or at its jobs.
 """
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 import numpy as np
 
-from host.client.figure_process import FigureProcess, Job, render_here
+from host.client.figure_process import BEGIN, FigureProcess, Job, render_here, wait_for
 
 
 def jobs(out: Path) -> list[Job]:
@@ -38,18 +40,36 @@ def jobs(out: Path) -> list[Job]:
 
 
 def test_the_child_renders_the_same_bytes_and_a_dead_child_is_replaced(tmp_path: Path) -> None:
-    here, child, dead = (tmp_path / name for name in ("here", "child", "dead"))
-    for d in (here, child, dead):
+    here, child, woken, dead = (tmp_path / name for name in ("here", "child", "woken", "dead"))
+    for d in (here, child, woken, dead):
         d.mkdir()
     render_here(jobs(here))
-    with FigureProcess() as figures:
+    # Waiting for a file that never comes: begin() lets the child import, or else the jobs do.
+    with FigureProcess(after=tmp_path / "never") as figures:
+        figures.begin()
         figures.render(jobs(child))
+    with FigureProcess(after=tmp_path / "never") as figures:
+        figures.render(jobs(woken))
     with FigureProcess() as figures:
         assert figures._proc is not None
         figures._proc.kill()
+        figures.begin()  # no error for a dead child
         figures.render(jobs(dead))
     for name in ("drawn.png", "error.png"):
         expected = (here / name).read_bytes()
         assert len(expected) > 1000
-        assert (child / name).read_bytes() == expected
-        assert (dead / name).read_bytes() == expected
+        for d in (child, woken, dead):
+            assert (d / name).read_bytes() == expected, d.name
+
+
+def test_the_wait_ends_with_the_file_the_host_or_the_timeout(tmp_path: Path) -> None:
+    r, w = os.pipe()
+    with os.fdopen(r, "rb") as stdin, os.fdopen(w, "wb") as host:
+        ready = tmp_path / "ready.json"
+        ready.write_text("{}")
+        wait_for(ready, stdin)  # there already
+        wait_for(tmp_path / "never", stdin, timeout_s=0.0)
+        host.write(BEGIN)
+        host.flush()
+        wait_for(tmp_path / "never", stdin)  # would take AFTER_TIMEOUT_S without the byte
+        assert stdin.read(1) == BEGIN
