@@ -41,8 +41,9 @@ class _Version(argparse.Action):
         parser.exit()
 
 
-def build_parser() -> argparse.ArgumentParser:
-    """The top-level parser with one sub-parser per entry of :data:`COMMANDS`."""
+def build_parser(only: str | None = None) -> argparse.ArgumentParser:
+    """The top-level parser with one sub-parser per entry of :data:`COMMANDS` (``only``: just
+    that command's, which is all that parsing its command line needs)."""
     parser = argparse.ArgumentParser(
         prog="omnipen",
         description=(
@@ -52,7 +53,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument("--version", action=_Version, nargs=0, help="show the version and exit")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
-    for name in COMMANDS:
+    for name in COMMANDS if only is None else (only,):
         mod = _load(name)
         doc = (mod.__doc__ or "").strip()
         summary = doc.splitlines()[0] if doc else name
@@ -87,8 +88,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     # Lines reach a pipe (tee, a log, a test waiting for "connected to") as they are printed.
     if isinstance(sys.stdout, io.TextIOWrapper):
         sys.stdout.reconfigure(line_buffering=True)
-    parser = build_parser()
-    args = parser.parse_args(argv)
+    words = list(sys.argv[1:] if argv is None else argv)
+    # A command's own parser imports only its module: `omnipen draw` starts its emulator child
+    # sooner.  Anything else (--help, a bad command) gets every command's.
+    parser = build_parser(words[0] if words and words[0] in COMMANDS else None)
+    args = parser.parse_args(words)
     run = getattr(args, "_run", None)
     if run is None:
         parser.print_help()
