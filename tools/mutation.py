@@ -107,6 +107,10 @@ MODULES: dict[str, tuple[str, ...]] = {
 OTHER_MODULES: dict[str, tuple[str, ...]] = {
     "host/planner/motion.py": ("tests/planner/test_motion.py",),
     "host/client/outputs.py": ("tests/client/test_report_errors.py",),
+    "firmware_model/metrics.py": (
+        "tests/firmware/test_metrics.py",
+        "tests/client/test_report_errors.py",
+    ),
     "firmware_model/emulator/device.py": (
         "tests/emulator/test_emu_free_run.py",
         "tests/emulator/test_emu_device.py",
