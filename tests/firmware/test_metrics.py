@@ -32,6 +32,9 @@ def _per_segment(start: np.ndarray, end: np.ndarray, spacing: float, last: bool)
 
 
 def test_densified_points_are_bit_identical_to_the_per_segment_formula() -> None:
+    xy = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 2.0]])
+    assert drawn_polyline(xy, np.zeros(3, bool)).shape == (0, 2)  # nothing drawn
+    assert drawn_polyline(xy, np.array([True, False, False])).tobytes() == xy[:1].tobytes()
     rng = np.random.default_rng(3)
     for trial in range(60):
         n = int(rng.integers(1, 30))
