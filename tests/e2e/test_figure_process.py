@@ -40,16 +40,15 @@ def jobs(out: Path) -> list[Job]:
 
 
 def test_the_child_renders_the_same_bytes_and_a_dead_child_is_replaced(tmp_path: Path) -> None:
-    here, child, woken, dead = (tmp_path / name for name in ("here", "child", "woken", "dead"))
-    for d in (here, child, woken, dead):
+    here, child, dead = (tmp_path / name for name in ("here", "child", "dead"))
+    for d in (here, child, dead):
         d.mkdir()
     render_here(jobs(here))
-    # Waiting for a file that never comes: begin() lets the child import, or else the jobs do.
+    # Waiting for a file that never comes: begin() lets the child import (as would the jobs,
+    # or the host's closing stdin: the same wake-up, test_the_wait_ends_...).
     with FigureProcess(after=tmp_path / "never") as figures:
         figures.begin()
         figures.render(jobs(child))
-    with FigureProcess(after=tmp_path / "never") as figures:
-        figures.render(jobs(woken))
     with FigureProcess() as figures:
         assert figures._proc is not None
         figures._proc.kill()
@@ -58,7 +57,7 @@ def test_the_child_renders_the_same_bytes_and_a_dead_child_is_replaced(tmp_path:
     for name in ("drawn.png", "error.png"):
         expected = (here / name).read_bytes()
         assert len(expected) > 1000
-        for d in (child, woken, dead):
+        for d in (child, dead):
             assert (d / name).read_bytes() == expected, d.name
 
 
@@ -73,3 +72,5 @@ def test_the_wait_ends_with_the_file_the_host_or_the_timeout(tmp_path: Path) -> 
         host.flush()
         wait_for(tmp_path / "never", stdin)  # would take AFTER_TIMEOUT_S without the byte
         assert stdin.read(1) == BEGIN
+        host.close()
+        wait_for(tmp_path / "never", stdin)  # the host closed stdin (end of file)
