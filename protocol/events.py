@@ -18,9 +18,17 @@ class LinkConfig:
 
     ``rto_us`` must exceed ``window`` frames' transmission time plus the peer's turnaround:
     at 115200 baud a 160-byte batch frame takes 13.9 ms, so window 4 needs more than ~70 ms.
+
+    With ``rto_min_us`` left at 0 the retransmission timeout is ``rto_us``, fixed.  With
+    ``rto_min_us > 0`` it adapts to the measured round trip as TCP's does (RFC 6298, see
+    :class:`~protocol.lanes.RttEstimator`): ``rto_us`` until the first sample, then
+    ``SRTT + 4 RTTVAR`` clamped to ``[rto_min_us, rto_max_us]``, doubled (up to
+    ``rto_max_us``) at every timeout without progress.  Nothing on the wire changes.
     """
 
     rto_us: int = 200_000  # retransmit the unacked frames of a lane after this long
+    rto_min_us: int = 0  # > 0: adaptive timeout (RFC 6298), never below this floor
+    rto_max_us: int = 1_000_000  # adaptive only: ceiling of the timeout and its backoff
     window: int = 4  # most unacked frames per lane (1..127, 8-bit serial arithmetic)
     hello_interval_us: int = 250_000  # host: repeat HELLO this often until answered
     ack_interval_us: int = 100_000  # send a keepalive ACK when idle this long
@@ -35,6 +43,13 @@ class LinkConfig:
                 raise ConfigError(f"{name} must be > 0")
         if self.credit_step < 1 or self.stall_retries < 1:
             raise ConfigError("credit_step and stall_retries must be >= 1")
+        if self.rto_min_us < 0:
+            raise ConfigError("rto_min_us must be >= 0 (0: fixed rto_us)")
+        if self.rto_min_us and not self.rto_min_us <= self.rto_us <= self.rto_max_us:
+            raise ConfigError(
+                "an adaptive timeout needs rto_min_us <= rto_us <= rto_max_us, got "
+                f"{self.rto_min_us}, {self.rto_us}, {self.rto_max_us}"
+            )
 
 
 @dataclass(frozen=True)
@@ -102,7 +117,8 @@ class FrameDropped:
 
 @dataclass(frozen=True)
 class LinkStalled:
-    """``stall_retries`` consecutive retransmission timeouts without progress on a lane.
+    """``stall_retries`` consecutive retransmission timeouts without progress on a lane
+    (with an adaptive timeout each one twice as long as the last, up to ``rto_max_us``).
     The link keeps retrying; the user decides whether to give up or reconnect."""
 
     lane: m.Lane

@@ -3,6 +3,9 @@
 Sequence numbers are 8 bits and compared with serial arithmetic: with at most ``window``
 (≤ 127) frames unacked, a received seq ``s`` is new if ``s == expected``, a duplicate if
 ``(s - expected) mod 256 >= 128`` and ahead of a gap otherwise.  Times are integer µs.
+
+A sender's retransmission timeout is fixed, or follows the measured round trip
+(:class:`RttEstimator`, RFC 6298 with Karn's algorithm and exponential backoff).
 """
 
 from __future__ import annotations
@@ -28,6 +31,57 @@ class Outgoing:
     message: m.Message
     points: int  # trajectory points it carries (for flow control)
     sent_at: int | None = None  # first or latest transmission; None while outside the window
+    retransmitted: bool = False  # Karn: its ACK gives no round-trip sample
+
+
+#: RFC 6298's clock granularity G: the link's clock counts microseconds.
+CLOCK_GRANULARITY_US = 1
+
+
+class RttEstimator:
+    """RFC 6298 retransmission timeout from round-trip samples (integer µs).
+
+    Before the first sample :attr:`rto` is ``initial_us`` (RFC 6298 2.1).  The first sample
+    R sets SRTT = R, RTTVAR = R/2 (2.2); each later one RTTVAR = 3/4 RTTVAR + 1/4 |SRTT - R|,
+    then SRTT = 7/8 SRTT + 1/8 R (2.3); RTO = SRTT + max(G, 4 RTTVAR), clamped to
+    ``[min_us, max_us]`` (2.4, 2.5).  SRTT and RTTVAR are kept scaled by 8 and 4, as in
+    Linux's tcp_rtt_estimator, so the updates are exact integer arithmetic down to 1/8 µs.
+    The sender takes samples only from frames sent once (Karn) and backs off (5.5).
+    """
+
+    __slots__ = ("max_us", "min_us", "rto", "rttvar4", "srtt8")
+
+    def __init__(self, initial_us: int, min_us: int, max_us: int) -> None:
+        self.min_us = min_us
+        self.max_us = max_us
+        self.rto = initial_us
+        self.srtt8 = -1  # 8 * SRTT; -1 before the first sample
+        self.rttvar4 = 0  # 4 * RTTVAR
+
+    @property
+    def srtt_us(self) -> float | None:
+        return None if self.srtt8 < 0 else self.srtt8 / 8
+
+    @property
+    def rttvar_us(self) -> float | None:
+        return None if self.srtt8 < 0 else self.rttvar4 / 4
+
+    def sample(self, rtt_us: int) -> None:
+        """Take one round-trip measurement and update :attr:`rto`."""
+        if self.srtt8 < 0:
+            self.srtt8 = rtt_us << 3
+            self.rttvar4 = rtt_us << 1
+        else:
+            delta = rtt_us - (self.srtt8 >> 3)  # R - SRTT, with the SRTT before this sample
+            self.srtt8 += delta
+            self.rttvar4 += abs(delta) - (self.rttvar4 >> 2)
+        rto = (self.srtt8 >> 3) + max(CLOCK_GRANULARITY_US, self.rttvar4)
+        self.rto = min(self.max_us, max(self.min_us, rto))
+
+    def backed_off(self, timeouts: int) -> int:
+        """The timeout after ``timeouts`` consecutive expiries: doubled each time, at most
+        ``max_us``."""
+        return min(self.max_us, self.rto << min(timeouts, 32))
 
 
 class TxLane:
@@ -37,11 +91,17 @@ class TxLane:
     at most ``window - 1`` ahead of the oldest unacked one by the time it is sent).  The
     transmitted entries are always a prefix of the queue (sent in order, acked from the
     front, retransmitted together), so the lane counts them (:attr:`in_flight`) instead of scanning.
+
+    With ``rtt`` the timeout adapts (:class:`RttEstimator`): an ACK of new frames samples
+    the round trip of the newest one it acknowledges unless that was retransmitted (Karn),
+    and sets the timeout to the estimate; each expiry doubles it.  Without, it is ``rto_us``.
     """
 
-    def __init__(self, window: int, rto_us: int) -> None:
+    def __init__(self, window: int, rto_us: int, rtt: RttEstimator | None = None) -> None:
         self.window = window
         self.rto_us = rto_us
+        #: The adaptive timeout's estimator (kept across sessions: it measures the line).
+        self.rtt = rtt
         self.reset()
 
     def reset(self) -> None:
@@ -51,6 +111,8 @@ class TxLane:
         self.queue: deque[Outgoing] = deque()
         self.timer_start: int | None = None
         self.retries = 0
+        #: The current retransmission timeout (``rto_us``, or the estimate backed off).
+        self.timeout = self.rto_us if self.rtt is None else self.rtt.rto
         #: Transmitted, not yet acknowledged: the queue's first ``in_flight`` entries.
         self.in_flight = 0
         self._points = 0  # trajectory points in the queue
@@ -92,10 +154,17 @@ class TxLane:
         self.last_acked = last_seq
         self.retries = 0
         self.timer_start = now_us if self.in_flight else None
+        rtt = self.rtt
+        if rtt is not None:
+            newest = done[-1]
+            if not newest.retransmitted:
+                assert newest.sent_at is not None
+                rtt.sample(now_us - newest.sent_at)
+            self.timeout = rtt.rto
         return done
 
     def deadline(self) -> int | None:
-        return None if self.timer_start is None else self.timer_start + self.rto_us
+        return None if self.timer_start is None else self.timer_start + self.timeout
 
     def expire(self, now_us: int) -> list[Outgoing]:
         """If the timer ran out, the entries to retransmit (go-back-N: every unacked one)."""
@@ -105,8 +174,11 @@ class TxLane:
         items = list(islice(self.queue, self.in_flight))
         for item in items:
             item.sent_at = now_us
+            item.retransmitted = True
         self.timer_start = now_us
         self.retries += 1
+        if self.rtt is not None:
+            self.timeout = self.rtt.backed_off(self.retries)
         return items
 
     @property

@@ -13,7 +13,8 @@ Time is an ``int`` in microseconds on any monotonic clock (the emulator passes
 Reliability: two independent go-back-N lanes, BULK and PRIO (:mod:`protocol.lanes`), with
 8-bit sequence numbers, a cumulative ACK carrying both lanes' last in-order seq, duplicate
 suppression and retransmission of every unacked frame of a lane ``rto_us`` after the last
-progress.  CONTROL frames (HELLO, HELLO_REPLY, ACK, VERSION_REJECT, NAK NO_SESSION and,
+progress (or, with ``LinkConfig.rto_min_us`` set, after a timeout that follows the measured
+round trip, RFC 6298).  CONTROL frames (HELLO, HELLO_REPLY, ACK, VERSION_REJECT, NAK NO_SESSION and,
 since 1.2, periodic STATUS telemetry) are unsequenced.  Frames of a lane are delivered
 exactly once, in the order sent; the two lanes are not ordered against each other, which
 is the point of the priority lane.
@@ -62,7 +63,7 @@ from protocol.events import (
     VersionMismatch,
     VersionRejected,
 )
-from protocol.lanes import Arrival, Outgoing, RxLane, TxLane
+from protocol.lanes import Arrival, Outgoing, RttEstimator, RxLane, TxLane
 
 _SEQUENCED = (m.Lane.BULK, m.Lane.PRIO)
 
@@ -131,7 +132,7 @@ class Link:
         self.last_ack: m.Ack | None = None  # the last ACK that was applied
         self.last_rx_us: int | None = None  # when the last CRC-valid frame arrived
         self._decoder = framing.FrameDecoder(version)
-        self._tx = {lane: TxLane(self.config.window, self.config.rto_us) for lane in _SEQUENCED}
+        self._tx = {lane: self._tx_lane() for lane in _SEQUENCED}
         self._rx = {lane: RxLane() for lane in _SEQUENCED}
         self._tx_bulk, self._tx_prio = self._tx[_BULK], self._tx[_PRIO]
         self._rx_bulk, self._rx_prio = self._rx[_BULK], self._rx[_PRIO]
@@ -145,6 +146,13 @@ class Link:
         self._executing_index = m.NO_INDEX
         self._free_slots = identity.buffer_capacity if identity else 0
         self._advertised_free = self._free_slots
+
+    def _tx_lane(self) -> TxLane:
+        cfg = self.config
+        rtt = None
+        if cfg.rto_min_us:  # adaptive: each lane measures its own round trips
+            rtt = RttEstimator(cfg.rto_us, cfg.rto_min_us, cfg.rto_max_us)
+        return TxLane(cfg.window, cfg.rto_us, rtt)
 
     # ----------------------------------------------------------------- user operations
 

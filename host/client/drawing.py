@@ -37,21 +37,39 @@ if TYPE_CHECKING:
 
 EMU = "emu"
 
-#: Link settings for an emulator we run faster than real time.  Its serial line is paced in
-#: *virtual* time, so a round trip takes a few ms of wall time, not the tens of ms of a 115200
-#: baud Bluetooth link the link core's defaults (200 ms, window 4) are chosen for; waiting
-#: 200 ms per lost frame would make a noisy emulated link needlessly slow.  Window 1 because
-#: while the emulator holds virtual time for us, every frame we retransmit queues on its
-#: virtual line: with window 4 and the faults flip=0.01, drop=0.005, dup=0.001 a run of lost
-#: rounds can stall the drawing until the emulator's watchdog stops it (seen with some seeds),
-#: with window 1 it has not.  One batch per round trip is still far more than the 50 points/s
-#: a drawing consumes.
+#: Link settings for an emulator we run faster than real time at a numeric ``--speed``.  Its
+#: serial line is paced in *virtual* time, so a round trip takes a few ms of wall time, not the
+#: tens of ms of a 115200 baud Bluetooth link the link core's defaults (200 ms, window 4) are
+#: chosen for; waiting 200 ms per lost frame would make a noisy emulated link needlessly slow.
+#: Window 1 because while the emulator holds virtual time for us, every frame we retransmit
+#: queues on its virtual line: with window 4 and the faults flip=0.01, drop=0.005, dup=0.001 a
+#: run of lost rounds can stall the drawing until the emulator's watchdog stops it (seen with
+#: some seeds), with window 1 it has not.  One batch per round trip is still far more than the
+#: 50 points/s a drawing consumes.
 FAST_EMU_LINK = LinkConfig(rto_us=50_000, window=1)
 #: The same on a clean emulated line (no ``faults``): window 4, as the link core's default.
 #: At ``--speed max`` one batch per round trip made the round trips, not the emulator, set
 #: the pace (``python tools/profile_client.py``: the client's streaming is mostly waiting in
 #: ``select`` for the emulator's ACKs).
 FAST_CLEAN_EMU_LINK = LinkConfig(rto_us=50_000)
+#: At ``--speed max`` the timeout follows the measured round trip (RFC 6298, LinkConfig's
+#: ``rto_min_us``): a fixed 50 ms per lost frame was most of a faulted drawing's wall time,
+#: while a round trip takes a millisecond or two (``python tools/emulator_rtt.py`` prints
+#: the samples; ``python tools/emulator_fault_budget.py`` compares the settings).  Under
+#: flip=0.01 most 160-byte batch frames are damaged (1 - 0.99^160 = 80 %), at random, not
+#: by congestion, so a backed-off timeout is mostly time lost: the ceiling (20 ms) bounds
+#: it, and bounds what we retransmit into an emulator that stalls to 50 frames a second.
+#: The floor (10 ms): a frame to an idle emulator is paced at 1x (a full batch is 13.9 ms
+#: of line time; the initial 20 ms and the backoff cover it), and on a loaded 2-core
+#: machine the round trips reach 8-15 ms now and then (RTTVAR follows them, but a quiet
+#: stretch shrinks it), so a floor near the usual estimate (~10 ms) keeps spurious
+#: retransmissions rare; they are harmless (the device drops duplicates) but queue on the
+#: emulator's virtual line.  Window 1 as above, and because under Karn's rule a go-back-N
+#: window of 4 leaves the estimator almost no samples here (a loss resends every frame in
+#: flight).
+MAX_EMU_LINK = LinkConfig(rto_us=20_000, rto_min_us=10_000, rto_max_us=20_000, window=1)
+#: The same on a clean line at ``--speed max``: window 4, never a longer timeout than 50 ms.
+MAX_CLEAN_EMU_LINK = LinkConfig(rto_us=50_000, rto_min_us=10_000, rto_max_us=50_000)
 #: firmware_model.emulator.device.FREE_RUN_STATUS_HZ (not imported: it would load the
 #: firmware model into the host; a test checks the two agree).
 EMULATOR_FREE_RUN_STATUS_HZ = 2.0
@@ -63,6 +81,8 @@ def link_config(request: DrawRequest) -> LinkConfig:
         return request.link
     if request.port == EMU and request.speed != "1":
         noisy = request.faults or any(a.startswith("--faults") for a in request.emulator_args)
+        if request.speed == "max":
+            return MAX_EMU_LINK if noisy else MAX_CLEAN_EMU_LINK
         return FAST_EMU_LINK if noisy else FAST_CLEAN_EMU_LINK
     return LinkConfig()
 

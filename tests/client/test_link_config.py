@@ -12,25 +12,35 @@ from host.client.drawing import (
 )
 from protocol.events import LinkConfig
 
+FIXED = LinkConfig().rto_min_us  # 0: the fixed rto_us
+
 
 @pytest.mark.parametrize(
-    ("port", "speed", "faults", "emulator_args", "window", "rto_us"),
+    ("port", "speed", "faults", "emulator_args", "window", "rto_us", "rto_min_us"),
     [
-        ("emu", "max", "", (), 4, 50_000),  # a clean emulated line: the default window
-        ("emu", "10", "", (), 4, 50_000),
-        ("emu", "max", "drop=0.005", (), 1, 50_000),  # noisy: one frame in flight
-        ("emu", "max", "", ("--faults", "flip=0.01"), 1, 50_000),
-        ("emu", "max", "", ("--faults=flip=0.01",), 1, 50_000),
-        ("emu", "1", "", (), LinkConfig().window, LinkConfig().rto_us),  # real time
-        ("/dev/rfcomm0", "max", "", (), LinkConfig().window, LinkConfig().rto_us),
+        # --speed max: the timeout follows the round trip (clean: window 4, noisy: window 1)
+        ("emu", "max", "", (), 4, 50_000, 10_000),
+        ("emu", "max", "drop=0.005", (), 1, 20_000, 10_000),
+        ("emu", "max", "", ("--faults", "flip=0.01"), 1, 20_000, 10_000),
+        ("emu", "max", "", ("--faults=flip=0.01",), 1, 20_000, 10_000),
+        ("emu", "10", "", (), 4, 50_000, FIXED),  # a numeric speed: fixed 50 ms
+        ("emu", "10", "drop=0.005", (), 1, 50_000, FIXED),
+        ("emu", "1", "", (), LinkConfig().window, LinkConfig().rto_us, FIXED),  # real time
+        ("/dev/rfcomm0", "max", "", (), LinkConfig().window, LinkConfig().rto_us, FIXED),
     ],
 )
 def test_link_config_by_port_speed_and_faults(
-    port: str, speed: str, faults: str, emulator_args: tuple[str, ...], window: int, rto_us: int
+    port: str,
+    speed: str,
+    faults: str,
+    emulator_args: tuple[str, ...],
+    window: int,
+    rto_us: int,
+    rto_min_us: int,
 ) -> None:
     req = DrawRequest(plan=None, port=port, speed=speed, faults=faults, emulator_args=emulator_args)
     cfg = link_config(req)
-    assert (cfg.window, cfg.rto_us) == (window, rto_us)
+    assert (cfg.window, cfg.rto_us, cfg.rto_min_us) == (window, rto_us, rto_min_us)
 
 
 def test_an_explicit_link_config_wins() -> None:
