@@ -10,7 +10,8 @@ frames; CPU time and the best round are the least disturbed by other load on a s
 * a host and a device :class:`protocol.link.Link` exchanging the mix of a drawing (per
   batch: the host's batch, the device's ACK and periodic STATUS (protocol 1.2: on the
   CONTROL lane), the host's ACK answering it; every frame through
-  ``send``/``receive``/``data_to_send``);
+  ``send``/``receive``/``data_to_send``), with the default fixed timeout and with the
+  adaptive one of an emulator at ``--speed max`` on the host side;
 * a whole in-process 60 s drawing (:func:`firmware_model.emulator.cosim.cosimulate`, the
   zigzag of tools/emulator_realtime.py, ``--speed max``): its CPU and wall time, the time in
   the link core's four entry points on both sides (``Link.send``, ``receive``, ``tick``,
@@ -26,6 +27,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import functools
 import itertools
 import sys
 import time
@@ -35,7 +37,7 @@ from typing import Any
 
 from protocol import framing
 from protocol import messages as m
-from protocol.events import Delivered
+from protocol.events import Delivered, LinkConfig
 from protocol.fastcodec import decode_payload, encode_payload
 from protocol.link import Link, Role
 
@@ -63,6 +65,9 @@ STATUS = m.Status(
     2,
 )
 ACK = m.Ack(17, 255, 123_460, 112)
+#: The host link of an emulator at --speed max (host.client.drawing.MAX_CLEAN_EMU_LINK): each
+#: ACK of new frames takes a round-trip sample.
+ADAPTIVE = LinkConfig(rto_us=50_000, rto_min_us=10_000, rto_max_us=50_000)
 IDENTITY = m.HelloReply(
     1, 1, 0, "bench", 7, m.Capability.SIM, 256, 20_000, 25_000, 60_000, 40_000, 4096
 )
@@ -127,8 +132,8 @@ def codec_rows(repeat: int) -> None:
     print(f"  FrameDecoder.feed, the three in one chunk: {feed:6.1f} µs per frame")
 
 
-def link_pair() -> tuple[Link, Link, list[int]]:
-    host = Link(Role.HOST)
+def link_pair(config: LinkConfig | None = None) -> tuple[Link, Link, list[int]]:
+    host = Link(Role.HOST, config)
     device = Link(Role.DEVICE, identity=IDENTITY)
     host.connect(0, 0x5EED)
     device.receive(host.data_to_send(), 0)
@@ -153,13 +158,14 @@ def link_round(host: Link, device: Link, clock: list[int]) -> int:
 
 
 def link_rows(repeat: int) -> None:
-    host, device, clock = link_pair()
-    frames = link_round(host, device, clock)
-    us = per_call(lambda: link_round(host, device, clock), 1000, repeat) / frames
-    print(
-        f"  Link pair, the drawing's mix (batch, STATUS, ACK each way), send + receive +"
-        f" data_to_send + tick: {us:6.1f} µs per frame"
-    )
+    for name, config in (("", None), (" (host: adaptive timeout)", ADAPTIVE)):
+        host, device, clock = link_pair(config)
+        frames = link_round(host, device, clock)
+        us = per_call(functools.partial(link_round, host, device, clock), 1000, repeat) / frames
+        print(
+            f"  Link pair{name}, the drawing's mix (batch, STATUS, ACK each way), send +"
+            f" receive + data_to_send + tick: {us:6.1f} µs per frame"
+        )
 
 
 def drawing_row(repeat: int) -> None:
