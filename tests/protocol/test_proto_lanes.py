@@ -1,5 +1,7 @@
 """protocol/lanes.py directly: the go-back-N sender's window edges and the receiver's serial
-arithmetic, checked against absolute (unwrapped) counters kept by the tests."""
+arithmetic, checked against absolute (unwrapped) counters kept by the tests; the adaptive
+retransmission timeout (RFC 6298, Karn, backoff) against RFC 6298 section 2 worked by hand
+(values in the comments), not the code's own arithmetic."""
 
 from __future__ import annotations
 
@@ -8,7 +10,7 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from protocol import messages as m
-from protocol.lanes import Arrival, RxLane, TxLane, seq_add
+from protocol.lanes import CLOCK_GRANULARITY_US, Arrival, RttEstimator, RxLane, TxLane, seq_add
 
 RTO = 1000
 
@@ -216,3 +218,121 @@ def test_sender_matches_an_unwrapped_counter_oracle(
         assert lane.queued_points == sum(k % 3 for k in range(acked, pushed))
         transmitted = [o.sent_at is not None for o in lane.queue]
         assert transmitted == [True] * (sent - acked) + [False] * (pushed - sent)
+
+
+# ----------------------------------------------------------------- adaptive timeout
+
+NO_CLAMP = (0, 10**9)  # floor and ceiling that never bind
+
+
+def test_estimator_follows_rfc6298_worked_by_hand() -> None:
+    rtt = RttEstimator(77_000, *NO_CLAMP)
+    assert rtt.rto == 77_000 and rtt.srtt_us is None  # 2.1: the initial RTO until a sample
+    # (R, SRTT, RTTVAR, RTO) with K = 4, alpha = 1/8, beta = 1/4:
+    # R1 = 8000: 2.2  SRTT = 8000, RTTVAR = 4000, RTO = 8000 + 4*4000 = 24000
+    # R2 = 16000: 2.3 RTTVAR = 3/4*4000 + 1/4*|8000-16000| = 5000, SRTT = 7/8*8000 + 2000
+    #             = 9000, RTO = 9000 + 20000 = 29000
+    # R3 = 9000:  RTTVAR = 3/4*5000 + 0 = 3750, SRTT = 9000, RTO = 9000 + 15000 = 24000
+    # R4 = 1000:  RTTVAR = 3/4*3750 + 1/4*8000 = 4812.5, SRTT = 7875 + 125 = 8000,
+    #             RTO = 8000 + 19250 = 27250
+    expected = [
+        (8000, 8000, 4000, 24000),
+        (16000, 9000, 5000, 29000),
+        (9000, 9000, 3750, 24000),
+        (1000, 8000, 4812.5, 27250),
+    ]
+    for r, srtt, rttvar, rto in expected:
+        rtt.sample(r)
+        assert (rtt.srtt_us, rtt.rttvar_us, rtt.rto) == (srtt, rttvar, rto)
+
+
+def test_estimator_clamps_to_floor_and_ceiling_and_keeps_the_granularity() -> None:
+    low = RttEstimator(50_000, 30_000, 100_000)
+    low.sample(8000)  # RTO 24000 < floor
+    assert low.rto == 30_000
+    high = RttEstimator(50_000, 1_000, 20_000)
+    high.sample(8000)  # RTO 24000 > ceiling
+    assert high.rto == 20_000
+    zero = RttEstimator(50_000, 0, 100_000)
+    zero.sample(0)  # SRTT = RTTVAR = 0: RTO = 0 + max(G, 0) = G
+    assert (zero.srtt_us, zero.rttvar_us, zero.rto) == (0, 0, CLOCK_GRANULARITY_US)
+    assert CLOCK_GRANULARITY_US == 1  # the link's clock counts µs
+    # A zero SRTT is a sample like any other: R = 8000 gives RTTVAR = 0 + 1/4*8000 = 2000,
+    # SRTT = 0 + 1/8*8000 = 1000, RTO = 1000 + 4*2000 = 9000.
+    zero.sample(8000)
+    assert (zero.srtt_us, zero.rttvar_us, zero.rto) == (1000, 2000, 9000)
+
+
+def test_backoff_doubles_up_to_the_ceiling() -> None:
+    rtt = RttEstimator(10_000, 1_000, 70_000)
+    assert [rtt.backed_off(k) for k in range(5)] == [10_000, 20_000, 40_000, 70_000, 70_000]
+    assert rtt.backed_off(10_000) == 70_000  # however long the outage
+
+
+def adaptive_lane(window: int = 4, initial: int = 10_000) -> TxLane:
+    return TxLane(window, initial, RttEstimator(initial, 1_000, 200_000))
+
+
+def test_an_ack_samples_the_newest_frame_it_acknowledges() -> None:
+    lane = adaptive_lane()
+    lane.push(pose(0))
+    lane.due(0)
+    lane.push(pose(1))
+    lane.due(1000)
+    assert lane.ack(1, 5000) is not None  # acknowledges both: R = 5000 - 1000
+    assert lane.rtt is not None and lane.rtt.srtt_us == 4000
+    assert lane.timeout == 4000 + 4 * 2000 == lane.rtt.rto
+
+
+def test_karn_no_sample_from_a_retransmitted_frame_and_backoff_resets_on_progress() -> None:
+    lane = adaptive_lane(initial=10_000)
+    assert lane.rtt is not None
+    lane.push(pose(0))
+    lane.due(0)
+    assert lane.deadline() == 10_000
+    assert [o.seq for o in lane.expire(10_000)] == [0]  # timeout 1: doubled
+    assert lane.deadline() == 10_000 + 20_000
+    lane.expire(30_000)  # timeout 2
+    assert lane.deadline() == 30_000 + 40_000
+    done = lane.ack(0, 30_500)  # an answer to the copy of 0, 10 or 30 ms? ambiguous
+    assert done is not None and [o.seq for o in done] == [0]
+    assert lane.rtt.srtt_us is None  # Karn: no sample
+    assert lane.retries == 0 and lane.timeout == 10_000  # back to the (initial) estimate
+    # A frame sent once gives a sample, even behind a retransmitted one in the same ACK.
+    lane.push(pose(1))
+    lane.due(40_000)
+    lane.expire(50_000)
+    lane.push(pose(2))
+    lane.due(50_100)
+    assert lane.ack(2, 52_100) is not None
+    assert lane.rtt.srtt_us == 2000  # pose(2)'s round trip, not pose(1)'s
+    assert lane.timeout == 2000 + 4 * 1000
+
+
+def test_the_estimate_survives_a_new_session_but_the_backoff_does_not() -> None:
+    lane = adaptive_lane()
+    lane.push(pose(0))
+    lane.due(0)
+    lane.ack(0, 3000)
+    lane.push(pose(1))
+    lane.due(3000)
+    lane.expire(3000 + lane.timeout)
+    lane.reset()
+    assert lane.retries == 0 and lane.rtt is not None
+    assert lane.timeout == lane.rtt.rto == 3000 + 4 * 1500
+
+
+def test_the_fixed_timeout_neither_adapts_nor_backs_off() -> None:
+    lane = TxLane(4, 7000)
+    lane.push(pose(0))
+    lane.due(0)
+    for k in range(1, 5):
+        lane.expire(7000 * k)
+        assert lane.deadline() == 7000 * (k + 1)
+    lane.ack(0, 28_001)
+    lane.push(pose(1))
+    lane.due(30_000)
+    lane.ack(1, 30_010)  # a 10 µs round trip changes nothing
+    lane.push(pose(2))
+    lane.due(40_000)
+    assert lane.rtt is None and lane.deadline() == 47_000

@@ -1,17 +1,20 @@
-"""The sans-I/O link core: sessions, versions, reliability, priority lane and credit."""
+"""The sans-I/O link core: sessions, versions, reliability, priority lane and credit; the
+adaptive retransmission timeout at the link level, and that the default fixed timeout puts
+on the wire exactly what it did before the option existed."""
 
 from __future__ import annotations
 
 import dataclasses
+import hashlib
 import zlib
 from collections.abc import Callable
 
 import pytest
 from cobs import cobs
 
-from protocol import framing, schema
+from protocol import framing, schema, soak
 from protocol import messages as m
-from protocol.errors import CreditError, EncodeError, PayloadError, SessionError
+from protocol.errors import ConfigError, CreditError, EncodeError, PayloadError, SessionError
 from protocol.events import (
     Acked,
     Connected,
@@ -26,6 +29,7 @@ from protocol.events import (
     VersionRejected,
 )
 from protocol.link import Link, LinkState, Role
+from protocol.simchannel import LossyChannel
 from protocol.spec import SAMPLES
 
 IDENTITY = dataclasses.replace(SAMPLES[m.MsgType.HELLO_REPLY], host_nonce=0)
@@ -615,3 +619,91 @@ def test_a_device_without_a_session_naks_an_unparsable_sequenced_frame() -> None
     device.receive(_raw_frame(0x06, 3, m.Flag.SEQ, b"\x01"), 0)
     out = [f.message for f in frames_of(device.data_to_send())]
     assert out == [m.Nak(m.NakReason.NO_SESSION, 0x06, 3)]
+
+
+# ----------------------------------------------------------------- adaptive timeout
+
+ADAPTIVE = LinkConfig(rto_us=50_000, rto_min_us=10_000, rto_max_us=120_000)
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [
+        ({"rto_min_us": -1}, "rto_min_us"),
+        ({"rto_us": 5_000, "rto_min_us": 10_000}, "rto_min_us <= rto_us"),
+        ({"rto_us": 50_000, "rto_min_us": 1_000, "rto_max_us": 40_000}, "rto_us <= rto_max_us"),
+    ],
+)
+def test_inconsistent_adaptive_bounds_are_refused(kwargs: dict[str, int], match: str) -> None:
+    with pytest.raises(ConfigError, match=match):
+        LinkConfig(**kwargs)
+
+
+def test_the_default_config_is_the_fixed_timeout() -> None:
+    link = Link(Role.HOST, LinkConfig())
+    assert all(tx.rtt is None for tx in link._tx.values())
+    assert all(tx.rtt is not None for tx in Link(Role.HOST, ADAPTIVE)._tx.values())
+
+
+def test_link_backs_off_reports_the_stall_once_and_recovers() -> None:
+    """A lane whose frames all vanish: timeouts at 50, 100, 120, 120 ... ms (ceiling)."""
+    host = Link(Role.HOST, ADAPTIVE)
+    device = Link(Role.DEVICE, ADAPTIVE, identity=soak.DEVICE_IDENTITY)
+    host.connect(0, nonce=9)
+    device.receive(host.data_to_send(), 0)
+    host.receive(device.data_to_send(), 0)
+    host.send(m.SetPose(1, -1, 1), 0)
+    host.data_to_send()  # lost
+    now, gaps, events = 0, [], []
+    for _ in range(ADAPTIVE.stall_retries + 2):
+        deadline = host.retransmit_deadline()
+        assert deadline is not None
+        gaps.append(deadline - now)
+        now = deadline
+        events += host.tick(now)
+        host.data_to_send()  # lost too
+    assert gaps == [50_000, 100_000] + [120_000] * (ADAPTIVE.stall_retries)
+    assert [e for e in events if isinstance(e, LinkStalled)] == [
+        LinkStalled(m.Lane.BULK, ADAPTIVE.stall_retries)
+    ]
+    # The next copy gets through: progress, and the timeout is the estimate again (no
+    # sample: every copy was a retransmission).
+    now = host.retransmit_deadline() or 0
+    host.tick(now)
+    device.receive(host.data_to_send(), now)
+    host.receive(device.data_to_send(), now + 2000)
+    host.send(m.SetPose(2, -2, 2), now + 2000)
+    assert host.retransmit_deadline() == now + 2000 + 50_000
+
+
+def _wire_digest(monkeypatch: pytest.MonkeyPatch, config: LinkConfig | None) -> tuple[str, bool]:
+    h = hashlib.sha256()
+
+    class Recording(LossyChannel):
+        def send(self, data: bytes, now_us: int) -> None:
+            h.update(now_us.to_bytes(8, "little") + data)
+            super().send(data, now_us)
+
+    monkeypatch.setattr(soak, "LossyChannel", Recording)
+    r = soak.run_soak(400, 400, faults=soak.ISSUE_FAULTS, seed=5, config=config)
+    return h.hexdigest(), r.ok
+
+
+def test_default_config_puts_the_same_bytes_on_the_wire_as_before(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    # Oracle: this digest of every byte both links wrote, with its time, through the soak's
+    # lossy channels, was computed on main 0a1e4bb, before the adaptive timeout existed.
+    digest, ok = _wire_digest(monkeypatch, None)
+    assert ok
+    assert digest == PRE_ADAPTIVE_WIRE_SHA256
+
+
+def test_adaptive_link_delivers_exactly_once_through_the_soak_channel(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    digest, ok = _wire_digest(monkeypatch, LinkConfig(rto_min_us=20_000))
+    assert ok and digest != PRE_ADAPTIVE_WIRE_SHA256  # it really took other decisions
+
+
+PRE_ADAPTIVE_WIRE_SHA256 = "3145c01f847c1f958b6267d178ccaf05a7ea2f16f6036ffefa29bbbbb45f2f1d"
