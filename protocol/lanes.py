@@ -51,37 +51,40 @@ class RttEstimator:
 
     __slots__ = ("max_us", "min_us", "rto", "rttvar4", "srtt8")
 
+    rttvar4: int  # 4 * RTTVAR, set by the first sample
+
     def __init__(self, initial_us: int, min_us: int, max_us: int) -> None:
         self.min_us = min_us
         self.max_us = max_us
         self.rto = initial_us
-        self.srtt8 = -1  # 8 * SRTT; -1 before the first sample
-        self.rttvar4 = 0  # 4 * RTTVAR
+        self.srtt8: int | None = None  # 8 * SRTT; None before the first sample
 
     @property
     def srtt_us(self) -> float | None:
-        return None if self.srtt8 < 0 else self.srtt8 / 8
+        return None if self.srtt8 is None else self.srtt8 / 8
 
     @property
     def rttvar_us(self) -> float | None:
-        return None if self.srtt8 < 0 else self.rttvar4 / 4
+        return None if self.srtt8 is None else self.rttvar4 / 4
 
     def sample(self, rtt_us: int) -> None:
         """Take one round-trip measurement and update :attr:`rto`."""
-        if self.srtt8 < 0:
-            self.srtt8 = rtt_us << 3
+        srtt8 = self.srtt8
+        if srtt8 is None:
+            srtt8 = rtt_us << 3
             self.rttvar4 = rtt_us << 1
         else:
-            delta = rtt_us - (self.srtt8 >> 3)  # R - SRTT, with the SRTT before this sample
-            self.srtt8 += delta
+            delta = rtt_us - (srtt8 >> 3)  # R - SRTT, with the SRTT before this sample
+            srtt8 += delta
             self.rttvar4 += abs(delta) - (self.rttvar4 >> 2)
-        rto = (self.srtt8 >> 3) + max(CLOCK_GRANULARITY_US, self.rttvar4)
+        self.srtt8 = srtt8
+        rto = (srtt8 >> 3) + max(CLOCK_GRANULARITY_US, self.rttvar4)
         self.rto = min(self.max_us, max(self.min_us, rto))
 
-    def backed_off(self, timeouts: int) -> int:
-        """The timeout after ``timeouts`` consecutive expiries: doubled each time, at most
-        ``max_us``."""
-        return min(self.max_us, self.rto << min(timeouts, 32))
+    def backed_off(self, timeout_us: int) -> int:
+        """The timeout after one more expiry of ``timeout_us``: doubled (RFC 6298 5.5), at
+        most ``max_us``."""
+        return min(self.max_us, timeout_us << 1)
 
 
 class TxLane:
@@ -178,7 +181,7 @@ class TxLane:
         self.timer_start = now_us
         self.retries += 1
         if self.rtt is not None:
-            self.timeout = self.rtt.backed_off(self.retries)
+            self.timeout = self.rtt.backed_off(self.timeout)
         return items
 
     @property

@@ -7,6 +7,8 @@ frames; CPU time and the best round are the least disturbed by other load on a s
   TRAJECTORY_BATCH (16 points), a STATUS and an ACK, and both halves alone (COBS + CRC only,
   the payload codec only);
 * :class:`protocol.framing.FrameDecoder` fed a stream of the three;
+* a sender lane (:class:`protocol.lanes.TxLane`) alone, with the fixed and with the adaptive
+  retransmission timeout;
 * a host and a device :class:`protocol.link.Link` exchanging the mix of a drawing (per
   batch: the host's batch, the device's ACK and periodic STATUS (protocol 1.2: on the
   CONTROL lane), the host's ACK answering it; every frame through
@@ -39,6 +41,7 @@ from protocol import framing
 from protocol import messages as m
 from protocol.events import Delivered, LinkConfig
 from protocol.fastcodec import decode_payload, encode_payload
+from protocol.lanes import RttEstimator, TxLane
 from protocol.link import Link, Role
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -65,6 +68,7 @@ STATUS = m.Status(
     2,
 )
 ACK = m.Ack(17, 255, 123_460, 112)
+STATUS_REQUEST = m.StatusRequest()
 #: The host link of an emulator at --speed max (host.client.drawing.MAX_CLEAN_EMU_LINK): each
 #: ACK of new frames takes a round-trip sample.
 ADAPTIVE = LinkConfig(rto_us=50_000, rto_min_us=10_000, rto_max_us=50_000)
@@ -157,7 +161,28 @@ def link_round(host: Link, device: Link, clock: list[int]) -> int:
     return 4
 
 
+def lane_round(lane: TxLane, clock: list[int]) -> None:
+    """One frame through a sender lane: queued, sent, its deadline read, acknowledged."""
+    clock[0] += 1000
+    lane.push(STATUS_REQUEST)
+    lane.due(clock[0])
+    lane.deadline()
+    lane.ack((lane.last_acked + 1) & 0xFF, clock[0] + 1000)
+    lane.deadline()
+
+
 def link_rows(repeat: int) -> None:
+    fixed = TxLane(4, ADAPTIVE.rto_us)
+    rtt = RttEstimator(ADAPTIVE.rto_us, ADAPTIVE.rto_min_us, ADAPTIVE.rto_max_us)
+    adaptive = TxLane(4, ADAPTIVE.rto_us, rtt)
+    lane_us = [
+        per_call(functools.partial(lane_round, lane, [0]), 3000, repeat)
+        for lane in (fixed, adaptive)
+    ]
+    print(
+        "  TxLane alone, push + due + ack + 2 deadline per frame: fixed timeout"
+        f" {lane_us[0]:5.2f} µs, adaptive (a round-trip sample per ACK) {lane_us[1]:5.2f} µs"
+    )
     for name, config in (("", None), (" (host: adaptive timeout)", ADAPTIVE)):
         host, device, clock = link_pair(config)
         frames = link_round(host, device, clock)

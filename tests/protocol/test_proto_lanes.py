@@ -265,8 +265,10 @@ def test_estimator_clamps_to_floor_and_ceiling_and_keeps_the_granularity() -> No
 
 def test_backoff_doubles_up_to_the_ceiling() -> None:
     rtt = RttEstimator(10_000, 1_000, 70_000)
-    assert [rtt.backed_off(k) for k in range(5)] == [10_000, 20_000, 40_000, 70_000, 70_000]
-    assert rtt.backed_off(10_000) == 70_000  # however long the outage
+    timeouts = [rtt.rto]
+    for _ in range(4):
+        timeouts.append(rtt.backed_off(timeouts[-1]))
+    assert timeouts == [10_000, 20_000, 40_000, 70_000, 70_000]
 
 
 def adaptive_lane(window: int = 4, initial: int = 10_000) -> TxLane:
