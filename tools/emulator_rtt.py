@@ -62,7 +62,7 @@ def main() -> None:
     print(f"house at --speed max, faults {args.faults or 'none'}, seed {args.seed}, {config}")
     print(
         "run  wall-s  frames  retx | RTT ms: n    p50   p90   p99   max | RTO ms: p50   max"
-        " | ink sha256"
+        " | underruns  ink sha256"
     )
     for run in range(args.runs):
         RecordingEstimator.samples.clear()
@@ -80,7 +80,7 @@ def main() -> None:
             f"{run:3d} {report.wall_s:7.2f} {report.frames_sent:7d}"
             f" {report.frames_retransmitted:5d} | {len(rtt):9d} {p50:6.2f} {p90:5.2f}"
             f" {p99:5.2f} {rtt.max():5.2f}"
-            f" | {np.median(rto):10.2f} {rto.max():5.2f} | {ink}"
+            f" | {np.median(rto):10.2f} {rto.max():5.2f} | {report.underruns:9d}  {ink}"
         )
 
 

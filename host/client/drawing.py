@@ -58,17 +58,22 @@ FAST_CLEAN_EMU_LINK = LinkConfig(rto_us=50_000)
 #: the samples; ``python tools/emulator_fault_budget.py`` compares the settings).  Under
 #: flip=0.01 most 160-byte batch frames are damaged (1 - 0.99^160 = 80 %), at random, not
 #: by congestion, so a backed-off timeout is mostly time lost: the ceiling (20 ms) bounds
-#: it, and bounds what we retransmit into an emulator that stalls to 50 frames a second.
-#: The floor (10 ms): a frame to an idle emulator is paced at 1x (a full batch is 13.9 ms
-#: of line time; the initial 20 ms and the backoff cover it), and on a loaded 2-core
-#: machine the round trips reach 8-15 ms now and then (RTTVAR follows them, but a quiet
-#: stretch shrinks it), so a floor near the usual estimate (~10 ms) keeps spurious
-#: retransmissions rare; they are harmless (the device drops duplicates) but queue on the
-#: emulator's virtual line.  Window 1 as above, and because under Karn's rule a go-back-N
-#: window of 4 leaves the estimator almost no samples here (a loss resends every frame in
-#: flight).
-MAX_EMU_LINK = LinkConfig(rto_us=20_000, rto_min_us=10_000, rto_max_us=20_000, window=1)
-#: The same on a clean line at ``--speed max``: window 4, never a longer timeout than 50 ms.
+#: it, and bounds how often we retransmit into an emulator that stalls.  The floor (10 ms):
+#: a frame to an idle emulator is paced at 1x (a full batch is 13.9 ms of line time; the
+#: initial 20 ms and the backoff cover it), and on this loaded 2-core machine the samples'
+#: p99 was 5-12 ms, single ones up to 27 ms (RTTVAR follows them, but a quiet stretch
+#: shrinks it), so a floor near the usual estimate keeps spurious retransmissions rare;
+#: they are harmless (the device drops duplicates) but queue on the emulator's virtual
+#: line.  Window 4, not FAST_EMU_LINK's 1: with the short timeout it drew the house with
+#: faults in 3.8-5.2 s of wall time (seeds 0-13), window 1 in 6.4-8.6 s (seeds 1-5 and 7),
+#: both with the clean run's ink and no underrun, and the fault budget's zigzag in 7.1 s of
+#: simulated wall time against 8.3 s (10 seeds each, all identical, no underrun or grace
+#: expiry), for about twice the frames.
+#: Under Karn's rule a go-back-N window leaves the estimator few samples on such a line (a
+#: loss resends every frame in flight): the timeout mostly stays near the floor.
+MAX_EMU_LINK = LinkConfig(rto_us=20_000, rto_min_us=10_000, rto_max_us=20_000)
+#: The same on a clean line at ``--speed max``, where a timeout only ever fires spuriously
+#: (or after a hang-up): never a longer one than FAST_CLEAN_EMU_LINK's 50 ms.
 MAX_CLEAN_EMU_LINK = LinkConfig(rto_us=50_000, rto_min_us=10_000, rto_max_us=50_000)
 #: firmware_model.emulator.device.FREE_RUN_STATUS_HZ (not imported: it would load the
 #: firmware model into the host; a test checks the two agree).

@@ -18,11 +18,11 @@ FIXED = LinkConfig().rto_min_us  # 0: the fixed rto_us
 @pytest.mark.parametrize(
     ("port", "speed", "faults", "emulator_args", "window", "rto_us", "rto_min_us"),
     [
-        # --speed max: the timeout follows the round trip (clean: window 4, noisy: window 1)
+        # --speed max: the timeout follows the round trip (noisy: from 20 ms, clean: 50 ms)
         ("emu", "max", "", (), 4, 50_000, 10_000),
-        ("emu", "max", "drop=0.005", (), 1, 20_000, 10_000),
-        ("emu", "max", "", ("--faults", "flip=0.01"), 1, 20_000, 10_000),
-        ("emu", "max", "", ("--faults=flip=0.01",), 1, 20_000, 10_000),
+        ("emu", "max", "drop=0.005", (), 4, 20_000, 10_000),
+        ("emu", "max", "", ("--faults", "flip=0.01"), 4, 20_000, 10_000),
+        ("emu", "max", "", ("--faults=flip=0.01",), 4, 20_000, 10_000),
         ("emu", "10", "", (), 4, 50_000, FIXED),  # a numeric speed: fixed 50 ms
         ("emu", "10", "drop=0.005", (), 1, 50_000, FIXED),
         ("emu", "1", "", (), LinkConfig().window, LinkConfig().rto_us, FIXED),  # real time
