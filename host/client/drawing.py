@@ -65,7 +65,7 @@ FAST_CLEAN_EMU_LINK = LinkConfig(rto_us=50_000)
 #: shrinks it), so a floor near the usual estimate keeps spurious retransmissions rare;
 #: they are harmless (the device drops duplicates) but queue on the emulator's virtual
 #: line.  Window 4, not FAST_EMU_LINK's 1: with the short timeout it drew the house with
-#: faults in 3.8-5.2 s of wall time (seeds 0-13), window 1 in 6.4-8.6 s (seeds 1-5 and 7),
+#: faults in 3.8-5.3 s of wall time (seeds 0-13), window 1 in 6.4-8.6 s (seeds 1-5 and 7),
 #: both with the clean run's ink and no underrun, and the fault budget's zigzag in 7.1 s of
 #: simulated wall time against 8.3 s (10 seeds each, all identical, no underrun or grace
 #: expiry), for about twice the frames.
