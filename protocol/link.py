@@ -14,8 +14,8 @@ Reliability: two independent go-back-N lanes, BULK and PRIO (:mod:`protocol.lane
 8-bit sequence numbers, a cumulative ACK carrying both lanes' last in-order seq, duplicate
 suppression and retransmission of every unacked frame of a lane ``rto_us`` after the last
 progress (or, with ``LinkConfig.rto_min_us`` set, after a timeout that follows the measured
-round trip, RFC 6298).  CONTROL frames (HELLO, HELLO_REPLY, ACK, VERSION_REJECT, NAK NO_SESSION and,
-since 1.2, periodic STATUS telemetry) are unsequenced.  Frames of a lane are delivered
+round trip, RFC 6298).  CONTROL frames (HELLO, HELLO_REPLY, ACK, VERSION_REJECT, NAK
+NO_SESSION and, since 1.2, periodic STATUS telemetry) are unsequenced.  Frames of a lane are delivered
 exactly once, in the order sent; the two lanes are not ordered against each other, which
 is the point of the priority lane.
 
