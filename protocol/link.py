@@ -15,9 +15,9 @@ Reliability: two independent go-back-N lanes, BULK and PRIO (:mod:`protocol.lane
 suppression and retransmission of every unacked frame of a lane ``rto_us`` after the last
 progress (or, with ``LinkConfig.rto_min_us`` set, after a timeout that follows the measured
 round trip, RFC 6298).  CONTROL frames (HELLO, HELLO_REPLY, ACK, VERSION_REJECT, NAK
-NO_SESSION and, since 1.2, periodic STATUS telemetry) are unsequenced.  Frames of a lane are delivered
-exactly once, in the order sent; the two lanes are not ordered against each other, which
-is the point of the priority lane.
+NO_SESSION and, since 1.2, periodic STATUS telemetry) are unsequenced.  Frames of a lane
+are delivered exactly once, in the order sent; the two lanes are not ordered against each
+other, which is the point of the priority lane.
 
 Sessions: the host's :meth:`Link.connect` sends HELLO(nonce) every ``hello_interval_us``
 until a HELLO_REPLY echoing the nonce arrives (state ``OPEN``, event :class:`Connected`), or
