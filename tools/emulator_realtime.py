@@ -4,7 +4,7 @@
    seconds per wall second, and per CPU second) and its ratio to the headless firmware model
    on the same drawing:
 
-   * the headless model (:func:`firmware_model.sim.simulate`, median of 3 after a warm-up);
+   * the headless model (:func:`firmware_model.sim.simulate`, after a warm-up);
    * the emulator over its pty: a drawing of about 60 s of robot time streamed by the
      scripted link-core host, timed by the host from HELLO to DONE;
    * a whole ``omnipen draw PICTURE --speed max`` (a child process) of ``examples/house.png``
@@ -13,14 +13,19 @@
      ``wall_s``: from the first batch to DONE, after connecting, planning and the job
      set-up; its CPU time is not measured apart), and the *whole process* (Python start-up,
      planning, the emulator's start, streaming and the output files), wall and CPU with its
-     emulator child.
+     children (the emulator and the figure renderer);
+   * once more the house with ``--faults`` (streaming only, one run): what a noisy link
+     costs in wall time.
+
+   Each row but the faulted one is the least time of ``--runs`` runs (default 3): the
+   machine's other load only ever adds to a time.
 
 2. ``--speed 1``: the device's tick count (from STATUS) against the host's wall clock over
    ``--wall`` seconds (default 10), idle and while drawing.
 
 Usage: ``python tools/emulator_realtime.py [--drawing-s 60] [--wall 10] [--skip-speed1]
-[--plant ideal|realistic]`` (default realistic, as ``omnipen draw``; the headless model
-runs the same plant).
+[--plant ideal|realistic] [--runs 3] [--faults SPEC]`` (plant: default realistic, as
+``omnipen draw``; the headless model runs the same plant).
 The machine's other load (2 shared cores) makes these figures pessimistic.
 """
 
@@ -29,7 +34,6 @@ from __future__ import annotations
 import argparse
 import json
 import resource
-import statistics
 import subprocess
 import sys
 import tempfile
@@ -101,7 +105,7 @@ def over_pty(pts: list[m.Point], plant: str) -> tuple[float, float, float]:
 
 
 def headless(pts: list[m.Point], plant: str, runs: int = 3) -> tuple[float, float, float]:
-    """(simulated s, median wall s, median CPU s) of the headless model on the same
+    """(simulated s, least wall s, least CPU s of ``runs``) of the headless model on the same
     points."""
     xy = np.array([(p.x_um, p.y_um) for p in pts], dtype=np.float64) / 1000.0
     ref = Reference(xy[:, 0], xy[:, 1], np.array([p.pen_down for p in pts]))
@@ -113,14 +117,14 @@ def headless(pts: list[m.Point], plant: str, runs: int = 3) -> tuple[float, floa
         simulate(ref, plant=robot)
         walls.append(time.perf_counter() - t0)
         cpus.append(time.process_time() - c0)
-    return float(first.t_s[-1]), statistics.median(walls), statistics.median(cpus)
+    return float(first.t_s[-1]), min(walls), min(cpus)
 
 
 def whole_draw(
-    picture: Path, work: Path, plant: str
+    picture: Path, work: Path, plant: str, *extra: str
 ) -> tuple[list[m.Point], float, float, float, float]:
-    """``omnipen draw PICTURE --speed max`` as a child process: (plan points, robot s,
-    reported wall s, process wall s, process CPU s with its emulator child).  The plan is
+    """``omnipen draw PICTURE --speed max [EXTRA...]`` as a child process: (plan points,
+    robot s, reported wall s, process wall s, process CPU s with its children).  The plan is
     also written, for the headless run."""
     py = [sys.executable, "-m", "host"]
     plan_file = work / f"{picture.stem}.plan.json"
@@ -144,6 +148,7 @@ def whole_draw(
             f"--plant={plant}",
             "--no-progress",
             f"--out={out}",
+            *extra,
         ],
         check=True,
         cwd=ROOT,
@@ -156,47 +161,73 @@ def whole_draw(
     return pts, float(rep["duration_s"]), float(rep["wall_s"]), total, cpu
 
 
-def speed_max(seconds: float, plant: str) -> None:
+def best_draw(
+    picture: Path, work: Path, plant: str, runs: int, *extra: str
+) -> tuple[list[m.Point], float, float, float, float]:
+    """:func:`whole_draw` ``runs`` times: the least reported wall s, process wall s and
+    process CPU s (each on its own: the machine's other load only ever adds)."""
+    results = [whole_draw(picture, work, plant, *extra) for _ in range(runs)]
+    pts, robot_s = results[0][0], results[0][1]
+    return (
+        pts,
+        robot_s,
+        min(r[2] for r in results),
+        min(r[3] for r in results),
+        min(r[4] for r in results),
+    )
+
+
+def speed_max(seconds: float, plant: str, runs: int, faults: str) -> None:
     # what, virtual s, wall s, CPU s (None: not measured), the headless model's factors by
     # wall and by CPU
     rows: list[tuple[str, float, float, float | None, float, float]] = []
 
     zig = drawing(seconds)
-    h_virtual, h_wall, h_cpu = headless(zig, plant)
+    h_virtual, h_wall, h_cpu = headless(zig, plant, runs)
     base = (h_virtual / h_wall, h_virtual / h_cpu)
     rows.append((f"headless model, zigzag {len(zig)} points", h_virtual, h_wall, h_cpu, *base))
-    virtual, wall, cpu = over_pty(zig, plant)
+    virtual, wall, cpu = min((over_pty(zig, plant) for _ in range(runs)), key=lambda r: r[1])
     rows.append(("emulator over its pty, same zigzag (CPU: both sides)", virtual, wall, cpu, *base))
     with tempfile.TemporaryDirectory(prefix="omnipen-rt-") as tmp:
         work = Path(tmp)
         photo = work / "photo_315x213.png"
         cv2.imwrite(str(photo), natural_scene(315, 213))
-        for picture in (ROOT / "examples" / "house.png", photo):
-            pts, robot_s, wall_s, total, cpu = whole_draw(picture, work, plant)
-            h_virtual, h_wall, h_cpu = headless(pts, plant)
+        house = ROOT / "examples" / "house.png"
+        for picture in (house, photo):
+            pts, robot_s, wall_s, total, cpu = best_draw(picture, work, plant, runs)
+            h_virtual, h_wall, h_cpu = headless(pts, plant, runs)
             base = (h_virtual / h_wall, h_virtual / h_cpu)
             what = f"headless model, {picture.name} plan ({len(pts)} points)"
             rows.append((what, h_virtual, h_wall, h_cpu, *base))
             rows.append(
                 (f"omnipen draw {picture.name}: streaming only", robot_s, wall_s, None, *base)
             )
-            what = f"omnipen draw {picture.name}: whole process (CPU: with emulator)"
+            what = f"omnipen draw {picture.name}: whole process (CPU: with children)"
             rows.append((what, robot_s, total, cpu, *base))
+            if faults and picture == house:
+                faulted = best_draw(picture, work, plant, 1, "--faults", faults)
+                robot_s, wall_s = faulted[1], faulted[2]
+                what = f"omnipen draw {picture.name} --faults: streaming only"
+                rows.append((what, robot_s, wall_s, None, *base))
     print(f"speed max, {plant} plant, side by side (realtime factor = virtual s / wall s, and")
     print("  / CPU s: less sensitive to the machine's other load; a whole process's CPU s")
     print("  includes its start-up, planning and outputs; /headless: the ratio to the headless")
     print("  model on the same points, in the row above it):")
+    if faults:
+        print(f"  (--faults {faults})")
     print(
         f"  {'what':62s} {'virtual s':>9s} {'wall s':>7s} {'factor':>7s} {'/headless':>9s}"
         f" {'CPU s':>7s} {'factor':>7s} {'/headless':>9s}"
     )
-    for what, virtual, wall, cpu, b_wall, b_cpu in rows:
-        f = virtual / wall
+    for what, row_virtual, row_wall, row_cpu, b_wall, b_cpu in rows:
+        f = row_virtual / row_wall
         by_cpu = "-".rjust(7) + " " + "-".rjust(7) + " " + "-".rjust(9)
-        if cpu is not None:
-            fc = virtual / cpu
-            by_cpu = f"{cpu:7.3f} {fc:6.0f}x {fc / b_cpu:9.2f}"
-        print(f"  {what:62s} {virtual:9.2f} {wall:7.3f} {f:6.0f}x {f / b_wall:9.2f} {by_cpu}")
+        if row_cpu is not None:
+            fc = row_virtual / row_cpu
+            by_cpu = f"{row_cpu:7.3f} {fc:6.0f}x {fc / b_cpu:9.2f}"
+        print(
+            f"  {what:62s} {row_virtual:9.2f} {row_wall:7.3f} {f:6.0f}x {f / b_wall:9.2f} {by_cpu}"
+        )
 
 
 def _status(link: Link, port: serial.Serial) -> tuple[int, float]:
@@ -262,8 +293,19 @@ def main() -> None:
     ap.add_argument("--wall", type=float, default=10.0)
     ap.add_argument("--skip-speed1", action="store_true")
     ap.add_argument("--plant", default="realistic", help="ideal or realistic (default, as draw)")
+    ap.add_argument(
+        "--runs", type=int, default=3, help="runs of each --speed max row; the least time is shown"
+    )
+    ap.add_argument(
+        "--faults",
+        default="flip=0.01,drop=0.005,dup=0.001",
+        help="link faults of one more house drawing, streaming only ('' for none; "
+        "default: the e2e tests' faults)",
+    )
     args = ap.parse_args()
-    speed_max(args.drawing_s, args.plant)
+    if args.runs < 1:
+        ap.error("--runs must be at least 1")
+    speed_max(args.drawing_s, args.plant, args.runs, args.faults)
     if not args.skip_speed1:
         speed_one(args.wall)
 
