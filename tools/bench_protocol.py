@@ -7,10 +7,13 @@ frames; CPU time and the best round are the least disturbed by other load on a s
   TRAJECTORY_BATCH (16 points), a STATUS and an ACK, and both halves alone (COBS + CRC only,
   the payload codec only);
 * :class:`protocol.framing.FrameDecoder` fed a stream of the three;
+* a sender lane (:class:`protocol.lanes.TxLane`) alone, with the fixed and with the adaptive
+  retransmission timeout;
 * a host and a device :class:`protocol.link.Link` exchanging the mix of a drawing (per
   batch: the host's batch, the device's ACK and periodic STATUS (protocol 1.2: on the
   CONTROL lane), the host's ACK answering it; every frame through
-  ``send``/``receive``/``data_to_send``);
+  ``send``/``receive``/``data_to_send``), with the default fixed timeout and with the
+  adaptive one of an emulator at ``--speed max`` on the host side;
 * a whole in-process 60 s drawing (:func:`firmware_model.emulator.cosim.cosimulate`, the
   zigzag of tools/emulator_realtime.py, ``--speed max``): its CPU and wall time, the time in
   the link core's four entry points on both sides (``Link.send``, ``receive``, ``tick``,
@@ -26,6 +29,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import functools
 import itertools
 import sys
 import time
@@ -35,8 +39,9 @@ from typing import Any
 
 from protocol import framing
 from protocol import messages as m
-from protocol.events import Delivered
+from protocol.events import Delivered, LinkConfig
 from protocol.fastcodec import decode_payload, encode_payload
+from protocol.lanes import RttEstimator, TxLane
 from protocol.link import Link, Role
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -63,6 +68,10 @@ STATUS = m.Status(
     2,
 )
 ACK = m.Ack(17, 255, 123_460, 112)
+STATUS_REQUEST = m.StatusRequest()
+#: The host link of an emulator at --speed max (host.client.drawing.MAX_CLEAN_EMU_LINK): each
+#: ACK of new frames takes a round-trip sample.
+ADAPTIVE = LinkConfig(rto_us=50_000, rto_min_us=10_000, rto_max_us=50_000)
 IDENTITY = m.HelloReply(
     1, 1, 0, "bench", 7, m.Capability.SIM, 256, 20_000, 25_000, 60_000, 40_000, 4096
 )
@@ -127,8 +136,8 @@ def codec_rows(repeat: int) -> None:
     print(f"  FrameDecoder.feed, the three in one chunk: {feed:6.1f} µs per frame")
 
 
-def link_pair() -> tuple[Link, Link, list[int]]:
-    host = Link(Role.HOST)
+def link_pair(config: LinkConfig | None = None) -> tuple[Link, Link, list[int]]:
+    host = Link(Role.HOST, config)
     device = Link(Role.DEVICE, identity=IDENTITY)
     host.connect(0, 0x5EED)
     device.receive(host.data_to_send(), 0)
@@ -152,14 +161,36 @@ def link_round(host: Link, device: Link, clock: list[int]) -> int:
     return 4
 
 
+def lane_round(lane: TxLane, clock: list[int]) -> None:
+    """One frame through a sender lane: queued, sent, its deadline read, acknowledged."""
+    clock[0] += 1000
+    lane.push(STATUS_REQUEST)
+    lane.due(clock[0])
+    lane.deadline()
+    lane.ack((lane.last_acked + 1) & 0xFF, clock[0] + 1000)
+    lane.deadline()
+
+
 def link_rows(repeat: int) -> None:
-    host, device, clock = link_pair()
-    frames = link_round(host, device, clock)
-    us = per_call(lambda: link_round(host, device, clock), 1000, repeat) / frames
+    fixed = TxLane(4, ADAPTIVE.rto_us)
+    rtt = RttEstimator(ADAPTIVE.rto_us, ADAPTIVE.rto_min_us, ADAPTIVE.rto_max_us)
+    adaptive = TxLane(4, ADAPTIVE.rto_us, rtt)
+    lane_us = [
+        per_call(functools.partial(lane_round, lane, [0]), 3000, repeat)
+        for lane in (fixed, adaptive)
+    ]
     print(
-        f"  Link pair, the drawing's mix (batch, STATUS, ACK each way), send + receive +"
-        f" data_to_send + tick: {us:6.1f} µs per frame"
+        "  TxLane alone, push + due + ack + 2 deadline per frame: fixed timeout"
+        f" {lane_us[0]:5.2f} µs, adaptive (a round-trip sample per ACK) {lane_us[1]:5.2f} µs"
     )
+    for name, config in (("", None), (" (host: adaptive timeout)", ADAPTIVE)):
+        host, device, clock = link_pair(config)
+        frames = link_round(host, device, clock)
+        us = per_call(functools.partial(link_round, host, device, clock), 1000, repeat) / frames
+        print(
+            f"  Link pair{name}, the drawing's mix (batch, STATUS, ACK each way), send +"
+            f" receive + data_to_send + tick: {us:6.1f} µs per frame"
+        )
 
 
 def drawing_row(repeat: int) -> None:
