@@ -27,6 +27,7 @@ from typing import Any
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from emulator_realtime import drawing
+from profile_emulator import add_traffic_option
 
 from firmware_model.emulator.bridge import CoreBridge
 from firmware_model.emulator.device import DeviceConfig, EmulatedDevice
@@ -95,13 +96,7 @@ def main() -> None:
     ap.add_argument("--drawing-s", type=float, default=60.0)
     ap.add_argument("--plant", default="realistic", help="ideal or realistic (default)")
     ap.add_argument("--runs", type=int, default=15)
-    ap.add_argument(
-        "--traffic",
-        choices=("free-run", "default"),
-        default="free-run",
-        help="the device's periodic traffic: as at --speed max (free-run, default) or at "
-        "finite speeds (STATUS 10 Hz, 100 ms keepalive)",
-    )
+    add_traffic_option(ap)
     args = ap.parse_args()
     cfg, log = record(args.drawing_s, args.plant, args.traffic)
     replay(cfg, log, check=True)  # also the warm-up

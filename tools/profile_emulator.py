@@ -50,6 +50,17 @@ def _timed(key: str, fn: Callable[..., Any]) -> Callable[..., Any]:
     return wrapper
 
 
+def add_traffic_option(ap: argparse.ArgumentParser) -> None:
+    """``--traffic free-run|default``: the device's periodic traffic (see the help)."""
+    ap.add_argument(
+        "--traffic",
+        choices=("free-run", "default"),
+        default="free-run",
+        help="the device's periodic traffic: as the emulator sends it at --speed max "
+        "(free-run, default) or at finite speeds (STATUS 10 Hz, 100 ms keepalive)",
+    )
+
+
 def _pair(pts: list[m.Point], plant: str, traffic: str) -> tuple[EmulatedDevice, ScriptedHost]:
     config = DeviceConfig(plant=load_plant(plant))
     if traffic == "free-run":
@@ -67,13 +78,7 @@ def main() -> None:
     ap.add_argument("--plant", default="realistic", help="ideal or realistic (default)")
     ap.add_argument("--top", type=int, default=20, help="cProfile entries to print")
     ap.add_argument("--runs", type=int, default=3)
-    ap.add_argument(
-        "--traffic",
-        choices=("free-run", "default"),
-        default="free-run",
-        help="the device's periodic traffic: as the emulator sends it at --speed max "
-        "(free-run, default) or at finite speeds (STATUS 10 Hz, 100 ms keepalive)",
-    )
+    add_traffic_option(ap)
     args = ap.parse_args()
     pts = drawing(args.drawing_s)
     virtual, _, cpu = headless(pts, args.plant)
