@@ -64,11 +64,12 @@ FAST_CLEAN_EMU_LINK = LinkConfig(rto_us=50_000)
 #: p99 was 5-12 ms, single ones up to 27 ms (RTTVAR follows them, but a quiet stretch
 #: shrinks it), so a floor near the usual estimate keeps spurious retransmissions rare;
 #: they are harmless (the device drops duplicates) but queue on the emulator's virtual
-#: line.  Window 4, not FAST_EMU_LINK's 1: with the short timeout it drew the house with
-#: faults in 3.8-5.3 s of wall time (seeds 0-13), window 1 in 6.4-8.6 s (seeds 1-5 and 7),
-#: both with the clean run's ink and no underrun, and the fault budget's zigzag in 7.1 s of
-#: simulated wall time against 8.3 s (10 seeds each, all identical, no underrun or grace
-#: expiry), for about twice the frames.
+#: line.  Window 4, not FAST_EMU_LINK's 1: with the short timeout ``tools/emulator_rtt.py``
+#: drew the house with faults (realistic plant) in 3.8-5.3 s of wall time (seeds 0-13),
+#: window 1 in 6.4-8.6 s (seeds 1-5 and 7), both with the clean run's ink and no underrun,
+#: and the fault budget's zigzag (ideal plant) took 7.1 s of simulated wall time against
+#: 8.3 s (``--seeds 10``: all identical, no underrun or grace expiry), for about twice the
+#: frames.
 #: Under Karn's rule a go-back-N window leaves the estimator few samples on such a line (a
 #: loss resends every frame in flight): the timeout mostly stays near the floor.
 MAX_EMU_LINK = LinkConfig(rto_us=20_000, rto_min_us=10_000, rto_max_us=20_000)
