@@ -37,6 +37,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
+from host.client.drawing import MAX_CLEAN_EMU_LINK
 from protocol import framing
 from protocol import messages as m
 from protocol.events import Delivered, LinkConfig
@@ -69,9 +70,8 @@ STATUS = m.Status(
 )
 ACK = m.Ack(17, 255, 123_460, 112)
 STATUS_REQUEST = m.StatusRequest()
-#: The host link of an emulator at --speed max (host.client.drawing.MAX_CLEAN_EMU_LINK): each
-#: ACK of new frames takes a round-trip sample.
-ADAPTIVE = LinkConfig(rto_us=50_000, rto_min_us=10_000, rto_max_us=50_000)
+#: The host link of an emulator at --speed max: each ACK of new frames takes a round-trip sample.
+ADAPTIVE = MAX_CLEAN_EMU_LINK
 IDENTITY = m.HelloReply(
     1, 1, 0, "bench", 7, m.Capability.SIM, 256, 20_000, 25_000, 60_000, 40_000, 4096
 )
