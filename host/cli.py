@@ -31,13 +31,9 @@ class _Version(argparse.Action):
     """``--version``, looked up only when asked for (the metadata scan costs every command)."""
 
     def __call__(self, parser: argparse.ArgumentParser, *args: Any) -> None:
-        from importlib.metadata import PackageNotFoundError, version
+        from protocol.provenance import omnipen_version
 
-        try:
-            ver = version("omnipen")
-        except PackageNotFoundError:  # running from a source tree without installing
-            ver = "unknown"
-        print(f"omnipen {ver}")
+        print(f"omnipen {omnipen_version()}")
         parser.exit()
 
 

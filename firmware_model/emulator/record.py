@@ -12,7 +12,8 @@ array       dtype     meaning
 =========== ========= ==========================================================
 ``cycle``   uint64    arrival cycle of each received byte, non-decreasing
 ``data``    uint8     the byte
-``meta``    str       JSON: format version, :class:`DeviceConfig` fields, options
+``meta``    str       JSON: format version, the omnipen and protocol versions that
+                      wrote it (``written_by``), :class:`DeviceConfig` fields, options
 ``result``  str       JSON: end cycle and the digests the live run ended with
 =========== ========= ==========================================================
 """
@@ -29,6 +30,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from protocol.errors import ReplayError
+from protocol.provenance import provenance
 
 FORMAT = "omnipen-record/1"
 
@@ -62,7 +64,11 @@ class Recorder:
                 fh,
                 cycle=cyc,
                 data=data,
-                meta=np.array(json.dumps({"format": FORMAT, **meta}, sort_keys=True)),
+                meta=np.array(
+                    json.dumps(
+                        {"format": FORMAT, "written_by": provenance(), **meta}, sort_keys=True
+                    )
+                ),
                 result=np.array(json.dumps(result, sort_keys=True)),
             )
         return p
@@ -76,6 +82,13 @@ class Recording:
     data: bytes
     meta: dict[str, Any]
     result: dict[str, Any]
+
+    @property
+    def written_by(self) -> dict[str, str] | None:
+        """The omnipen and protocol versions that wrote it (None: a file from before they were
+        recorded)."""
+        prov = self.meta.get("written_by")
+        return prov if isinstance(prov, dict) else None
 
 
 def load_recording(path: str | Path) -> Recording:

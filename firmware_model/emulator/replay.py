@@ -5,7 +5,8 @@ settings) and every byte the device's UART received with its arrival cycle.  A r
 builds a device from that configuration, injects the bytes straight into its receive
 line (no faults: they are already in the recorded bytes), runs to the recorded end cycle
 and compares its run digest (every transmitted byte with its cycle, plus the ink digest)
-and ink digest with the ones the live run ended with.
+and ink digest with the ones the live run ended with.  The record also names the omnipen
+that wrote it, so a replay that differs can say whether another version's model made it.
 """
 
 from __future__ import annotations
@@ -16,6 +17,7 @@ from pathlib import Path
 from firmware_model.emulator.device import DeviceConfig, EmulatedDevice
 from firmware_model.emulator.record import load_recording
 from protocol.errors import ReplayError
+from protocol.provenance import describe, provenance
 
 
 @dataclass(frozen=True)
@@ -27,6 +29,8 @@ class ReplayResult:
     end_cycle: int
     bytes_replayed: int
     device: EmulatedDevice
+    recorded_by: dict[str, str] | None
+    replayed_by: dict[str, str]
 
     @property
     def identical(self) -> bool:
@@ -34,6 +38,20 @@ class ReplayResult:
             self.run_digest == self.recorded_run_digest
             and self.ink_sha256 == self.recorded_ink_sha256
         )
+
+    def difference(self) -> str:
+        """One line on how the replay differs, naming both omnipens if they are not the same."""
+        text = (
+            f"replay differs from the recording: run digest {self.run_digest[:16]} "
+            f"vs {self.recorded_run_digest[:16]}, ink {self.ink_sha256[:16]} "
+            f"vs {self.recorded_ink_sha256[:16]}"
+        )
+        if self.recorded_by != self.replayed_by:
+            text += (
+                f" (recorded by {describe(self.recorded_by)}, "
+                f"replayed by {describe(self.replayed_by)})"
+            )
+        return text
 
 
 def replay(path: str | Path) -> ReplayResult:
@@ -58,4 +76,6 @@ def replay(path: str | Path) -> ReplayResult:
         end_cycle=end,
         bytes_replayed=len(rec.data),
         device=device,
+        recorded_by=rec.written_by,
+        replayed_by=provenance(),
     )

@@ -34,6 +34,7 @@ def run(args: argparse.Namespace) -> int:
     from firmware_model.emulator.paper import write_paper
     from firmware_model.emulator.replay import replay
     from protocol.errors import ReplayError
+    from protocol.provenance import describe
 
     result = replay(args.file)
     for path in args.paper:
@@ -50,19 +51,19 @@ def run(args: argparse.Namespace) -> int:
                     "recorded_ink_sha256": result.recorded_ink_sha256,
                     "end_cycle": result.end_cycle,
                     "bytes_replayed": result.bytes_replayed,
+                    "recorded_by": result.recorded_by,
                 }
             )
         )
     else:
-        print(f"replayed {result.bytes_replayed} bytes to cycle {result.end_cycle}")
+        print(
+            f"replayed {result.bytes_replayed} bytes to cycle {result.end_cycle} "
+            f"(recorded by {describe(result.recorded_by)})"
+        )
         print(f"run digest  {result.run_digest}")
         print(f"ink sha256  {result.ink_sha256}")
     if not same:
-        raise ReplayError(
-            f"replay differs from the recording: run digest {result.run_digest[:16]} "
-            f"vs {result.recorded_run_digest[:16]}, ink {result.ink_sha256[:16]} "
-            f"vs {result.recorded_ink_sha256[:16]}"
-        )
+        raise ReplayError(result.difference())
     if not args.json:
         print("identical to the recorded run")
     return 0

@@ -25,6 +25,7 @@ from protocol import framing
 from protocol import messages as m
 from protocol.events import Connected
 from protocol.link import Link, Role
+from protocol.provenance import PROTOCOL_VERSION, omnipen_version, provenance
 
 from .helpers import distance_to_polyline, square, zigzag
 
@@ -227,6 +228,22 @@ def test_replay_is_bit_identical(tmp_path: Path) -> None:
     bad_path = bad.save(tmp_path / "bad.npz", r.meta, r.result)
     late = replay(bad_path)
     assert not late.identical and late.run_digest != s["run_digest"]
+    # The record names the omnipen that wrote it; a difference names both when they differ.
+    assert again.recorded_by == again.replayed_by == provenance()
+    assert "recorded by" not in late.difference()
+    older = {"omnipen": "0.0.9", "protocol": "1.1"}
+    bad.save(bad_path, {**r.meta, "written_by": older}, r.result)
+    assert (
+        replay(bad_path)
+        .difference()
+        .endswith(
+            f"(recorded by omnipen 0.0.9, protocol 1.1, replayed by omnipen {omnipen_version()}, "
+            f"protocol {PROTOCOL_VERSION})"
+        )
+    )
+    del r.meta["written_by"]  # a record from before omnipen named itself
+    bad.save(bad_path, r.meta, r.result)
+    assert load_recording(bad_path).written_by == provenance()  # save names the writer
 
 
 @pytest.mark.parametrize("rate", [5.0, 50.0])

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import re
 from pathlib import Path
 
@@ -12,6 +13,7 @@ from PIL import Image
 from firmware_model.emulator.paper import PaperStyle, render_array, svg_text, write_paper
 from firmware_model.emulator.record import Recorder, load_recording
 from protocol.errors import ConfigError, ReplayError
+from protocol.provenance import PROTOCOL_VERSION, describe, omnipen_version
 
 
 def _square(side: float = 20.0) -> np.ndarray:
@@ -61,6 +63,18 @@ def test_record_round_trip(tmp_path: Path) -> None:
     assert got.data == b"\x00\x03\x11\x13"
     assert got.cycles.tolist() == [10, 20, 20, 35]
     assert got.meta["seed"] == 3 and got.result == {"end_cycle": 99}
+    assert got.written_by == {"omnipen": omnipen_version(), "protocol": PROTOCOL_VERSION}
+
+
+def test_a_record_that_names_no_writer_loads(tmp_path: Path) -> None:
+    """Records from before ``written_by`` existed still load, and say so."""
+    path = tmp_path / "old.npz"
+    meta = json.dumps({"format": "omnipen-record/1", "seed": 3})
+    np.savez_compressed(path, cycle=np.zeros(0, np.uint64), data=np.zeros(0, np.uint8),
+                        meta=np.array(meta), result=np.array("{}"))  # fmt: skip
+    got = load_recording(path)
+    assert got.written_by is None and describe(got.written_by) == "an unknown omnipen"
+    assert describe({"omnipen": "0.1.0", "protocol": "1.2"}) == "omnipen 0.1.0, protocol 1.2"
 
 
 def test_bad_record_files_are_one_line_errors(tmp_path: Path) -> None:

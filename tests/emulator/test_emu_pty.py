@@ -34,6 +34,7 @@ from protocol import messages as m
 from protocol.errors import PortError
 from protocol.events import Connected, LinkConfig
 from protocol.link import Link, Role
+from protocol.provenance import PROTOCOL_VERSION, omnipen_version
 
 from .helpers import distance_to_polyline, square, zigzag
 
@@ -232,6 +233,7 @@ def test_record_then_omnipen_replay_is_bit_identical(
     assert omnipen(["replay", str(rec)]) == 0
     out = capsys.readouterr().out
     assert f"run digest  {summary['run_digest']}" in out and "identical" in out
+    assert f"(recorded by omnipen {omnipen_version()}, protocol {PROTOCOL_VERSION})" in out
 
 
 def _status(link: Link, port: serial.Serial) -> tuple[m.Status, float]:
