@@ -103,6 +103,7 @@ MODULES: dict[str, tuple[str, ...]] = {
     ),
 }
 
+_RECORD_TESTS = ("tests/emulator/test_emu_paper_record.py", "tests/emulator/test_emu_device.py")
 #: Modules ``--module`` may name that the default run (issue 14's seven above) leaves out.
 OTHER_MODULES: dict[str, tuple[str, ...]] = {
     "host/planner/motion.py": ("tests/planner/test_motion.py",),
@@ -118,6 +119,9 @@ OTHER_MODULES: dict[str, tuple[str, ...]] = {
         "tests/emulator/test_emu_versions.py",
         "tests/emulator/test_emu_answer_wait.py",
     ),
+    "firmware_model/emulator/record.py": _RECORD_TESTS,
+    "firmware_model/emulator/replay.py": _RECORD_TESTS,
+    "protocol/provenance.py": _RECORD_TESTS,
 }
 
 #: Helpers whose call can be replaced by one argument: name -> index of the passed-through
