@@ -28,7 +28,8 @@ at heading ``θ + Δθ/2`` (eqs. 1-2 integrated).  The pen tip is eq. (3):
 the robot counter-clockwise (eq. 2).
 "
 Plant profiles (:mod:`firmware_model.plant_profile`).  The ``ideal`` plant is the model
-above, exactly.  Any other plant runs :func:`_real_step` instead, ``N_SUB`` sub-steps per Ts:
+above, exactly.  Any other plant runs :func:`_real_step` instead, ``substeps`` sub-steps per
+Ts (the profile's integration step, :data:`N_SUB` by default):
 
 * the true wheel radii r1, r2, half wheel distance L and pen offset D of this unit (drawn
   from the plant seed) replace the believed ones in the body kinematics and eq. (3);
@@ -65,7 +66,7 @@ from scipy.linalg import expm
 from firmware_model.fixedpoint import wrap_s
 from firmware_model.jithints import likely, unlikely
 from firmware_model.latency import L_PID
-from firmware_model.plant_profile import IDEAL_PLANT, PlantProfile
+from firmware_model.plant_profile import DEFAULT_SUBSTEPS, IDEAL_PLANT, PlantProfile
 from firmware_model.profile import RobotProfile
 from firmware_model.qformats import COUNT_BITS
 
@@ -113,10 +114,12 @@ FP_F_CASTER = 37  # caster rolling resistance, N
 FP_HEAD = 38  # ideal plant: ZOH matrices (9 state, 3 input) over the first L_PID cycles of a Ts
 FP_TAIL = 50  # ... and over the remaining Ts - L_PID cycles
 FP_HEAD_W = 62  # non-ideal plant: share of its first sub-step under the previous duties
-FP_SIZE = 63
+FP_NSUB = 63  # non-ideal plant: sub-steps per Ts
+FP_SIZE = 64
 
-#: Sub-steps per Ts of a non-ideal plant (0.1 ms at Ts = 1 ms; τe = 0.5 ms).
-N_SUB = 10
+#: Default sub-steps per Ts of a non-ideal plant (0.1 ms at Ts = 1 ms; τe = 0.5 ms); the
+#: profile's ``substeps`` (``python tools/plant_substeps.py``: speed and ink against finer steps).
+N_SUB = DEFAULT_SUBSTEPS
 #: Speed below which drag forces fade linearly (regularised Coulomb drag), mm/s.
 DRAG_V_MM_S = 1.0
 G = 9.81
@@ -185,14 +188,15 @@ def plant_params(
         ad, bd = motor_matrices(p, cycles)
         fp[base : base + 9] = ad.ravel()
         fp[base + 9 : base + 12] = bd
-    fp[FP_HEAD_W] = min(1.0, L_PID * N_SUB / p.ts_cycles)
+    fp[FP_HEAD_W] = min(1.0, L_PID * plant.substeps / p.ts_cycles)
     if plant.is_ideal:
         return fp
     unit = plant.unit(seed)
     c = motor_constants(p)
     n = float(p.gear_ratio)
-    h = p.ts_ms * 1e-3 / N_SUB
+    h = p.ts_ms * 1e-3 / plant.substeps
     fp[FP_REAL] = 1.0
+    fp[FP_NSUB] = plant.substeps
     fp[FP_H] = h
     fp[FP_EI] = math.exp(-h * c["r"] / c["la"])
     fp[FP_KE] = c["ke"]
@@ -321,7 +325,7 @@ def _advance(
 def plant_step(ps: NDArray[np.float64], fp: NDArray[np.float64], pwm1: float, pwm2: float) -> None:
     """Advance the plant by one Ts with PWM duties ``pwm1``, ``pwm2`` (in PWM LSB) held."""
     if fp[FP_REAL] != 0.0:
-        _real_step(ps, fp, pwm1, pwm2, pwm1, pwm2)
+        _real_ts(ps, fp, pwm1, pwm2, pwm1, pwm2)
         return
     _advance(ps, fp, FP_AD, pwm1, pwm2)
 
@@ -338,7 +342,7 @@ def plant_step_latched(
     """One Ts from a PID strobe: duties ``old`` for L_PID cycles, then ``new`` until the next."""
     if fp[FP_REAL] != 0.0:
         w = fp[FP_HEAD_W]
-        _real_step(ps, fp, new1, new2, w * old1 + (1.0 - w) * new1, w * old2 + (1.0 - w) * new2)
+        _real_ts(ps, fp, new1, new2, w * old1 + (1.0 - w) * new1, w * old2 + (1.0 - w) * new2)
         return
     _advance(ps, fp, FP_HEAD, old1, old2)
     _advance(ps, fp, FP_TAIL, new1, new2)
@@ -406,7 +410,7 @@ def _clamp(x: float, lo: float, hi: float) -> float:
 
 
 @njit(cache=True, inline="always")
-def _real_step(
+def _real_ts(
     ps: NDArray[np.float64],
     fp: NDArray[np.float64],
     pwm1: float,
@@ -414,7 +418,27 @@ def _real_step(
     first1: float,
     first2: float,
 ) -> None:
-    """One Ts of a non-ideal plant in ``N_SUB`` sub-steps (module docstring); the first
+    """:func:`_real_step` in the profile's ``fp[FP_NSUB]`` sub-steps.  The default count is
+    passed as the constant it is: the compiler then unrolls the sub-steps (about 4 % faster
+    than a loop counted at run time, ``python tools/bench_pair.py --plant realistic``)."""
+    n = int(fp[FP_NSUB])
+    if n == N_SUB:
+        _real_step(ps, fp, pwm1, pwm2, first1, first2, N_SUB)
+    else:
+        _real_step(ps, fp, pwm1, pwm2, first1, first2, n)
+
+
+@njit(cache=True, inline="always")
+def _real_step(
+    ps: NDArray[np.float64],
+    fp: NDArray[np.float64],
+    pwm1: float,
+    pwm2: float,
+    first1: float,
+    first2: float,
+    n_sub: int,
+) -> None:
+    """One Ts of a non-ideal plant in ``n_sub`` sub-steps (module docstring); the first
     sub-step's duties are ``first1``, ``first2`` (the PWM latency's mean duty).
 
     The state lives in scalars over the sub-steps (wheel 0 and 1 side by side, each the
@@ -445,7 +469,7 @@ def _real_step(
     stuck0, stuck1 = ps[PS_STUCK] != 0.0, ps[PS_STUCK + 1] != 0.0
     s0 = 0.0
     s1 = 0.0
-    for j in range(N_SUB):
+    for j in range(n_sub):
         # Drag on the body from the contact speeds (mm/s): the pen tip, at -D along the
         # heading, moves at v along it and -D Ω across it; the caster resists v.
         v = 0.5 * (u0 + u1)

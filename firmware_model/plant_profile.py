@@ -34,6 +34,8 @@ from protocol.tomlconfig import from_mapping, load_toml
 SHIPPED = ("ideal", "realistic")
 #: The plant the user-facing entry points default to (OWNERS.md fixed decision).
 DEFAULT_PLANT = "realistic"
+#: Default ``substeps``: the non-ideal plant's integration step is Ts / 10 = 0.1 ms.
+DEFAULT_SUBSTEPS = 10
 
 
 class Param(NamedTuple):
@@ -162,7 +164,19 @@ PARAMETERS: dict[str, Param] = {
         "rolling resistance of the caster, opposing the body's forward motion",
         "Crr ~ 0.03 of ~0.1 kg on a small ball caster with paper: 0.03 N",
     ),
+    "substeps": Param(
+        "1",
+        1,
+        100,
+        "not an imperfection: the integration step of a non-ideal plant is Ts / substeps "
+        "(an integer; the ideal plant is exact and ignores it)",
+        "0.1 ms, a fifth of the motor's electrical time constant La/R = 0.5 ms; 10 "
+        "(python tools/plant_substeps.py: realtime factor and ink against finer steps)",
+    ),
 }
+
+#: Parameters that are integers; the rest are floats.
+INTEGER_PARAMETERS = frozenset({"substeps"})
 
 
 @dataclass(frozen=True)
@@ -184,12 +198,16 @@ class PlantProfile:
     pen_normal_n: float = 0.0
     pen_mu: float = 0.0
     caster_drag_n: float = 0.0
+    substeps: int = DEFAULT_SUBSTEPS
     name: str = "custom"
 
     def __post_init__(self) -> None:
         for key, spec in PARAMETERS.items():
             value = getattr(self, key)
-            if not (isinstance(value, float) and math.isfinite(value)):
+            if key in INTEGER_PARAMETERS:
+                if not isinstance(value, int) or isinstance(value, bool):
+                    raise ConfigError(f"plant {key} must be an integer, got {value!r}")
+            elif not (isinstance(value, float) and math.isfinite(value)):
                 raise ConfigError(f"plant {key} must be a finite number, got {value!r}")
             if not spec.low <= value <= spec.high:
                 raise ConfigError(
@@ -207,7 +225,9 @@ class PlantProfile:
     def is_ideal(self) -> bool:
         """Every imperfection neutral: the plant runs today's exact linear integration."""
         return all(
-            getattr(self, f.name) == f.default for f in dataclasses.fields(self) if f.name != "name"
+            getattr(self, f.name) == f.default
+            for f in dataclasses.fields(self)
+            if f.name not in ("name", "substeps")
         )
 
     def unit(self, seed: int) -> PlantUnit:
@@ -226,7 +246,8 @@ class PlantProfile:
         """This profile with every imperfection except ``names`` neutral (cause breakdowns)."""
         ideal = PlantProfile()
         keep = {n: getattr(self, n) for n in names}
-        return dataclasses.replace(ideal, name=f"{self.name}:{'+'.join(names)}", **keep)
+        name = f"{self.name}:{'+'.join(names)}"
+        return dataclasses.replace(ideal, name=name, substeps=self.substeps, **keep)
 
 
 class PlantUnit(NamedTuple):

@@ -23,7 +23,7 @@ median over the rounds of the step from the level above (its marginal cost: what
 with the rest is not counted twice).  It also prints the latency floor of the
 realistic plant: the serial chain of dependent operations through one of its sub-steps
 (``_CHAIN``, read off :func:`firmware_model.plant._real_step`), each operation's latency
-measured on this machine, times ``N_SUB``.
+measured on this machine, times the realistic plant's ``substeps``.
 
 Usage: ``python tools/bench_firmware.py [--runs N] [--breakdown]``.
 """
@@ -49,7 +49,6 @@ from firmware_model.ctrl_layout import ARCH_INDEX, ARCH_REGISTERS, CS_PWM
 from firmware_model.device import DeviceCore
 from firmware_model.params import fixed_params
 from firmware_model.plant import (
-    N_SUB,
     PS_CONTACT,
     new_plant_state,
     pen_position,
@@ -222,9 +221,9 @@ def _rounds(fs: list[Callable[[], Any]], runs: int) -> list[list[float]]:
     return ts
 
 
-def chain_floor(runs: int) -> float:
-    """Print the latency of each operation of :data:`_CHAIN` and the floor of a realistic
-    Ts; returns the floor, ns per Ts."""
+def chain_floor(runs: int, substeps: int) -> float:
+    """Print the latency of each operation of :data:`_CHAIN` and the floor of a Ts of a
+    non-ideal plant in ``substeps``; returns the floor, ns per Ts."""
     n = 2_000_000
     rounds = _rounds(
         [
@@ -244,11 +243,11 @@ def chain_floor(runs: int) -> float:
     ops = ", ".join(f"{_CHAIN[op]} {op} x {lat[op]:.2f} ns" for op in _CHAIN)
     ops += f" (a min or max as a select: {lat['minmax']:.2f} ns)"
     print(
-        f"  realistic plant's serial chain per sub-step: {ops} = {sub:.1f} ns; x N_SUB = {N_SUB}: "
-        f"{sub * N_SUB:.0f} ns per Ts, at most {1e6 / (sub * N_SUB):.0f}x real time for that "
-        f"chain alone"
+        f"  realistic plant's serial chain per sub-step: {ops} = {sub:.1f} ns; x substeps = "
+        f"{substeps}: {sub * substeps:.0f} ns per Ts, at most {1e6 / (sub * substeps):.0f}x real "
+        f"time for that chain alone"
     )
-    return sub * N_SUB
+    return sub * substeps
 
 
 def breakdown(ref: Reference, name: str, plant: PlantProfile, runs: int) -> None:
@@ -379,7 +378,7 @@ def main() -> int:
     if args.breakdown:
         for name in ("ideal", "realistic"):
             breakdown(ref, name, load_plant(name), args.runs)
-        chain_floor(args.runs)
+        chain_floor(args.runs, load_plant("realistic").substeps)
         return 0
     for name in ("ideal", "realistic"):
         plant = load_plant(name)

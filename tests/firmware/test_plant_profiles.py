@@ -5,11 +5,14 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import re
+from pathlib import Path
 
 import numpy as np
 import pytest
 
 from firmware_model.plant import (
+    N_SUB,
     PS_PSI,
     PS_TH,
     PS_W,
@@ -18,6 +21,7 @@ from firmware_model.plant import (
     plant_step,
 )
 from firmware_model.plant_profile import (
+    DEFAULT_SUBSTEPS,
     IDEAL_PLANT,
     PARAMETERS,
     SHIPPED,
@@ -84,6 +88,42 @@ def test_the_realistic_plant_errs_like_the_papers_robot(path: str, measured: flo
 def _plant(**kw: float) -> tuple[np.ndarray, np.ndarray]:
     fp = plant_params(P, dataclasses.replace(IDEAL_PLANT, **kw), 0)
     return new_plant_state(0), fp
+
+
+def _speeds_after_a_step(plant: PlantProfile) -> np.ndarray:
+    ps, fp = new_plant_state(0), plant_params(P, plant, 0)
+    for _ in range(10):  # 10 ms at constant duties, from rest
+        plant_step(ps, fp, 1000.0, -600.0)
+    return np.array([ps[PS_W], ps[3 + PS_W]])
+
+
+def test_sub_steps_converge_to_the_exact_motor_at_first_order() -> None:
+    """A non-ideal plant whose only difference is a stated (rated) supply is the ideal motor
+    integrated in ``substeps`` (current exact with the speed held): its speed error against
+    the exact zero-order hold halves with each doubling of the sub-steps."""
+    exact = _speeds_after_a_step(IDEAL_PLANT)
+    err = {}
+    for n in (5, 10, 20):
+        plant = dataclasses.replace(IDEAL_PLANT, supply_v=P.supply_v, substeps=n)
+        assert not plant.is_ideal
+        err[n] = np.abs(_speeds_after_a_step(plant) / exact - 1.0)
+    assert err[10] == pytest.approx([0.00404, 0.00404], rel=0.02)  # measured 0.004041 both
+    assert err[5] / err[20] == pytest.approx([3.90, 3.90], rel=0.02)  # measured 3.899
+
+
+def test_substeps_is_an_integer_in_range_and_not_an_imperfection(tmp_path: Path) -> None:
+    assert dataclasses.replace(IDEAL_PLANT, substeps=3).is_ideal  # the exact plant ignores it
+    assert REALISTIC.substeps == DEFAULT_SUBSTEPS == N_SUB == 10
+    assert REALISTIC.only("backlash_deg").substeps == REALISTIC.substeps
+    for text, error in (("2.5", "substeps must be int, got float"),
+                        ("0", "substeps = 0 1 is outside its range [1, 100]"),
+                        ("101", "outside its range [1, 100]")):  # fmt: skip
+        bad = tmp_path / "bad.toml"
+        bad.write_text(f"[plant]\nsubsteps = {text}\n")
+        with pytest.raises(ConfigError, match=re.escape(error)):
+            load_plant(str(bad))
+    with pytest.raises(ConfigError, match="plant substeps must be an integer, got True"):
+        PlantProfile(substeps=True)
 
 
 def test_a_duty_below_the_dead_zone_does_not_turn_the_motor() -> None:
