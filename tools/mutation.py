@@ -104,6 +104,7 @@ MODULES: dict[str, tuple[str, ...]] = {
 }
 
 _RECORD_TESTS = ("tests/emulator/test_emu_paper_record.py", "tests/emulator/test_emu_device.py")
+_PLANT_TESTS = ("tests/firmware/test_plant_profiles.py", "tests/firmware/test_plant.py")
 #: Modules ``--module`` may name that the default run (issue 14's seven above) leaves out.
 OTHER_MODULES: dict[str, tuple[str, ...]] = {
     "host/planner/motion.py": ("tests/planner/test_motion.py",),
@@ -122,6 +123,8 @@ OTHER_MODULES: dict[str, tuple[str, ...]] = {
     "firmware_model/emulator/record.py": _RECORD_TESTS,
     "firmware_model/emulator/replay.py": _RECORD_TESTS,
     "protocol/provenance.py": _RECORD_TESTS,
+    "firmware_model/plant_profile.py": _PLANT_TESTS,
+    "firmware_model/plant.py": _PLANT_TESTS,
 }
 
 #: Helpers whose call can be replaced by one argument: name -> index of the passed-through

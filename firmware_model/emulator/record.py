@@ -33,6 +33,8 @@ from protocol.errors import ReplayError
 from protocol.provenance import provenance
 
 FORMAT = "omnipen-record/1"
+#: The arrays of a record file.
+ARRAYS = ("cycle", "data", "meta", "result")
 
 
 @dataclass
@@ -95,15 +97,25 @@ def load_recording(path: str | Path) -> Recording:
     """Read a record file; raises :class:`ReplayError` if it is missing or not one."""
     p = Path(path)
     try:
-        with np.load(p, allow_pickle=False) as z:
+        archive = np.load(p, allow_pickle=False)
+    except FileNotFoundError as err:
+        raise ReplayError(f"{p}: no such file") from err
+    except (OSError, ValueError, zipfile.BadZipFile) as err:
+        # numpy's own text for a file that is no .npz suggests loading pickles: not said here.
+        raise ReplayError(f"{p}: not an omnipen record file (not a NumPy .npz archive)") from err
+    if not isinstance(archive, np.lib.npyio.NpzFile):  # a lone .npy array
+        raise ReplayError(f"{p}: not an omnipen record file (not a NumPy .npz archive)")
+    with archive as z:
+        missing = [name for name in ARRAYS if name not in z.files]
+        if missing:
+            raise ReplayError(f"{p}: not an omnipen record file (no {', '.join(missing)} array)")
+        try:
             cycles = z["cycle"].astype(np.int64)
             data = z["data"].astype(np.uint8).tobytes()
             meta = json.loads(str(z["meta"]))
             result = json.loads(str(z["result"]))
-    except FileNotFoundError as err:
-        raise ReplayError(f"{p}: no such file") from err
-    except (OSError, KeyError, ValueError, zipfile.BadZipFile) as err:
-        raise ReplayError(f"{p}: not an omnipen record file ({err})") from err
+        except (OSError, ValueError, zipfile.BadZipFile) as err:
+            raise ReplayError(f"{p}: corrupt record ({type(err).__name__})") from err
     if meta.get("format") != FORMAT:
         raise ReplayError(f"{p}: unsupported record format {meta.get('format')!r}")
     if len(cycles) != len(data) or (len(cycles) and np.any(np.diff(cycles) < 0)):

@@ -7,7 +7,7 @@ statistics; -o writes the plan file (JSON) for `omnipen draw`, --svg a preview.
 
 INPUT may also be:
   art.svg     vector art: paths, shapes, transforms, viewBox and units are read and its curves
-              drawn as they are (no Canny, no smoothing), one vertex per --pen-speed x Tc.  An
+              drawn as they are (no Canny, no smoothing), one vertex per --speed x Tc.  An
               SVG whose width/height state a unit (mm, cm, in, pt, px at 96/in) keeps its size,
               its page's top-left corner on the drawing area's top-left corner (SVG's y points
               down, the paper's up: y_paper = height - y_svg); otherwise, or with --fit, the art

@@ -230,7 +230,10 @@ def test_replay_is_bit_identical(tmp_path: Path) -> None:
     assert not late.identical and late.run_digest != s["run_digest"]
     # The record names the omnipen that wrote it; a difference names both when they differ.
     assert again.recorded_by == again.replayed_by == provenance()
-    assert "recorded by" not in late.difference()
+    assert late.difference() == (
+        f"replay differs from the recording: run digest {late.run_digest[:16]} vs "
+        f"{s['run_digest'][:16]}, ink {late.ink_sha256[:16]} vs {s['ink_sha256'][:16]}"
+    )  # and no "recorded by": the same omnipen
     older = {"omnipen": "0.0.9", "protocol": "1.1"}
     bad.save(bad_path, {**r.meta, "written_by": older}, r.result)
     assert (

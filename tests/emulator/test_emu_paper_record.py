@@ -64,6 +64,10 @@ def test_record_round_trip(tmp_path: Path) -> None:
     assert got.cycles.tolist() == [10, 20, 20, 35]
     assert got.meta["seed"] == 3 and got.result == {"end_cycle": 99}
     assert got.written_by == {"omnipen": omnipen_version(), "protocol": PROTOCOL_VERSION}
+    assert rec.count == 4
+    assert json.loads(str(np.load(path)["meta"])) == got.meta  # stored as it loads
+    empty_cycles, empty_data = Recorder().arrays()
+    assert len(empty_cycles) == 0 and empty_data == b""
 
 
 def test_a_record_that_names_no_writer_loads(tmp_path: Path) -> None:
@@ -82,5 +86,25 @@ def test_bad_record_files_are_one_line_errors(tmp_path: Path) -> None:
         load_recording(tmp_path / "missing.npz")
     junk = tmp_path / "junk.npz"
     junk.write_bytes(b"not a zip")
-    with pytest.raises(ReplayError, match="not an omnipen record"):
+    with pytest.raises(ReplayError, match=r"not an omnipen record file \(not a NumPy \.npz"):
         load_recording(junk)
+    junk.write_bytes(bytes(range(256)) * 4)  # numpy takes this for a pickle
+    with pytest.raises(ReplayError, match=r"^[^\n]*not a NumPy \.npz archive\)$"):
+        load_recording(junk)
+    np.savez(junk.with_suffix(".npz"), cycle=np.zeros(0, np.uint64), meta=np.array("{"))
+    with pytest.raises(ReplayError, match=r"not an omnipen record file \(no data, result array\)"):
+        load_recording(junk.with_suffix(".npz"))
+    np.save(junk.with_suffix(".npy"), np.zeros(3))
+    with pytest.raises(ReplayError, match=r"not a NumPy \.npz archive"):
+        load_recording(junk.with_suffix(".npy"))
+    np.savez(junk.with_suffix(".npz"), cycle=np.zeros(0, np.uint64), data=np.zeros(0, np.uint8),
+             meta=np.array("{"), result=np.array("{}"))  # fmt: skip
+    with pytest.raises(ReplayError, match=r"corrupt record \(JSONDecodeError\)"):
+        load_recording(junk.with_suffix(".npz"))
+    meta = np.array(json.dumps({"format": "omnipen-record/1"}))
+    for cycles, data in (([1, 2], [7]), ([2, 1], [7, 8])):  # a byte without a cycle; time back
+        bad = tmp_path / "bad.npz"
+        np.savez_compressed(bad, cycle=np.array(cycles, np.uint64), data=np.array(data, np.uint8),
+                            meta=meta, result=np.array("{}"))  # fmt: skip
+        with pytest.raises(ReplayError, match="corrupt record"):
+            load_recording(bad)
