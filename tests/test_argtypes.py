@@ -10,7 +10,7 @@ from pathlib import Path
 import pytest
 
 from host.cli import build_parser
-from host.commands.argtypes import number, odd_or_zero
+from host.commands.argtypes import number, odd_or_zero, output_file
 from host.commands.draw import load_input
 from host.commands.plan import plan_config, plan_options_given
 from host.planner.config import PlanConfig
@@ -60,6 +60,28 @@ def test_rejected_values_say_why(parse: object, text: str, message: str) -> None
     with pytest.raises(argparse.ArgumentTypeError) as exc:
         parse(text)
     assert str(exc.value) == message
+
+
+def test_an_output_file_needs_a_writable_folder_now(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Checked when the command line is read, not when a long run writes its result."""
+    assert output_file(str(tmp_path / "robot.toml")) == tmp_path / "robot.toml"
+    monkeypatch.chdir(tmp_path)
+    assert output_file("plan.json") == Path("plan.json")  # the current folder
+    (tmp_path / "a-file").write_text("")
+    for text, message in (
+        (str(tmp_path / "missing" / "x.toml"), f"no such folder '{tmp_path / 'missing'}'"),
+        (str(tmp_path / "a-file" / "x.toml"), f"no such folder '{tmp_path / 'a-file'}'"),
+        (str(tmp_path), "is a folder, not a file name"),
+    ):
+        with pytest.raises(argparse.ArgumentTypeError) as exc:
+            output_file(text)
+        assert str(exc.value) == f"{text}: {message}"
+    # Root may write anywhere, so the permission check is taken from os.access.
+    monkeypatch.setattr("os.access", lambda path, mode: False)
+    with pytest.raises(argparse.ArgumentTypeError, match=r"the folder '\.' is not writable"):
+        output_file("plan.json")
 
 
 def test_bad_bounds_are_programming_errors() -> None:

@@ -12,6 +12,7 @@ from __future__ import annotations
 import contextlib
 import dataclasses
 import math
+import os
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -202,6 +203,19 @@ def _journal_to_resume(request: DrawRequest, path: Path) -> Journal:
     return journal
 
 
+def make_out_dir(path: str | Path) -> Path:
+    """Create the output folder (and its parents) if need be; a one-line ConfigError if it
+    cannot be created or written, so a drawing never ends in a failed write."""
+    out = Path(path)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as err:
+        raise ConfigError(f"{out}: cannot create the output folder ({err.strerror})") from err
+    if not os.access(out, os.W_OK | os.X_OK):
+        raise ConfigError(f"{out}: the output folder is not writable")
+    return out
+
+
 def trace_file(request: DrawRequest) -> Path:
     """Where the emulator we start for ``request`` writes its trace archive."""
     return Path(request.out_dir) / "trace.npz"
@@ -225,7 +239,7 @@ def draw(
     resume = None
     if request.resume:
         resume = _journal_to_resume(request, out / JOURNAL)
-    out.mkdir(parents=True, exist_ok=True)
+    make_out_dir(out)
     trace_path = trace_file(request)
     trace_path.unlink(missing_ok=True)  # an emulator started early writes it only at exit
     options = JobOptions(

@@ -33,7 +33,7 @@ import sys
 from pathlib import Path
 
 from firmware_model.plant_profile import DEFAULT_PLANT, add_plant_arguments
-from host.commands.argtypes import number
+from host.commands.argtypes import number, output_file
 from host.commands.draw import speed_value
 from protocol.errors import ConfigError
 
@@ -69,7 +69,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument(
         "--out",
-        type=Path,
+        type=output_file,
         default=Path("omnipen-calibrated.toml"),
         metavar="TOML",
         help="robot TOML to write (default omnipen-calibrated.toml)",

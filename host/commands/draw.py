@@ -207,13 +207,13 @@ def check_port_options(
 
 
 def run(args: argparse.Namespace) -> int:
-    from host.client.drawing import DrawRequest, start_emulator, trace_file
+    from host.client.drawing import DrawRequest, make_out_dir, start_emulator, trace_file
     from host.client.figure_process import FigureProcess
     from host.client.robot import load_robot_settings
 
     check_port_options(args.port, args.speed, args.faults, args.plant, args.plant_seed)
     check_input(args)
-    out = args.out or Path("omnipen-out") / args.input.stem
+    out = make_out_dir(args.out or Path("omnipen-out") / args.input.stem)  # before any work
     request = DrawRequest(
         plan=None,
         port=args.port,

@@ -32,7 +32,7 @@ import json
 from pathlib import Path
 from typing import Any
 
-from host.commands.argtypes import number, odd_or_zero
+from host.commands.argtypes import number, odd_or_zero, output_file
 
 #: Planning options whose value is converted; every other planning dest is a PlanConfig field.
 _CONVERTED = ("config", "start", "canny", "settle_ms", "tc_ms")
@@ -44,8 +44,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "input", type=Path, metavar="INPUT", help="picture, SVG, video file or camera:N"
     )
-    parser.add_argument("-o", "--output", type=Path, metavar="PLAN", help="write the plan file")
-    parser.add_argument("--svg", type=Path, metavar="FILE", help="write an SVG preview")
+    parser.add_argument(
+        "-o", "--output", type=output_file, metavar="PLAN", help="write the plan file"
+    )
+    parser.add_argument("--svg", type=output_file, metavar="FILE", help="write an SVG preview")
     parser.add_argument("--json", action="store_true", help="print the statistics as JSON")
     add_plan_options(parser)
 

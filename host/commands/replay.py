@@ -16,12 +16,14 @@ import argparse
 import json
 from pathlib import Path
 
+from host.commands.argtypes import output_file
+
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("file", type=Path, help="record file written by omnipen emulator --record")
     parser.add_argument(
         "--paper",
-        type=Path,
+        type=output_file,
         action="append",
         default=[],
         metavar="OUT.png|OUT.svg",

@@ -93,3 +93,18 @@ def test_the_last_status_is_the_newest_by_tick_until_a_reboot() -> None:
     tel.rebooted()  # the tick count starts again
     tel.add_status(at[3])
     assert tel.last is at[3] and len(tel.statuses) == 4
+
+
+def test_the_output_folder_is_made_or_refused_in_one_line(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    from host.client.drawing import make_out_dir
+
+    assert make_out_dir(tmp_path / "a" / "b") == tmp_path / "a" / "b"
+    assert (tmp_path / "a" / "b").is_dir()
+    (tmp_path / "f").write_text("")
+    with pytest.raises(ConfigError, match=r"f/out: cannot create the output folder \("):
+        make_out_dir(tmp_path / "f" / "out")
+    monkeypatch.setattr("os.access", lambda path, mode: False)  # root may write anywhere
+    with pytest.raises(ConfigError, match=r"/a/b: the output folder is not writable$"):
+        make_out_dir(tmp_path / "a" / "b")

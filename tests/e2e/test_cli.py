@@ -134,11 +134,13 @@ def test_version_mismatch_is_a_one_line_error(
          "bad-plant.toml: plant backlash_deg = 9 deg is outside its range [0, 5]"),
         (["--port", "/dev/omnipen-missing-port", "--plant", "ideal"], 1,
          "--plant and --plant-seed apply to the emulator only"),
+        (["--out", "{tmp}/bad-plant.toml/out"], 1,
+         "bad-plant.toml/out: cannot create the output folder (Not a directory)"),
     ],
     ids=[
         "missing-port", "refused-socket", "faults-on-a-real-port", "plan-option-on-a-plan",
         "bad-speed", "zero-speed", "unknown-plant", "plant-value-out-of-range",
-        "plant-on-a-real-port",
+        "plant-on-a-real-port", "out-folder-under-a-file",
     ],
 )  # fmt: skip
 def test_draw_user_errors(
