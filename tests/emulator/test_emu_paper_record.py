@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import json
+import os
+import pickle
 import re
 from pathlib import Path
 
@@ -94,6 +96,15 @@ def test_bad_record_files_are_one_line_errors(tmp_path: Path) -> None:
     np.savez(junk.with_suffix(".npz"), cycle=np.zeros(0, np.uint64), meta=np.array("{"))
     with pytest.raises(ReplayError, match=r"not an omnipen record file \(no data, result array\)"):
         load_recording(junk.with_suffix(".npz"))
+
+    class Payload:  # a pickle that makes a folder when loaded
+        def __reduce__(self) -> tuple[object, tuple[str]]:
+            return os.mkdir, (str(tmp_path / "ran"),)
+
+    junk.write_bytes(pickle.dumps(Payload()))
+    with pytest.raises(ReplayError, match=r"not a NumPy \.npz archive"):
+        load_recording(junk)
+    assert not (tmp_path / "ran").exists()  # a record file never runs code
     np.save(junk.with_suffix(".npy"), np.zeros(3))
     with pytest.raises(ReplayError, match=r"not a NumPy \.npz archive"):
         load_recording(junk.with_suffix(".npy"))
