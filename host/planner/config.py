@@ -13,7 +13,7 @@ import math
 from pathlib import Path
 from typing import Any
 
-from protocol.errors import ConfigError
+from protocol.errors import ConfigError, PlanError
 from protocol.tomlconfig import from_mapping, load_toml
 
 #: The paper's trajectory control period Tc (s).
@@ -26,6 +26,13 @@ PEN_SETTLE_S_DEFAULT = 0.150
 #: the robot draws on, and far inside the wire's int32 µm range (±2147 m), so a plan within
 #: it always fits the wire.  Larger sizes are refused before any planning work starts.
 MAX_SIZE_MM = 10_000.0
+#: Most pen points a plan may hold: 22 h of robot time at Tc = 20 ms, about 1 GB to plan
+#: (a 38-million-point plan took 9.4 GB).  Sampling that would need more, as a pen speed,
+#: acceleration or d_max near zero does, is refused before its arrays are allocated.
+MAX_PLAN_POINTS = 4_000_000
+#: Tc bounds (s): the device's Tc is a whole number of its 1 ms PID periods.
+TC_S_MIN = 0.001
+TC_S_MAX = 1.0
 
 ORDERS = ("greedy", "improved")
 SAMPLINGS = ("fast", "paper", "arclength")
@@ -148,6 +155,11 @@ class PlanConfig:
                     f"{name} must be at most {MAX_SIZE_MM:g} mm (10 m) in size, "
                     f"got {getattr(self, name):g}"
                 )
+        if not TC_S_MIN <= self.tc_s <= TC_S_MAX:
+            raise ConfigError(
+                f"tc_s must be {TC_S_MIN:g} .. {TC_S_MAX:g} s (a whole number of the device's "
+                f"1 ms PID periods), got {self.tc_s:g}"
+            )
         if self.margin_mm < 0 or self.pen_settle_s < 0 or self.fit_tolerance_px < 0:
             raise ConfigError("margin_mm, pen_settle_s and fit_tolerance_px must be >= 0")
         if 2 * self.margin_mm >= min(self.width_mm, self.height_mm):
@@ -166,6 +178,16 @@ class PlanConfig:
     def to_dict(self) -> dict[str, Any]:
         """The options as a plain TOML/JSON-compatible mapping."""
         return dataclasses.asdict(self)
+
+
+def check_plan_points(count: float, tc_s: float) -> None:
+    """PlanError if sampling is about to make more than :data:`MAX_PLAN_POINTS` points."""
+    if count > MAX_PLAN_POINTS:
+        raise PlanError(
+            f"the plan would need {count:.3g} points ({count * tc_s / 3600:.3g} h of robot time "
+            f"at Tc {tc_s * 1000:g} ms), more than {MAX_PLAN_POINTS:,}: raise the speed, the "
+            "acceleration, --d-max or --tc-ms"
+        )
 
 
 def load_plan_config(path: str | Path) -> PlanConfig:

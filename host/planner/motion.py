@@ -30,7 +30,7 @@ from numba import njit
 from numpy.typing import NDArray
 
 from firmware_model.profile import DEFAULT_PROFILE, RobotProfile, load_profile
-from host.planner.config import PlanConfig
+from host.planner.config import PlanConfig, check_plan_points
 from host.planner.kinematics import wheel_rate_factor, wheel_steps
 
 #: Fraction of the motor's no-load speed the planner may ask of a wheel (PID headroom, load).
@@ -336,6 +336,7 @@ def _sample(
     dt = 2.0 * ds / np.maximum(v[:-1] + v[1:], 1e-300)
     t = np.concatenate(([0.0], np.cumsum(dt)))
     total = t[-1]
+    check_plan_points(total / tc, tc)
     count = max(1, math.ceil(total / tc - 1e-9))
     tk = np.minimum(np.arange(1, count + 1) * tc, total)
     i = np.clip(np.searchsorted(t, tk, side="right") - 1, 0, len(ds) - 1)

@@ -36,7 +36,7 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import NDArray
 
-from host.planner.config import MAX_SIZE_MM, PlanConfig
+from host.planner.config import MAX_SIZE_MM, TC_S_DEFAULT, PlanConfig, check_plan_points
 from host.planner.placement import Placement
 from host.planner.plan import Plan, plan_from_points
 from protocol.errors import PlanError
@@ -171,11 +171,15 @@ def _add_shape(shape: object, out: list[SvgShape]) -> None:
     out.append(SvgShape(path, (bb[0], bb[1], bb[2], bb[3])))
 
 
-def flatten_shapes(shapes: Sequence[SvgShape], step_mm: float) -> list[tuple[NDArray, NDArray]]:
-    """Dense polylines (mm, y down) of every subpath, segment ends marked to keep."""
+def flatten_shapes(
+    shapes: Sequence[SvgShape], step_mm: float, tc_s: float = TC_S_DEFAULT
+) -> list[tuple[NDArray, NDArray]]:
+    """Dense polylines (mm, y down) of every subpath, segment ends marked to keep (``tc_s``:
+    the plan's period, for the size check's message)."""
     import svgelements as se
 
     h = step_mm / _FLATTEN_PER_STEP
+    made = 0
     pieces: list[tuple[NDArray[np.float64], NDArray[np.bool_]]] = []
     for shape in shapes:
         subpath: list[tuple[NDArray[np.float64], NDArray[np.bool_]]] = []
@@ -193,6 +197,8 @@ def flatten_shapes(shapes: Sequence[SvgShape], step_mm: float) -> list[tuple[NDA
                 coarse = np.asarray(seg.npoint(np.linspace(0.0, 1.0, 33)), np.float64)
                 length_mm = float(np.hypot(*np.diff(coarse, axis=0).T).sum()) * SVG_MM_PER_PX
                 n = max(4, math.ceil(length_mm / h))
+                made += n
+                check_plan_points(made / _FLATTEN_PER_STEP, tc_s)  # before the arrays
                 t = np.arange(1, n + 1) / n
             xy = np.asarray(seg.npoint(t), np.float64).reshape(-1, 2)
             xy[-1] = (seg.end.x, seg.end.y)
@@ -310,7 +316,7 @@ def plan_svg(
     )
     name = Path(path).name
     placement = art_placement(bbox, page, cfg, fit=fit, name=name)
-    pieces = flatten_shapes(shapes, step_mm(cfg) / placement.scale)
+    pieces = flatten_shapes(shapes, step_mm(cfg) / placement.scale, cfg.tc_s)
     if not pieces:
         raise PlanError(f"{name}: no drawable path (every path has zero length)")
     return _plan(VectorArt(tuple(pieces), page, name), placement, cfg)
@@ -333,6 +339,8 @@ def _plan(art: VectorArt, placement: Placement, cfg: PlanConfig) -> Plan:
     from host.planner.trajectory import build_trajectory
 
     step = step_mm(cfg) / placement.scale
+    length = sum(float(np.hypot(*np.diff(p, axis=0).T).sum()) for p, _ in art.pieces)
+    check_plan_points(length / step + len(art.pieces), cfg.tc_s)  # before resampling
     curves = [resample(p, k, step) for p, k in art.pieces]
     lengths = np.array([len(c) for c in curves], np.int64)
     offsets = np.concatenate(([0], np.cumsum(lengths)))

@@ -31,7 +31,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from host.planner.bspline import SplineBatch
-from host.planner.config import PlanConfig
+from host.planner.config import TC_S_DEFAULT, PlanConfig, check_plan_points
 from host.planner.kinematics import wheel_steps
 from host.planner.motion import MotionLimits, plan_path
 from host.planner.ordering import Order
@@ -63,7 +63,9 @@ def trapezoid_fractions(
     peak = np.where(tri, np.sqrt(lengths * accel), speed)
     t1 = peak / accel
     total = np.where(tri, 2.0 * t1, 2.0 * t1 + (lengths - 2.0 * d_acc) / speed)
-    counts = np.where(lengths > 0, np.maximum(1, np.ceil(total / tc - 1e-9)), 0).astype(np.int64)
+    exact = np.where(lengths > 0, np.maximum(1, np.ceil(total / tc - 1e-9)), 0)
+    check_plan_points(float(exact.sum()), tc)
+    counts = exact.astype(np.int64)
     move = np.repeat(np.arange(len(lengths)), counts)
     k = np.arange(1, int(counts.sum()) + 1) - np.repeat(np.cumsum(counts) - counts, counts)
     t = np.minimum(k * tc, total[move])
@@ -79,13 +81,16 @@ def trapezoid_fractions(
 
 
 def limit_steps(
-    points: NDArray[np.float64], pen: NDArray[np.bool_], d_max: float
+    points: NDArray[np.float64], pen: NDArray[np.bool_], d_max: float, tc: float = TC_S_DEFAULT
 ) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
-    """Split every step with |dx| or |dy| > d_max into equal sub-steps (pen state of its end)."""
+    """Split every step with |dx| or |dy| > d_max into equal sub-steps (pen state of its end;
+    ``tc``, the period, only for the size check's message)."""
     if len(points) < 2:
         return points, pen
     delta = np.diff(points, axis=0)
-    parts = np.maximum(1, np.ceil(np.abs(delta).max(axis=1) / d_max - 1e-9)).astype(np.int64)
+    exact = np.maximum(1, np.ceil(np.abs(delta).max(axis=1) / d_max - 1e-9))
+    check_plan_points(float(exact.sum()) + 1, tc)
+    parts = exact.astype(np.int64)
     if (parts == 1).all():
         return points, pen
     step = np.repeat(np.arange(len(delta)), parts)
@@ -136,7 +141,7 @@ def build_trajectory(
         for pts, down in legs:
             pieces.append(pts)
             states.append(np.full(len(pts), down))
-    points, pen = limit_steps(np.vstack(pieces), np.concatenate(states), config.d_max_mm)
+    points, pen = limit_steps(np.vstack(pieces), np.concatenate(states), config.d_max_mm, tc)
     return Trajectory(points, pen)
 
 
@@ -198,6 +203,7 @@ def fast_trajectory(
     theta = float(np.radians(config.start_theta_deg))
     pieces: list[NDArray[np.float64]] = [pos[None, :]]
     states: list[NDArray[np.bool_]] = [np.zeros(1, np.bool_)]
+    made = 1
     for c, rev in zip(order.curves.tolist(), order.reversed.tolist(), strict=True):
         stroke = dense[bounds[c] : bounds[c + 1]]
         stroke = stroke[::-1] if rev else stroke
@@ -212,6 +218,8 @@ def fast_trajectory(
             ink = stroke[-1:]
         pieces += [transit, ink]
         states += [np.zeros(len(transit), np.bool_), np.ones(len(ink), np.bool_)]
+        made += len(transit) + len(ink)
+        check_plan_points(made, config.tc_s)
         pos = stroke[-1]
     points, pen = np.vstack(pieces), np.concatenate(states)
     _, heading = wheel_steps(

@@ -249,11 +249,18 @@ def bad_inputs(tmp_path_factory: pytest.TempPathFactory) -> Path:
         (["line.png", "--sharpest"], "--sharpest: applies to a video input only"),
         (["line.png", "--fit"], "--fit: applies to an SVG input only"),
         (["camera:x"], "camera:x: a camera is camera:N"),
+        (["line.png", "--tc-ms", "0.5"], "tc_s must be 0.001 .. 1 s"),
+        # Each of these allocated gigabytes to terabytes, or was killed for memory:
+        (["line.png", "--sampling", "arclength", "--accel", "1e-9"],
+         "the plan would need 4.74e+07 points (263 h of robot time at Tc 20 ms), more than"),
+        (["line.png", "--d-max", "1e-9"], "6.25e+10 points (3.47e+05 h of robot time at Tc 20 ms)"),
+        (["layers.svg", "--speed", "1e-9"], "more than 4,000,000: raise the speed"),
     ],
     ids=[
         "width-1e9", "size-3e6", "start-beyond-10m", "svg-no-path", "svg-broken",
         "svg-beyond-range", "svg-missing-layer", "video-unreadable", "sharpest-on-picture",
-        "fit-on-picture", "camera-name",
+        "fit-on-picture", "camera-name", "tc-below-1ms", "plan-too-long-accel",
+        "plan-too-long-d-max", "svg-plan-too-long",
     ],
 )  # fmt: skip
 def test_plan_user_errors(

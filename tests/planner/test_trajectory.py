@@ -12,13 +12,13 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from firmware_model.profile import RobotProfile
-from host.planner.config import PlanConfig, load_plan_config
+from host.planner.config import MAX_PLAN_POINTS, PlanConfig, check_plan_points, load_plan_config
 from host.planner.pipeline import plan_stages
 from host.planner.placement import Placement
 from host.planner.plan import Plan
 from host.planner.samples import line_drawing, portrait
 from host.planner.trajectory import limit_steps, trapezoid_fractions
-from protocol.errors import ConfigError
+from protocol.errors import ConfigError, PlanError
 
 
 def test_defaults_match_the_robot_profile() -> None:
@@ -170,3 +170,15 @@ def test_config_from_toml(tmp_path: Path) -> None:
 def test_config_rejects(change: dict[str, object], message: str) -> None:
     with pytest.raises(ConfigError, match=message):
         dataclasses.replace(PlanConfig(), **change)
+
+
+def test_a_plan_is_refused_past_its_point_limit_before_allocating() -> None:
+    check_plan_points(MAX_PLAN_POINTS, 0.02)  # at the limit: fine
+    with pytest.raises(PlanError, match=r"4e\+06 points \(22\.2 h of robot time at Tc 20 ms\)"):
+        check_plan_points(MAX_PLAN_POINTS + 1, 0.02)
+    # 1 m at 1e-9 mm/s², rest to rest, takes 2 sqrt(L/a) = 2e6 s: refused, not allocated.
+    with pytest.raises(PlanError, match=r"1e\+08 points \(556 h of robot time"):
+        trapezoid_fractions(np.array([1000.0]), 20.0, 1e-9, 0.02)
+    pts = np.array([[0.0, 0.0], [1000.0, 0.0]])
+    with pytest.raises(PlanError, match=r"1e\+09 points"):
+        limit_steps(pts, np.array([False, True]), 1e-6)  # 1 m in 1 nm steps
