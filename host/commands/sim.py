@@ -290,6 +290,7 @@ def load_path(path: str, speed_mm_s: float | None, tc_s: float) -> PathInput:
     import numpy as np
 
     from firmware_model import continuous
+    from host.planner.config import check_plan_points
 
     if speed_mm_s is not None and not (math.isfinite(speed_mm_s) and speed_mm_s > 0):
         raise ConfigError(f"--speed-mm-s must be > 0, got {speed_mm_s}")
@@ -298,6 +299,7 @@ def load_path(path: str, speed_mm_s: float | None, tc_s: float) -> PathInput:
         curve = (
             continuous.circle(50.0, speed) if path == "circle" else continuous.square(100.0, speed)
         )
+        check_plan_points(curve.duration / tc_s, tc_s)  # a speed near zero: before sampling
         xy = curve.sample(tc_s)
         return PathInput(path, curve, xy, np.ones(len(xy), bool), tc_s)
     if speed_mm_s is not None:

@@ -94,6 +94,8 @@ def test_bad_values_are_usage_errors(capsys: pytest.CaptureFixture[str], argv: l
         (["no-such-plan.json", "--law", "continuous"], "no such file"),
         (["circle", "--k", "3"], "--k applies to --law continuous only"),
         (["circle", "--law", "continuous", "--float"], "--float applies to --law discrete"),
+        # It asked numpy for 114 TiB (a MemoryError traceback):
+        (["circle", "--speed-mm-s", "1e-9"], "the plan would need 1.57e+13 points"),
     ],
 )
 def test_user_errors_are_one_line(
