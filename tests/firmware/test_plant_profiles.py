@@ -73,9 +73,17 @@ def test_the_ideal_plant_is_todays_plant_bit_for_bit() -> None:
     assert res.ink_digest == "3290a101d7c2d7c56a90a783c37995ff0dcba37619ec14c7edb393fdc211f834"
 
 
+#: The realistic plant's ink on each path (main at 1f06c4d, before ``substeps`` existed).
+REALISTIC_INK = {
+    "circle": "fbffdaa949f70d92cadc27949fc72262f7dc2cb232c242feaaa0c44358601d9f",
+    "square": "f58469705cb9b4c932af6ddbc0d618a1e47659737eac9b5d45a4d8f7de6db1f2",
+}
+
+
 @pytest.mark.parametrize(("path", "measured"), [("circle", 2.362), ("square", 2.543)])
 def test_the_realistic_plant_errs_like_the_papers_robot(path: str, measured: float) -> None:
     a = _run(path, REALISTIC)
+    assert a.ink_digest == REALISTIC_INK[path]  # bit for bit: any change to the plant shows
     b = _run(path, REALISTIC)
     print(f"\n{path}: Hausdorff {a.max_error_mm:.3f} mm, e(k) {a.ek_max_mm:.3f} mm")
     # The paper measured up to 3.0 mm on hardware; omnipen's figure sits near it.
