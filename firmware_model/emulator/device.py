@@ -466,6 +466,28 @@ class EmulatedDevice:
         the host having sent more, or None.  See :mod:`firmware_model.emulator.hold`."""
         return self.core.host_deadlines(self.now)
 
+    def host_credit_at(self) -> int | None:
+        """The first cycle at which the host can know of a free slot (None: it does now, as
+        the last ACK the device sent had some).  Without one it cannot send a point, so no
+        hold before then can move the underrun later: the next ACK that can tell it is the
+        credit ACK, not before the tick that frees the slots it waits for (a tick frees at
+        most one), or the link's next timer (a keepalive ACK) if that comes first."""
+        link = self.link
+        advertised = link.credit_due_at() - link.config.credit_step
+        if advertised > 0:
+            return None
+        at = None
+        if self.busy():
+            need = link.credit_due_at() - self.core.free_slots
+            if need <= self.config.profile.buffer_capacity - self.core.free_slots:
+                tc = self.timing.tc_cycles
+                at = (self.now // tc + need) * tc
+        timer = link.next_deadline()
+        if timer is not None:
+            t = self.timing.cycle_of_us(timer)
+            at = t if at is None else min(at, t)
+        return None if at is None else max(at, self.now + 1)
+
     def answer_due(self) -> int | None:
         """The first cycle at which the device acts on an answer from the host not having
         arrived, or None if it owes the host nothing: a lane's retransmission timeout, or

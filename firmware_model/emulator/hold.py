@@ -8,8 +8,12 @@ not pending (idle, paused, done, end-of-job buffered, watchdog off).  ``D`` is t
 of the two; the hold starts ``margin`` before the underrun (default 1 s) or ``watchdog_margin``
 before the watchdog expiry (default 200 ms: a keepalive frame is all it takes, and never
 earlier than half-way from the frame that last fed the watchdog, so a margin as long as the
-watchdog period cannot hold virtual time for good), whichever comes first.  With the hold
-enabled (default for any speed other than 1):
+watchdog period cannot hold virtual time for good), whichever comes first.  The underrun's
+hold never starts before the host can know of a free slot (``credit_at``, from
+:meth:`~firmware_model.emulator.device.EmulatedDevice.host_credit_at`): with no credit it
+cannot send a point, and a hold would wait for it while only ticks can free a slot (a buffer
+shorter than the margin never finished).  With the hold enabled (default for any speed other
+than 1):
 
 1. Virtual time runs freely (at the speed factor) up to the hold start.
 2. From the hold start on (the *hold window*) it advances only to deliver host bytes, and
@@ -94,15 +98,24 @@ class HoldGate:
             self._wait_since = None
 
     def gate(
-        self, now: int, deadlines: tuple[int | None, int | None], rx_busy_until: int | None
+        self,
+        now: int,
+        deadlines: tuple[int | None, int | None],
+        rx_busy_until: int | None,
+        credit_at: int | None = None,
     ) -> Gate:
-        """The limit for the next run step, from the device's (underrun, watchdog) deadlines
-        and the cycle at which the last host byte now in flight arrives."""
+        """The limit for the next run step, from the device's (underrun, watchdog) deadlines,
+        the cycle at which the last host byte now in flight arrives and the first cycle at
+        which the host can know of a free slot (None: now)."""
         p = self.policy
         underrun, watchdog = deadlines
         starts = []
         if underrun is not None:
-            starts.append((underrun - p.margin_cycles, underrun))
+            # Not before the host can send a point: until then a hold waits for nothing.
+            start = underrun - p.margin_cycles
+            if credit_at is not None:
+                start = max(start, credit_at)
+            starts.append((start, underrun))
         if watchdog is not None:
             if watchdog != self._watchdog:
                 self._watchdog, self._fed_at = watchdog, now

@@ -147,7 +147,7 @@ class Runner:
             self.gate.host_wrote()
             dev.host_write(data)
         rx_end = dev.rx.last_arrival()
-        gate = self.gate.gate(dev.now, dev.host_deadlines(), rx_end)
+        gate = self.gate.gate(dev.now, dev.host_deadlines(), rx_end, dev.host_credit_at())
         if gate.hurry and gate.limit is not None:
             dev.rx.hurry(gate.limit)
             rx_end = dev.rx.last_arrival()

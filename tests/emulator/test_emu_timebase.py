@@ -107,6 +107,19 @@ def test_watchdog_margin_longer_than_the_period_still_lets_time_run() -> None:
     assert g.gate(501, (None, 1501), None).limit == 1001  # fed at 501
 
 
+def test_no_underrun_hold_before_the_host_can_send_a_point() -> None:
+    # The host hears of a free slot at cycle 4600 at the earliest: the hold starts there,
+    # not at the margin (4000); with credit now (None) or earlier, at the margin.
+    g = HoldGate(HoldPolicy(True, margin_cycles=1000, watchdog_margin_cycles=100))
+    assert g.gate(0, (5000, None), None, 4600).limit == 4600
+    assert g.gate(0, (5000, None), None, 3000).limit == 4000
+    assert g.gate(0, (5000, None), None, None).limit == 4000
+    assert g.gate(4600, (5000, None), None, 4700).limit == 4700  # still none: run on
+    assert g.gate(4700, (5000, None), None, None).waiting
+    # the watchdog's hold does not wait for credit
+    assert g.gate(0, (5000, 4500), None, 4600).limit == 4400
+
+
 def test_disabled_hold_never_limits() -> None:
     g = HoldGate(HoldPolicy(enabled=False))
     assert g.gate(10, (11, 11), None).limit is None
