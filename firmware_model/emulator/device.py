@@ -110,13 +110,18 @@ class DeviceConfig:
         """This configuration for ``--speed max``: the periodic traffic of
         :data:`FREE_RUN_STATUS_HZ` (``status_hz`` if given) and friends, the credit step a
         quarter of the buffer when that is less than :data:`FREE_RUN_CREDIT_STEP`, never
-        below this configuration's own."""
+        below this configuration's own, and never above the buffer's capacity (a credit ACK
+        could never fall due, and STATUS keeps the keepalive ACK from ever being sent, so
+        the host would never hear of a free slot)."""
         link = dataclasses.replace(
             self.link,
             ack_interval_us=max(self.link.ack_interval_us, FREE_RUN_ACK_INTERVAL_US),
-            credit_step=max(
-                self.link.credit_step,
-                min(FREE_RUN_CREDIT_STEP, self.profile.buffer_capacity // 4),
+            credit_step=min(
+                max(
+                    self.link.credit_step,
+                    min(FREE_RUN_CREDIT_STEP, self.profile.buffer_capacity // 4),
+                ),
+                self.profile.buffer_capacity,
             ),
         )
         hz = FREE_RUN_STATUS_HZ if status_hz is None else status_hz

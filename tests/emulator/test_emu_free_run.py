@@ -46,6 +46,8 @@ def test_the_credit_step_stays_within_a_quarter_of_a_small_buffer() -> None:
     assert small.free_run().link.credit_step == 25
     tiny = DeviceConfig(profile=DEFAULT_PROFILE.replace(buffer_capacity=40))
     assert tiny.free_run().link.credit_step == _DEFAULT.credit_step  # never below the default
+    smaller = DeviceConfig(profile=DEFAULT_PROFILE.replace(buffer_capacity=8))
+    assert smaller.free_run().link.credit_step == 8  # nor above the capacity
     large = DeviceConfig(profile=DEFAULT_PROFILE.replace(buffer_capacity=1024))
     assert large.free_run().link.credit_step == 64
 
