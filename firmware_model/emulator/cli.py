@@ -10,6 +10,7 @@ from __future__ import annotations
 import argparse
 import math
 import os
+import sys
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -233,10 +234,30 @@ def build(args: argparse.Namespace) -> tuple[DeviceConfig, FrontendOptions]:
     return config, options
 
 
+def slow_telemetry_warning(config: DeviceConfig, options: FrontendOptions) -> str | None:
+    """The one-line warning for ``--speed max --status-hz 0`` with the hold and the watchdog
+    on, else None.  Without periodic STATUS nothing asks a host that has nothing to send
+    for an answer, so only its own wall-clock keepalive (100 ms for omnipen's client) feeds
+    the watchdog: every watchdog margin of virtual time is a hold that waits for it (a
+    16 s zigzag in tests/emulator/test_emu_free_run.py: 5 holds, 0.49 s of 0.54 s of wall
+    time, against 0.04 s at the default 2 Hz)."""
+    if options.speed is not None or config.status_hz > 0 or not options.hold.enabled:
+        return None
+    if config.profile.watchdog_ms == 0:
+        return None
+    return (
+        "warning: --status-hz 0 at --speed max: only the host's wall-clock keepalives feed "
+        "the watchdog, and virtual time holds for each (leave --status-hz out for 2 Hz)"
+    )
+
+
 def run(args: argparse.Namespace) -> int:
     """Run the emulator until SIGTERM/SIGINT (or --duration / --exit-on-done)."""
     from firmware_model.emulator.frontend import Frontend
 
     config, options = build(args)
+    warning = slow_telemetry_warning(config, options)
+    if warning is not None and not options.quiet:
+        print(f"omnipen emulator: {warning}", file=sys.stderr, flush=True)
     Frontend(config, options).run()
     return 0

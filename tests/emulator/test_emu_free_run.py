@@ -114,3 +114,56 @@ def test_free_run_status_keeps_a_configured_watchdog_fed_without_holds(watchdog_
     assert [e["kind"] for e in run.device.event_log] == ["done"]
     assert run.runner.gate.holds <= 1, run.runner.gate.holds
     assert run.runner.stats.answer_waits == 0
+
+
+@pytest.mark.parametrize(
+    ("argv", "warned"),
+    [
+        (["--speed", "max", "--status-hz", "0"], True),
+        (["--speed", "max"], False),
+        (["--speed", "max", "--status-hz", "0.5"], False),
+        (["--speed", "max", "--status-hz", "0", "--hold", "off"], False),
+        (["--speed", "10", "--status-hz", "0"], False),
+        (["--speed", "max", "--status-hz", "0", "--quiet"], False),
+    ],
+)
+def test_status_hz_0_at_speed_max_is_warned_about(
+    argv: list[str],
+    warned: bool,
+    monkeypatch: pytest.MonkeyPatch,
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    """Nothing but the host's wall-clock keepalive then feeds the watchdog, and each watchdog
+    margin is a hold that waits for it (test below); the emulator says so in one line."""
+    from firmware_model.emulator import frontend
+
+    class _NoRun:
+        def __init__(self, config: DeviceConfig, options: object) -> None:
+            pass
+
+        def run(self) -> None:
+            pass
+
+    monkeypatch.setattr(frontend, "Frontend", _NoRun)
+    parser = argparse.ArgumentParser()
+    cli.add_arguments(parser)
+    assert cli.run(parser.parse_args([*argv, "--boot-epoch", "1"])) == 0
+    err = capsys.readouterr().err
+    assert (err.count("\n"), "--status-hz 0 at --speed max" in err) == (int(warned), warned)
+
+
+def test_without_status_a_host_with_nothing_to_send_is_held_for_at_every_watchdog_margin() -> None:
+    """Why: a host on its own wall clock (keepalive every 100 ms) against --speed max."""
+    from firmware_model.emulator.wallsim import run_two_clocks
+
+    held = {}
+    for hz in (None, 0.0):
+        config = DeviceConfig().free_run(status_hz=hz)
+        run = run_two_clocks(EmulatedDevice(config), ScriptedHost(zigzag(10)), rate=400.0)
+        assert run.finished and [e["kind"] for e in run.device.event_log] == ["done"]
+        held[hz] = (run.runner.gate.holds, round(run.runner.gate.hold_wall_s, 3))
+    assert held[None] == (0, 0.0)
+    # measured 5 holds, 0.493 s of the run's 0.537 s of simulated wall time (at 2 Hz 0.044 s):
+    # each waits for the host's next keepalive, up to 100 ms
+    holds, wall_s = held[0.0]
+    assert 3 <= holds <= 10 and wall_s >= 0.08 * holds, held
