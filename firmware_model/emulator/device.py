@@ -266,7 +266,14 @@ class EmulatedDevice:
         the line to the host (a front-end then runs on to their arrival and hands them over);
         with ``until_reply``, the same but not counting the periodic STATUS and keepalive
         ACKs to a 1.2 host taken inside the step (:meth:`_timers_before`), which ask for no
-        answer (one that falls on the step's end still counts).
+        answer.  One that falls on the step's end still counts: that step may also send an
+        EVENT or a credit ACK, and the bytes do not say which.  Returning there is one step
+        early but harmless: the only caller (``Runner._run_free``) calls again at once with
+        the same target (unsequenced telemetry moves no answer deadline), no host byte is
+        read in between, and the steps are computed afresh as they would have been; so it
+        costs one pass of that loop, and the bytes and their cycles are the same.  It also
+        needs a STATUS or keepalive cycle to equal a step's end before the target (a tick
+        where the device may send, a retransmission, a frame's arrival, a watchdog trip).
         """
         t = self.timing
         while self.now < target:
