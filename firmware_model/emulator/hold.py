@@ -27,7 +27,9 @@ than 1):
    a few ticks away, could not arrive before ``D``: the device waited out the grace for
    bytes already on the line while the host's wall-clock retransmissions queued behind them.)
 3. With no host byte in flight, the emulator waits on the wall clock for the host, up to
-   ``grace_s`` from the moment virtual time last moved.  When that expires the host is
+   ``grace_s`` from the start of the hold or the last time ``D`` moved (host bytes that
+   move no deadline, such as noise or a partial frame, are delivered but are no answer and
+   do not restart it).  When that expires the host is
    declared *silent*: virtual time runs on past ``D`` (so underrun and watchdog fire as
    on hardware) and no further hold is made until the host writes again.
 
@@ -79,8 +81,10 @@ class HoldGate:
     def __init__(self, policy: HoldPolicy, wall: Callable[[], float] = time.monotonic) -> None:
         self.policy = policy
         self._wall = wall
-        self._wait_since: float | None = None
+        self._wait_since: float | None = None  # for hold_wall_s: this wait's start
         self._wait_cycle = -1
+        self._grace_since: float | None = None  # the grace's start: hold start or D's move
+        self._grace_deadline = -1  # D then
         self.silent = False
         self._watchdog: int | None = None  # the watchdog expiry seen at the last call
         self._fed_at = 0  # the cycle at which it was last seen to move (a valid frame fed it)
@@ -89,7 +93,7 @@ class HoldGate:
         self.expired = 0
 
     def host_wrote(self) -> None:
-        """The host wrote bytes: it is not silent (any wait ends when time moves on)."""
+        """The host wrote bytes: it is not silent (a wait ends when they move the deadline)."""
         self.silent = False
 
     def _end_wait(self) -> None:
@@ -125,12 +129,20 @@ class HoldGate:
             starts.append((max(watchdog - p.watchdog_margin_cycles, half), watchdog))
         if not p.enabled or not starts or self.silent:
             self._end_wait()
+            self._grace_since = None
             return Gate(None, False)
         hold_at = min(h for h, _ in starts)
         deadline = min(d for _, d in starts)
         if now < hold_at:
             self._end_wait()
+            self._grace_since = None
             return Gate(hold_at, False)
+        w = self._wall()
+        if self._grace_since is None or deadline != self._grace_deadline:
+            # The grace runs from the hold's start or the last time D moved: host bytes
+            # that move nothing (noise, a partial or damaged frame, a keepalive while D is
+            # the underrun) move virtual time by a cycle to be delivered but are no answer.
+            self._grace_since, self._grace_deadline = w, deadline
         if rx_busy_until is not None and rx_busy_until > now and now < deadline - 1:
             # The host has answered: its bytes arrive at the next cycle, however much line
             # time they would take.  Waiting for bytes that virtual time may not reach
@@ -138,22 +150,21 @@ class HoldGate:
             # meanwhile, and every retransmission queued behind the ones in flight).
             self._end_wait()
             return Gate(now + 1, False, True, hurry=True)
-        w = self._wall()
         if self._wait_since is None or self._wait_cycle != now:
-            # The grace period runs from the last time virtual time moved.
             self._end_wait()
             self._wait_since = w
             self._wait_cycle = now
             self.holds += 1
-        if w - self._wait_since >= p.grace_s - 1e-9:
+        if w - self._grace_since >= p.grace_s - 1e-9:
             self._end_wait()
+            self._grace_since = None
             self.silent = True
             self.expired += 1
             return Gate(None, False)
         return Gate(now, True, True)
 
     def remaining(self) -> float:
-        """Wall seconds left of the current wait's grace period (the grace if not waiting)."""
-        if self._wait_since is None:
+        """Wall seconds left of the current grace period (the grace if not holding)."""
+        if self._grace_since is None:
             return self.policy.grace_s
-        return max(0.0, self.policy.grace_s - (self._wall() - self._wait_since))
+        return max(0.0, self.policy.grace_s - (self._wall() - self._grace_since))

@@ -19,11 +19,12 @@ from firmware_model.emulator.cosim import cosimulate
 from firmware_model.emulator.device import DeviceConfig, EmulatedDevice
 from firmware_model.emulator.faults import FaultSpec
 from firmware_model.emulator.hold import HoldPolicy
+from firmware_model.emulator.runner import Runner
 from firmware_model.emulator.scripted_host import ScriptedHost
 from firmware_model.emulator.wallsim import run_two_clocks
 
 from .fakecore import FakeCore
-from .helpers import square
+from .helpers import square, zigzag
 
 NOISY = FaultSpec(flip=0.01, drop=0.005, dup=0.001)
 
@@ -91,3 +92,48 @@ def test_a_buffer_shorter_than_the_hold_margin_finishes_with_no_underrun(
     assert gate.holds > 0
     assert run.device.core.ink_digest() == clean.device.core.ink_digest()
     assert run.wall_s < 0.04  # measured 0.017 s (24 slots) and 0.021 s (8) of wall time
+
+
+class _Babbler:
+    """A host that sent a job and then only writes ``byte`` (no frame) once a second."""
+
+    def __init__(self, first: bytes, byte: bytes) -> None:
+        self.t = 0.0
+        self.first = first
+        self.byte = byte
+        self.next = 1.0
+
+    def now(self) -> float:
+        return self.t
+
+    def read(self) -> bytes:
+        out, self.first = self.first, b""
+        if self.t >= self.next:
+            out += self.byte
+            self.next += 1.0
+        return out
+
+    def write(self, data: bytes) -> None:
+        pass
+
+    def wait(self, timeout: float) -> None:
+        self.t = min(self.t + timeout, self.next)
+
+
+def test_a_host_that_writes_only_noise_is_as_silent_as_one_that_writes_nothing() -> None:
+    # Before the fix each noise byte, hurried onto the device, moved virtual time by a cycle
+    # and so restarted the grace: virtual time stood at the watchdog's hold for good (30 s
+    # of wall time, 30 holds, no event).
+    outcome = {}
+    for byte in (b"\x55", b""):
+        dev = _device()
+        host = ScriptedHost(zigzag(20))
+        cosimulate(dev, host, speed=None, max_cycles=10_000_000, until_done=False)
+        ep = _Babbler(host.output(), byte)
+        runner = Runner(dev, ep, speed=None, hold=HoldPolicy())
+        while ep.t < 30 and not dev.event_log:
+            runner.step()
+        outcome[byte] = (runner.gate.expired, round(ep.t, 3), dev.event_log)
+    assert outcome[b"\x55"] == outcome[b""]
+    expired, wall_s, events = outcome[b""]
+    assert expired == 1 and wall_s == 5.0 and [e["kind"] for e in events] == ["watchdog"]

@@ -77,16 +77,36 @@ def test_hold_runs_free_until_margin_then_delivers_host_bytes_then_waits() -> No
     assert g.gate(6500, (7000, None), None).waiting
 
 
-def test_grace_restarts_when_virtual_time_moved() -> None:
+def test_grace_restarts_when_the_deadline_moved() -> None:
     wall = FakeWall()
     g = HoldGate(HoldPolicy(True, margin_cycles=1000, grace_s=1.0), wall=wall)
     assert g.gate(4500, (5000, None), None).waiting
     wall.t += 0.9
-    assert g.gate(4600, (5000, None), None).waiting  # moved on: a fresh grace period
+    assert g.gate(4600, (5100, None), None).waiting  # new points: a fresh grace period
     wall.t += 0.9
-    assert g.gate(4600, (5000, None), None).waiting and g.holds == 2
+    assert g.gate(4600, (5100, None), None).waiting and g.holds == 2
     wall.t += 0.2
-    assert not g.gate(4600, (5000, None), None).waiting and g.silent
+    assert not g.gate(4600, (5100, None), None).waiting and g.silent
+
+
+def test_host_bytes_that_move_no_deadline_do_not_restart_the_grace() -> None:
+    # Noise, a partial or damaged frame, a keepalive: delivered (virtual time moves a cycle
+    # each) but no answer.  Before, each restarted the grace and a host writing a byte a
+    # second held virtual time for good.
+    wall = FakeWall()
+    g = HoldGate(HoldPolicy(True, margin_cycles=1000, grace_s=1.0), wall=wall)
+    assert g.gate(4500, (5000, None), 4600).hurry  # the grace starts with the hold window
+    wall.t += 0.5
+    assert g.gate(4501, (5000, None), None).waiting and g.remaining() == pytest.approx(0.5)
+    assert g.gate(4501, (5000, None), 4700).hurry
+    wall.t += 0.4
+    assert g.gate(4502, (5000, None), None).waiting and g.holds == 2
+    wall.t += 0.1
+    assert not g.gate(4502, (5000, None), None).waiting and g.silent and g.expired == 1
+    # out of the window and back in: a new hold, a new grace
+    g.host_wrote()
+    assert g.gate(4000, (6000, None), None).limit == 5000
+    assert g.gate(5000, (6000, None), None).waiting and g.remaining() == pytest.approx(1.0)
 
 
 def test_watchdog_deadline_has_its_own_margin() -> None:
