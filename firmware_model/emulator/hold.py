@@ -93,7 +93,7 @@ class HoldGate:
         self.expired = 0
 
     def host_wrote(self) -> None:
-        """The host wrote bytes: it is not silent (a wait ends when they move the deadline)."""
+        """The host ended a frame: it is not silent."""
         self.silent = False
 
     def _end_wait(self) -> None:

@@ -41,6 +41,7 @@ from typing import Protocol
 from firmware_model.emulator.device import EmulatedDevice
 from firmware_model.emulator.hold import HoldGate, HoldPolicy
 from firmware_model.emulator.pacing import Pacer
+from protocol.framing import DELIMITER
 
 #: Longest wall-clock wait per step while virtual time is paced (bounds output latency).
 WAIT_QUANTUM_S = 0.002
@@ -119,8 +120,9 @@ class Runner:
         self._answer_since: float | None = None
         self._answer_cycle = -1
         self._answer_waived = False
-        self._answered = False  # the host wrote since device bytes were last handed over
+        self._answered = False  # the host ended a frame since device bytes were handed over
         self._due_flushed: int | None = None  # answer_due() when they were
+        self._frames_flushed = 0  # valid frames the device had received by then
         self.pacer.anchor(device.now)
 
     def _set_mode(self, mode: Mode) -> None:
@@ -142,9 +144,14 @@ class Runner:
         data = ep.read() if dev.rx.pending() < RX_BACKLOG else b""
         if data:
             self.stats.host_bytes += len(data)
-            self._answer_waived = False
-            self._answered = True
-            self.gate.host_wrote()
+            if DELIMITER in data:
+                # Only a frame's end can be an answer: bytes before it (noise, or the start
+                # of an ACK that the next read completes) cannot change what the device
+                # does, and counted, made the runner give up waiting for the rest and run
+                # on into a retransmission.
+                self._answer_waived = False
+                self._answered = True
+                self.gate.host_wrote()
             dev.host_write(data)
         rx_end = dev.rx.last_arrival()
         gate = self.gate.gate(dev.now, dev.host_deadlines(), rx_end, dev.host_credit_at())
@@ -219,9 +226,15 @@ class Runner:
         rx_end = dev.rx.last_arrival()
         if rx_end is not None and rx_end > dev.now:
             return min(limit, rx_end, max(dev.now + 1, due - 1))
-        if self._answered and due == self._due_flushed:
-            # The host answered, and its answer did not move the deadline (lost or damaged
-            # on the line): it will not answer again unprompted, so the device retransmits.
+        if (
+            self._answered
+            and due == self._due_flushed
+            and dev.link.stats.frames_received == self._frames_flushed
+        ):
+            # The host answered, and no valid frame came of it (lost or damaged on the
+            # line): it will not answer again unprompted, so the device retransmits.  (A
+            # valid frame that did not move the deadline was no answer to it: the host's
+            # answer to earlier bytes, or its own traffic; the answer may still come.)
             return min(limit, due)
         return min(limit, due - 1 - self._answer_margin)
 
@@ -251,6 +264,7 @@ class Runner:
         out = self.device.host_read(early=early)
         if out:
             self._due_flushed = self.device.answer_due()
+            self._frames_flushed = self.device.link.stats.frames_received
             self._answered = False
             self.stats.device_bytes += len(out)
             self.endpoint.write(out)

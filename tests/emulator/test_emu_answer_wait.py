@@ -12,6 +12,8 @@ answer and virtual time does not wait for it.
 
 from __future__ import annotations
 
+import pytest
+
 from firmware_model.emulator.cosim import cosimulate
 from firmware_model.emulator.device import DeviceConfig, EmulatedDevice
 from firmware_model.emulator.hold import HoldPolicy
@@ -121,3 +123,38 @@ def test_a_1_2_host_with_nothing_to_send_feeds_the_watchdog_by_answering_telemet
         )
         kinds[hz] = [e["kind"] for e in dev.event_log]
     assert kinds == {1.5: ["done"], 0.0: ["watchdog"]}
+
+
+def test_an_answer_split_across_two_reads_is_waited_for_whole(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """Every host write reaches the emulator in two reads 2 ms apart, its first byte first.
+    That byte is no frame: counted as the host's answer, it made the runner give up waiting
+    once it had arrived and run on into the retransmission; and a valid frame that did not
+    move the deadline (the answer to the frame before, arriving late) was taken for it.
+    Measured: 26 retransmissions and 231 of 305 STATUS sent before (unsplit: 2 and all);
+    17 with only a frame's end counting, 38 with only the second rule; 5 and 289 now."""
+    from firmware_model.emulator import wallsim
+
+    made: list[bool] = []
+
+    class _SplitFirstPipe(wallsim._Pipe):
+        def __init__(self) -> None:
+            super().__init__()
+            self.split = not made  # the first pipe run_two_clocks makes is host-to-emulator
+            made.append(True)
+
+        def put(self, t: float, data: bytes) -> None:
+            if self.split and len(data) > 1:
+                super().put(t, data[:1])
+                super().put(t + 0.002, data[1:])
+            else:
+                super().put(t, data)
+
+    monkeypatch.setattr(wallsim, "_Pipe", _SplitFirstPipe)
+    pts = zigzag(20)
+    run = run_two_clocks(_device(), ScriptedHost(pts, version=V1_1), rate=200.0)
+    dev = run.device
+    assert run.finished and [e["kind"] for e in dev.event_log] == ["done"]
+    assert dev.link.stats.retransmits <= 10, dev.link.stats.retransmits
+    assert dev.counters.status_sent >= 0.9 * (dev.now + TS) // STATUS_PERIOD
