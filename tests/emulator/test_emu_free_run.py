@@ -4,17 +4,20 @@ draws the same ink with a fraction of the emulator's steps (``DeviceConfig.free_
 from __future__ import annotations
 
 import argparse
+from pathlib import Path
 
 import pytest
 
 from firmware_model.emulator import cli
 from firmware_model.emulator.cosim import cosimulate
 from firmware_model.emulator.device import DeviceConfig, EmulatedDevice
+from firmware_model.emulator.hold import HoldPolicy
 from firmware_model.emulator.scripted_host import ScriptedHost
+from firmware_model.emulator.wallsim import run_two_clocks
 from firmware_model.profile import DEFAULT_PROFILE
 from protocol.events import LinkConfig
 
-from .helpers import zigzag
+from .helpers import square, zigzag
 
 _DEFAULT = LinkConfig()
 
@@ -167,3 +170,42 @@ def test_without_status_a_host_with_nothing_to_send_is_held_for_at_every_watchdo
     # each waits for the host's next keepalive, up to 100 ms
     holds, wall_s = held[0.0]
     assert 3 <= holds <= 10 and wall_s >= 0.08 * holds, held
+
+
+def _emulator_config(tmp_path: Path, buffer_capacity: int) -> tuple[DeviceConfig, HoldPolicy]:
+    """What ``omnipen emulator --speed max --profile small.toml`` builds."""
+    toml = tmp_path / "small.toml"
+    toml.write_text(f"[robot]\nbuffer_capacity = {buffer_capacity}\n")
+    parser = argparse.ArgumentParser()
+    cli.add_arguments(parser)
+    args = ["--speed", "max", "--profile", str(toml), "--plant", "ideal", "--boot-epoch", "1"]
+    config, options = cli.build(parser.parse_args(args))
+    return config, options.hold
+
+
+@pytest.mark.parametrize("capacity", [24, 8])
+def test_a_buffer_shorter_than_the_hold_margin_finishes_with_no_underrun(
+    tmp_path: Path, capacity: int
+) -> None:
+    # 24 slots are 480 ms of points, under the 1 s hold margin: the device was always in
+    # the hold window, where virtual time moved only with host bytes, while the host waited
+    # for credit that only ticks could free.  Before the fix 1 point of 203 was executed in
+    # 5 s of simulated wall time (0.023 s virtual, 50 holds); `omnipen draw
+    # examples/house.png` against it stayed at point 0 for 80 s.  8 slots, fewer than the
+    # credit step of 16: no credit ACK could fall due, and the 2 Hz STATUS kept the 1 s
+    # keepalive ACK from being sent, so the host never heard of a free slot again (8 points,
+    # an underrun, then nothing: 68 s of virtual time in 1 s of simulated wall time).
+    config, hold = _emulator_config(tmp_path, capacity)
+    assert config.profile.buffer_capacity * config.profile.tc_ms < hold.margin_cycles // 50_000
+    clean = cosimulate(EmulatedDevice(DeviceConfig().free_run()), ScriptedHost(square(20.0)))
+    run = run_two_clocks(
+        EmulatedDevice(config), ScriptedHost(square(20.0)), rate=400.0, wall_limit_s=1.0
+    )
+    gate = run.runner.gate
+    assert run.finished, (run.wall_s, run.device.now, run.host.describe())
+    assert [e["kind"] for e in run.device.event_log] == ["done"] and gate.expired == 0
+    # the hold still worked: the host refilled inside hold windows (measured 13 holds with
+    # 24 slots, 25 with 8)
+    assert gate.holds > 0
+    assert run.device.core.ink_digest() == clean.device.core.ink_digest()
+    assert run.wall_s < 0.04  # measured 0.017 s (24 slots) and 0.021 s (8) of wall time
