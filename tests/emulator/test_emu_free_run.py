@@ -102,7 +102,6 @@ def test_free_run_status_keeps_a_configured_watchdog_fed_without_holds(watchdog_
     rate ``omnipen draw`` passes for the robot's watchdog, the host's answers feed it and
     virtual time is held once at most (at the job's start).  With 2 Hz, a 600 ms watchdog
     was held again and again in this drawing (the review of d6d931b)."""
-    from firmware_model.emulator.wallsim import run_two_clocks
     from host.client.drawing import free_run_status_hz
     from host.client.robot import RobotSettings
 
@@ -157,7 +156,6 @@ def test_status_hz_0_at_speed_max_is_warned_about(
 
 def test_without_status_a_host_with_nothing_to_send_is_held_for_at_every_watchdog_margin() -> None:
     """Why: a host on its own wall clock (keepalive every 100 ms) against --speed max."""
-    from firmware_model.emulator.wallsim import run_two_clocks
 
     held = {}
     for hz in (None, 0.0):
