@@ -485,20 +485,18 @@ class EmulatedDevice:
         credit ACK, not before the tick that frees the slots it waits for (a tick frees at
         most one), or the link's next timer (a keepalive ACK) if that comes first."""
         link = self.link
-        advertised = link.credit_due_at() - link.config.credit_step
-        if advertised > 0:
+        due_at = link.credit_due_at()  # free slots that make a credit ACK due
+        if due_at - link.config.credit_step > 0:
             return None
-        at = None
-        if self.busy():
-            need = link.credit_due_at() - self.core.free_slots
-            if need <= self.config.profile.buffer_capacity - self.core.free_slots:
-                tc = self.timing.tc_cycles
-                at = (self.now // tc + need) * tc
-        timer = link.next_deadline()
-        if timer is not None:
-            t = self.timing.cycle_of_us(timer)
-            at = t if at is None else min(at, t)
-        return None if at is None else max(at, self.now + 1)
+        deadline = link.next_deadline()
+        # The keepalive: a session is open (the whole buffer is advertised until one is).
+        assert deadline is not None
+        at = self.timing.cycle_of_us(deadline)
+        if due_at <= self.config.profile.buffer_capacity:
+            # A due credit ACK leaves at once, so it needs at least one more tick.
+            tc = self.timing.tc_cycles
+            at = min(at, (self.now // tc + due_at - self.core.free_slots) * tc)
+        return at
 
     def answer_due(self) -> int | None:
         """The first cycle at which the device acts on an answer from the host not having

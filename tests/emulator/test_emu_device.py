@@ -327,3 +327,52 @@ def test_underrun_at_speed_1_without_hold_is_reported_and_recovers() -> None:
     assert kinds[0] == "underrun" and kinds[-1] == "done" and "watchdog" not in kinds
     assert 4.0 < res.wall_s < 8.0  # paced at 1x on the (simulated) wall clock
     assert dev.summary()["ink_sha256"] != _clean_square().device.summary()["ink_sha256"]
+
+
+@pytest.mark.parametrize(
+    ("capacity", "step", "keepalive_us", "points", "heard_at"),
+    [
+        (24, 16, 1_000_000, 24, "tick"),  # the 16th tick from now frees the 16th slot
+        (24, 16, 100_000, 24, "keepalive"),  # the keepalive ACK comes first
+        (16, 16, 1_000_000, 16, "tick"),  # due when the buffer runs empty
+        (15, 16, 1_000_000, 15, "keepalive"),  # a credit ACK could never fall due
+        (24, 16, 1_000_000, 23, None),  # the last ACK left it a slot: it can send now
+    ],
+)
+def test_host_credit_at_is_when_the_host_can_first_hear_of_a_free_slot(
+    capacity: int, step: int, keepalive_us: int, points: int, heard_at: str | None
+) -> None:
+    from firmware_model.profile import DEFAULT_PROFILE
+    from protocol.events import LinkConfig
+
+    from .fakecore import FakeCore
+
+    config = DeviceConfig(  # Tc 40 ms: two batches arrive within one tick
+        profile=DEFAULT_PROFILE.replace(buffer_capacity=capacity, tc_ms=40),
+        link=LinkConfig(credit_step=step, ack_interval_us=keepalive_us),
+    )
+    tc = config.profile.tc_cycles
+    dev = EmulatedDevice(config, core=FakeCore(capacity=capacity, tc_cycles=tc))
+    host = _session(dev)
+    assert dev.host_credit_at() is None  # HELLO's ACK gave it the whole buffer
+    dev.run_until((dev.now // tc + 1) * tc)
+    pts = [m.Point(1000 * i, 0, True) for i in range(points)]
+    for first in range(0, points, 16):
+        host.send(m.TrajectoryBatch(first, tuple(pts[first : first + 16]), False), 0)
+    dev.host_write(host.data_to_send())
+    arrival = dev.rx.last_arrival()
+    assert arrival is not None
+    dev.run_until(arrival)  # within the first tick: nothing executed yet, all acknowledged
+    assert dev.core.free_slots == capacity - points
+    deadline = dev.link.next_deadline()
+    assert deadline is not None
+    expected = {
+        "tick": (dev.now // tc + step) * tc,
+        "keepalive": dev.timing.cycle_of_us(deadline),
+        None: None,
+    }[heard_at]
+    assert dev.host_credit_at() == expected
+    if heard_at == "tick":
+        assert expected is not None
+        dev.run_until(expected)  # the credit ACK goes out at that tick
+        assert dev.host_credit_at() is None
