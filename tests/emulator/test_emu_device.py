@@ -374,5 +374,7 @@ def test_host_credit_at_is_when_the_host_can_first_hear_of_a_free_slot(
     assert dev.host_credit_at() == expected
     if heard_at == "tick":
         assert expected is not None
+        dev.run_until(expected - 3 * tc)  # slots free, none advertised: the same tick
+        assert dev.core.free_slots > 0 and dev.host_credit_at() == expected
         dev.run_until(expected)  # the credit ACK goes out at that tick
         assert dev.host_credit_at() is None
