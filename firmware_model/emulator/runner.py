@@ -51,7 +51,7 @@ MAX_SLICE_TICKS = 50
 #: absence (retransmit, or skip a STATUS): the host writes its ACK (under 20 bytes) first.
 ANSWER_MARGIN_BYTES = 64
 #: Longest wall-clock wait for that answer; a host that does not answer in time is not
-#: waited for again until it writes.
+#: waited for again until it ends a frame.
 ANSWER_WAIT_S = 0.05
 #: Host bytes read only while fewer than this many wait on the virtual line (back-pressure:
 #: a host writing faster than the baud rate blocks, as on a real port, instead of queueing
