@@ -103,10 +103,21 @@ def test_host_bytes_that_move_no_deadline_do_not_restart_the_grace() -> None:
     assert g.gate(4502, (5000, None), None).waiting and g.holds == 2
     wall.t += 0.1
     assert not g.gate(4502, (5000, None), None).waiting and g.silent and g.expired == 1
-    # out of the window and back in: a new hold, a new grace
-    g.host_wrote()
-    assert g.gate(4000, (6000, None), None).limit == 5000
-    assert g.gate(5000, (6000, None), None).waiting and g.remaining() == pytest.approx(1.0)
+    g.host_wrote()  # it speaks again: a new grace
+    assert g.gate(4502, (5000, None), None).waiting and g.remaining() == pytest.approx(1.0)
+
+
+def test_a_new_hold_window_starts_a_new_grace() -> None:
+    wall = FakeWall()
+    g = HoldGate(HoldPolicy(True, margin_cycles=1000, grace_s=1.0), wall=wall)
+    assert g.remaining() == 1.0  # not holding
+    assert g.gate(4500, (5000, None), None).waiting
+    wall.t += 0.9
+    assert g.gate(4500, (5000, None), None, 4800).limit == 4800  # no credit: out of it
+    assert g.gate(4800, (5000, None), None).waiting and g.remaining() == pytest.approx(1.0)
+    wall.t += 0.9
+    assert g.gate(4800, (None, None), None).limit is None  # e.g. paused
+    assert g.gate(4800, (5000, None), None).waiting and g.remaining() == pytest.approx(1.0)
 
 
 def test_watchdog_deadline_has_its_own_margin() -> None:
