@@ -27,11 +27,11 @@ than 1):
    a few ticks away, could not arrive before ``D``: the device waited out the grace for
    bytes already on the line while the host's wall-clock retransmissions queued behind them.)
 3. With no host byte in flight, the emulator waits on the wall clock for the host, up to
-   ``grace_s`` from the start of the hold or the last time ``D`` moved (host bytes that
-   move no deadline, such as noise or a partial frame, are delivered but are no answer and
-   do not restart it).  When that expires the host is
-   declared *silent*: virtual time runs on past ``D`` (so underrun and watchdog fire as
-   on hardware) and no further hold is made until the host writes again.
+   ``grace_s`` from the start of the hold or from the delivery of the host's last frame
+   (:meth:`HoldGate.host_wrote`; bytes that end no frame, such as noise or the start of a
+   frame, are delivered but are no answer and do not restart it).  When that expires the
+   host is declared *silent*: virtual time runs on past ``D`` (so underrun and watchdog
+   fire as on hardware) and no further hold is made until the host ends a frame again.
 
 Nothing here changes what the device computes: a hold only decides *when*, in wall time,
 virtual time advances, and which cycle host bytes are stamped with.  Record/replay sees
@@ -83,8 +83,9 @@ class HoldGate:
         self._wall = wall
         self._wait_since: float | None = None  # for hold_wall_s: this wait's start
         self._wait_cycle = -1
-        self._grace_since: float | None = None  # the grace's start: hold start or D's move
-        self._grace_deadline = -1  # D then
+        self._grace_since: float | None = None  # the grace's start (wall)
+        self._held_at = -1  # the cycle of the last call inside the hold window
+        self._framed = False  # the host ended a frame since the grace started
         self.silent = False
         self._watchdog: int | None = None  # the watchdog expiry seen at the last call
         self._fed_at = 0  # the cycle at which it was last seen to move (a valid frame fed it)
@@ -93,8 +94,10 @@ class HoldGate:
         self.expired = 0
 
     def host_wrote(self) -> None:
-        """The host ended a frame: it is not silent."""
+        """The host ended a frame: it is not silent, and once virtual time has moved to
+        deliver it, the grace starts again."""
         self.silent = False
+        self._framed = True
 
     def _end_wait(self) -> None:
         if self._wait_since is not None:
@@ -138,11 +141,14 @@ class HoldGate:
             self._grace_since = None
             return Gate(hold_at, False)
         w = self._wall()
-        if self._grace_since is None or deadline != self._grace_deadline:
-            # The grace runs from the hold's start or the last time D moved: host bytes
-            # that move nothing (noise, a partial or damaged frame, a keepalive while D is
-            # the underrun) move virtual time by a cycle to be delivered but are no answer.
-            self._grace_since, self._grace_deadline = w, deadline
+        if self._grace_since is None or (self._framed and now != self._held_at):
+            # The grace runs from the hold's start or from the delivery of the host's last
+            # frame (virtual time moved for it).  Bytes that end no frame as the host wrote
+            # them (noise, the start of a frame) are delivered too, a cycle each, but are no
+            # answer: counted, a host writing a stray byte a second held virtual time for
+            # good.  (A frame the emulated line damages still counts: the host answered.)
+            self._grace_since, self._framed = w, False
+        self._held_at = now
         if rx_busy_until is not None and rx_busy_until > now and now < deadline - 1:
             # The host has answered: its bytes arrive at the next cycle, however much line
             # time they would take.  Waiting for bytes that virtual time may not reach

@@ -77,22 +77,23 @@ def test_hold_runs_free_until_margin_then_delivers_host_bytes_then_waits() -> No
     assert g.gate(6500, (7000, None), None).waiting
 
 
-def test_grace_restarts_when_the_deadline_moved() -> None:
+def test_grace_restarts_when_virtual_time_moved_for_a_host_frame() -> None:
     wall = FakeWall()
     g = HoldGate(HoldPolicy(True, margin_cycles=1000, grace_s=1.0), wall=wall)
     assert g.gate(4500, (5000, None), None).waiting
     wall.t += 0.9
-    assert g.gate(4600, (5100, None), None).waiting  # new points: a fresh grace period
+    g.host_wrote()
+    assert g.gate(4600, (5000, None), None).waiting  # delivered: a fresh grace period
     wall.t += 0.9
-    assert g.gate(4600, (5100, None), None).waiting and g.holds == 2
+    assert g.gate(4600, (5000, None), None).waiting and g.holds == 2
     wall.t += 0.2
-    assert not g.gate(4600, (5100, None), None).waiting and g.silent
+    assert not g.gate(4600, (5000, None), None).waiting and g.silent
 
 
-def test_host_bytes_that_move_no_deadline_do_not_restart_the_grace() -> None:
-    # Noise, a partial or damaged frame, a keepalive: delivered (virtual time moves a cycle
-    # each) but no answer.  Before, each restarted the grace and a host writing a byte a
-    # second held virtual time for good.
+def test_host_bytes_that_end_no_frame_do_not_restart_the_grace() -> None:
+    # Noise, the start of a frame: delivered (virtual time moves a cycle each) but no
+    # answer.  Before, each restarted the grace and a host writing a byte a second held
+    # virtual time for good.
     wall = FakeWall()
     g = HoldGate(HoldPolicy(True, margin_cycles=1000, grace_s=1.0), wall=wall)
     assert g.gate(4500, (5000, None), 4600).hurry  # the grace starts with the hold window
