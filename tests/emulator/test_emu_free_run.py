@@ -207,3 +207,13 @@ def test_a_buffer_shorter_than_the_hold_margin_finishes_with_no_underrun(
     assert gate.holds > 0
     assert run.device.core.ink_digest() == clean.device.core.ink_digest()
     assert run.wall_s < 0.04  # measured 0.017 s (24 slots) and 0.021 s (8) of wall time
+
+
+def test_no_status_warning_for_a_robot_without_watchdog() -> None:
+    from firmware_model.emulator.frontend import FrontendOptions
+
+    options = FrontendOptions(speed=None)
+    for watchdog_ms, warned in ((0, False), (1000, True)):
+        profile = DEFAULT_PROFILE.replace(watchdog_ms=watchdog_ms)
+        config = DeviceConfig(profile=profile, status_hz=0.0)
+        assert (cli.slow_telemetry_warning(config, options) is not None) is warned
