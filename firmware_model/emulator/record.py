@@ -12,7 +12,8 @@ array       dtype     meaning
 =========== ========= ==========================================================
 ``cycle``   uint64    arrival cycle of each received byte, non-decreasing
 ``data``    uint8     the byte
-``meta``    str       JSON: format version, :class:`DeviceConfig` fields, options
+``meta``    str       JSON: format version, the omnipen and protocol versions that
+                      wrote it (``written_by``), :class:`DeviceConfig` fields, options
 ``result``  str       JSON: end cycle and the digests the live run ended with
 =========== ========= ==========================================================
 """
@@ -29,8 +30,11 @@ import numpy as np
 from numpy.typing import NDArray
 
 from protocol.errors import ReplayError
+from protocol.provenance import provenance
 
 FORMAT = "omnipen-record/1"
+#: The arrays of a record file.
+ARRAYS = ("cycle", "data", "meta", "result")
 
 
 @dataclass
@@ -62,7 +66,11 @@ class Recorder:
                 fh,
                 cycle=cyc,
                 data=data,
-                meta=np.array(json.dumps({"format": FORMAT, **meta}, sort_keys=True)),
+                meta=np.array(
+                    json.dumps(
+                        {"format": FORMAT, "written_by": provenance(), **meta}, sort_keys=True
+                    )
+                ),
                 result=np.array(json.dumps(result, sort_keys=True)),
             )
         return p
@@ -77,20 +85,37 @@ class Recording:
     meta: dict[str, Any]
     result: dict[str, Any]
 
+    @property
+    def written_by(self) -> dict[str, str] | None:
+        """The omnipen and protocol versions that wrote it (None: a file from before they were
+        recorded)."""
+        prov = self.meta.get("written_by")
+        return prov if isinstance(prov, dict) else None
+
 
 def load_recording(path: str | Path) -> Recording:
     """Read a record file; raises :class:`ReplayError` if it is missing or not one."""
     p = Path(path)
     try:
-        with np.load(p, allow_pickle=False) as z:
+        archive = np.load(p, allow_pickle=False)
+    except FileNotFoundError as err:
+        raise ReplayError(f"{p}: no such file") from err
+    except (OSError, ValueError, zipfile.BadZipFile) as err:
+        # numpy's own text for a file that is no .npz suggests loading pickles: not said here.
+        raise ReplayError(f"{p}: not an omnipen record file (not a NumPy .npz archive)") from err
+    if not isinstance(archive, np.lib.npyio.NpzFile):  # a lone .npy array
+        raise ReplayError(f"{p}: not an omnipen record file (not a NumPy .npz archive)")
+    with archive as z:
+        missing = [name for name in ARRAYS if name not in z.files]
+        if missing:
+            raise ReplayError(f"{p}: not an omnipen record file (no {', '.join(missing)} array)")
+        try:
             cycles = z["cycle"].astype(np.int64)
             data = z["data"].astype(np.uint8).tobytes()
             meta = json.loads(str(z["meta"]))
             result = json.loads(str(z["result"]))
-    except FileNotFoundError as err:
-        raise ReplayError(f"{p}: no such file") from err
-    except (OSError, KeyError, ValueError, zipfile.BadZipFile) as err:
-        raise ReplayError(f"{p}: not an omnipen record file ({err})") from err
+        except (OSError, ValueError, zipfile.BadZipFile) as err:
+            raise ReplayError(f"{p}: corrupt record ({type(err).__name__})") from err
     if meta.get("format") != FORMAT:
         raise ReplayError(f"{p}: unsupported record format {meta.get('format')!r}")
     if len(cycles) != len(data) or (len(cycles) and np.any(np.diff(cycles) < 0)):

@@ -7,7 +7,7 @@ statistics; -o writes the plan file (JSON) for `omnipen draw`, --svg a preview.
 
 INPUT may also be:
   art.svg     vector art: paths, shapes, transforms, viewBox and units are read and its curves
-              drawn as they are (no Canny, no smoothing), one vertex per --pen-speed x Tc.  An
+              drawn as they are (no Canny, no smoothing), one vertex per --speed x Tc.  An
               SVG whose width/height state a unit (mm, cm, in, pt, px at 96/in) keeps its size,
               its page's top-left corner on the drawing area's top-left corner (SVG's y points
               down, the paper's up: y_paper = height - y_svg); otherwise, or with --fit, the art
@@ -32,7 +32,7 @@ import json
 from pathlib import Path
 from typing import Any
 
-from host.commands.argtypes import number, odd_or_zero
+from host.commands.argtypes import number, odd_or_zero, output_file
 
 #: Planning options whose value is converted; every other planning dest is a PlanConfig field.
 _CONVERTED = ("config", "start", "canny", "settle_ms", "tc_ms")
@@ -44,8 +44,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "input", type=Path, metavar="INPUT", help="picture, SVG, video file or camera:N"
     )
-    parser.add_argument("-o", "--output", type=Path, metavar="PLAN", help="write the plan file")
-    parser.add_argument("--svg", type=Path, metavar="FILE", help="write an SVG preview")
+    parser.add_argument(
+        "-o", "--output", type=output_file, metavar="PLAN", help="write the plan file"
+    )
+    parser.add_argument("--svg", type=output_file, metavar="FILE", help="write an SVG preview")
     parser.add_argument("--json", action="store_true", help="print the statistics as JSON")
     add_plan_options(parser)
 

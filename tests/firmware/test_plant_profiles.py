@@ -5,11 +5,14 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import re
+from pathlib import Path
 
 import numpy as np
 import pytest
 
 from firmware_model.plant import (
+    N_SUB,
     PS_PSI,
     PS_TH,
     PS_W,
@@ -18,6 +21,7 @@ from firmware_model.plant import (
     plant_step,
 )
 from firmware_model.plant_profile import (
+    DEFAULT_SUBSTEPS,
     IDEAL_PLANT,
     PARAMETERS,
     SHIPPED,
@@ -69,9 +73,17 @@ def test_the_ideal_plant_is_todays_plant_bit_for_bit() -> None:
     assert res.ink_digest == "3290a101d7c2d7c56a90a783c37995ff0dcba37619ec14c7edb393fdc211f834"
 
 
+#: The realistic plant's ink on each path (main at 1f06c4d, before ``substeps`` existed).
+REALISTIC_INK = {
+    "circle": "fbffdaa949f70d92cadc27949fc72262f7dc2cb232c242feaaa0c44358601d9f",
+    "square": "f58469705cb9b4c932af6ddbc0d618a1e47659737eac9b5d45a4d8f7de6db1f2",
+}
+
+
 @pytest.mark.parametrize(("path", "measured"), [("circle", 2.362), ("square", 2.543)])
 def test_the_realistic_plant_errs_like_the_papers_robot(path: str, measured: float) -> None:
     a = _run(path, REALISTIC)
+    assert a.ink_digest == REALISTIC_INK[path]  # bit for bit: any change to the plant shows
     b = _run(path, REALISTIC)
     print(f"\n{path}: Hausdorff {a.max_error_mm:.3f} mm, e(k) {a.ek_max_mm:.3f} mm")
     # The paper measured up to 3.0 mm on hardware; omnipen's figure sits near it.
@@ -84,6 +96,42 @@ def test_the_realistic_plant_errs_like_the_papers_robot(path: str, measured: flo
 def _plant(**kw: float) -> tuple[np.ndarray, np.ndarray]:
     fp = plant_params(P, dataclasses.replace(IDEAL_PLANT, **kw), 0)
     return new_plant_state(0), fp
+
+
+def _speeds_after_a_step(plant: PlantProfile) -> np.ndarray:
+    ps, fp = new_plant_state(0), plant_params(P, plant, 0)
+    for _ in range(10):  # 10 ms at constant duties, from rest
+        plant_step(ps, fp, 1000.0, -600.0)
+    return np.array([ps[PS_W], ps[3 + PS_W]])
+
+
+def test_sub_steps_converge_to_the_exact_motor_at_first_order() -> None:
+    """A non-ideal plant whose only difference is a stated (rated) supply is the ideal motor
+    integrated in ``substeps`` (current exact with the speed held): its speed error against
+    the exact zero-order hold halves with each doubling of the sub-steps."""
+    exact = _speeds_after_a_step(IDEAL_PLANT)
+    err = {}
+    for n in (5, 10, 20):
+        plant = dataclasses.replace(IDEAL_PLANT, supply_v=P.supply_v, substeps=n)
+        assert not plant.is_ideal
+        err[n] = np.abs(_speeds_after_a_step(plant) / exact - 1.0)
+    assert err[10] == pytest.approx([0.00404, 0.00404], rel=0.02)  # measured 0.004041 both
+    assert err[5] / err[20] == pytest.approx([3.90, 3.90], rel=0.02)  # measured 3.899
+
+
+def test_substeps_is_an_integer_in_range_and_not_an_imperfection(tmp_path: Path) -> None:
+    assert dataclasses.replace(IDEAL_PLANT, substeps=3).is_ideal  # the exact plant ignores it
+    assert REALISTIC.substeps == DEFAULT_SUBSTEPS == N_SUB == 10
+    assert REALISTIC.only("backlash_deg").substeps == REALISTIC.substeps
+    for text, error in (("2.5", "substeps must be int, got float"),
+                        ("0", "substeps = 0 1 is outside its range [1, 100]"),
+                        ("101", "outside its range [1, 100]")):  # fmt: skip
+        bad = tmp_path / "bad.toml"
+        bad.write_text(f"[plant]\nsubsteps = {text}\n")
+        with pytest.raises(ConfigError, match=re.escape(error)):
+            load_plant(str(bad))
+    with pytest.raises(ConfigError, match="plant substeps must be an integer, got True"):
+        PlantProfile(substeps=True)
 
 
 def test_a_duty_below_the_dead_zone_does_not_turn_the_motor() -> None:
