@@ -158,3 +158,34 @@ def test_an_answer_split_across_two_reads_is_waited_for_whole(
     assert run.finished and [e["kind"] for e in dev.event_log] == ["done"]
     assert dev.link.stats.retransmits <= 10, dev.link.stats.retransmits
     assert dev.counters.status_sent >= 0.9 * (dev.now + TS) // STATUS_PERIOD
+
+
+def test_an_answer_damaged_on_its_way_is_not_waited_for() -> None:
+    """A 1.1 host (instant) whose every 4th write from the 5th on has a bit flipped in its
+    first frame: the device sees a frame error and no valid frame, so the answer was lost
+    and virtual time runs on to the retransmission at once.  Measured: no answer wait; 4
+    timeouts of 50 ms if the hand-over's frame count is not kept (waiting for an answer
+    that will not come)."""
+    from firmware_model.emulator.cosim import SimulatedHost
+
+    class _Garbling(SimulatedHost):
+        writes = 0
+
+        def read(self) -> bytes:
+            out = super().read()
+            if out:
+                self.writes += 1
+                if self.writes >= 5 and self.writes % 4 == 0:
+                    k = 0 if out[0] > 1 else 1
+                    out = out[:k] + bytes([out[k] ^ 0x40 if k else out[k] ^ 0x01]) + out[k + 1 :]
+            return out
+
+    dev = _device()
+    host = ScriptedHost(zigzag(6), version=V1_1)
+    runner = Runner(dev, _Garbling(host), speed=None, hold=HoldPolicy())
+    for _ in range(20_000):
+        if host.done:
+            break
+        runner.step()
+    assert host.done and dev.link.stats.frame_errors > 0  # measured 12
+    assert runner.stats.answer_timeouts == 0 and runner.stats.answer_waits == 0
