@@ -110,13 +110,18 @@ class DeviceConfig:
         """This configuration for ``--speed max``: the periodic traffic of
         :data:`FREE_RUN_STATUS_HZ` (``status_hz`` if given) and friends, the credit step a
         quarter of the buffer when that is less than :data:`FREE_RUN_CREDIT_STEP`, never
-        below this configuration's own."""
+        below this configuration's own, and never above the buffer's capacity (a credit ACK
+        could never fall due, and STATUS keeps the keepalive ACK from ever being sent, so
+        the host would never hear of a free slot)."""
         link = dataclasses.replace(
             self.link,
             ack_interval_us=max(self.link.ack_interval_us, FREE_RUN_ACK_INTERVAL_US),
-            credit_step=max(
-                self.link.credit_step,
-                min(FREE_RUN_CREDIT_STEP, self.profile.buffer_capacity // 4),
+            credit_step=min(
+                max(
+                    self.link.credit_step,
+                    min(FREE_RUN_CREDIT_STEP, self.profile.buffer_capacity // 4),
+                ),
+                self.profile.buffer_capacity,
             ),
         )
         hz = FREE_RUN_STATUS_HZ if status_hz is None else status_hz
@@ -261,7 +266,14 @@ class EmulatedDevice:
         the line to the host (a front-end then runs on to their arrival and hands them over);
         with ``until_reply``, the same but not counting the periodic STATUS and keepalive
         ACKs to a 1.2 host taken inside the step (:meth:`_timers_before`), which ask for no
-        answer (one that falls on the step's end still counts).
+        answer.  One that falls on the step's end still counts: that step may also send an
+        EVENT or a credit ACK, and the bytes do not say which.  Returning there is one step
+        early but harmless: the only caller (``Runner._run_free``) calls again at once with
+        the same target (unsequenced telemetry moves no answer deadline), no host byte is
+        read in between, and the steps are computed afresh as they would have been; so it
+        costs one pass of that loop, and the bytes and their cycles are the same.  It also
+        needs a STATUS or keepalive cycle to equal a step's end before the target (a tick
+        where the device may send, a retransmission, a frame's arrival, a watchdog trip).
         """
         t = self.timing
         while self.now < target:
@@ -465,6 +477,26 @@ class EmulatedDevice:
         """(underrun, watchdog): the first cycles at which the device's behaviour depends on
         the host having sent more, or None.  See :mod:`firmware_model.emulator.hold`."""
         return self.core.host_deadlines(self.now)
+
+    def host_credit_at(self) -> int | None:
+        """The first cycle at which the host can know of a free slot (None: it does now, as
+        the last ACK the device sent had some).  Without one it cannot send a point, so no
+        hold before then can move the underrun later: the next ACK that can tell it is the
+        credit ACK, not before the tick that frees the slots it waits for (a tick frees at
+        most one), or the link's next timer (a keepalive ACK) if that comes first."""
+        link = self.link
+        due_at = link.credit_due_at()  # free slots that make a credit ACK due
+        if due_at - link.config.credit_step > 0:
+            return None
+        deadline = link.next_deadline()
+        # The keepalive: a session is open (the whole buffer is advertised until one is).
+        assert deadline is not None
+        at = self.timing.cycle_of_us(deadline)
+        if due_at <= self.config.profile.buffer_capacity:
+            # A due credit ACK leaves at once, so it needs at least one more tick.
+            tc = self.timing.tc_cycles
+            at = min(at, (self.now // tc + due_at - self.core.free_slots) * tc)
+        return at
 
     def answer_due(self) -> int | None:
         """The first cycle at which the device acts on an answer from the host not having

@@ -77,16 +77,48 @@ def test_hold_runs_free_until_margin_then_delivers_host_bytes_then_waits() -> No
     assert g.gate(6500, (7000, None), None).waiting
 
 
-def test_grace_restarts_when_virtual_time_moved() -> None:
+def test_grace_restarts_when_virtual_time_moved_for_a_host_frame() -> None:
     wall = FakeWall()
     g = HoldGate(HoldPolicy(True, margin_cycles=1000, grace_s=1.0), wall=wall)
     assert g.gate(4500, (5000, None), None).waiting
     wall.t += 0.9
-    assert g.gate(4600, (5000, None), None).waiting  # moved on: a fresh grace period
+    g.host_wrote()
+    assert g.gate(4600, (5000, None), None).waiting  # delivered: a fresh grace period
     wall.t += 0.9
     assert g.gate(4600, (5000, None), None).waiting and g.holds == 2
     wall.t += 0.2
     assert not g.gate(4600, (5000, None), None).waiting and g.silent
+
+
+def test_host_bytes_that_end_no_frame_do_not_restart_the_grace() -> None:
+    # Noise, the start of a frame: delivered (virtual time moves a cycle each) but no
+    # answer.  Before, each restarted the grace and a host writing a byte a second held
+    # virtual time for good.
+    wall = FakeWall()
+    g = HoldGate(HoldPolicy(True, margin_cycles=1000, grace_s=1.0), wall=wall)
+    assert g.gate(4500, (5000, None), 4600).hurry  # the grace starts with the hold window
+    wall.t += 0.5
+    assert g.gate(4501, (5000, None), None).waiting and g.remaining() == pytest.approx(0.5)
+    assert g.gate(4501, (5000, None), 4700).hurry
+    wall.t += 0.4
+    assert g.gate(4502, (5000, None), None).waiting and g.holds == 2
+    wall.t += 0.1
+    assert not g.gate(4502, (5000, None), None).waiting and g.silent and g.expired == 1
+    g.host_wrote()  # it speaks again: a new grace
+    assert g.gate(4502, (5000, None), None).waiting and g.remaining() == pytest.approx(1.0)
+
+
+def test_a_new_hold_window_starts_a_new_grace() -> None:
+    wall = FakeWall()
+    g = HoldGate(HoldPolicy(True, margin_cycles=1000, grace_s=1.0), wall=wall)
+    assert g.remaining() == 1.0  # not holding
+    assert g.gate(4500, (5000, None), None).waiting
+    wall.t += 0.9
+    assert g.gate(4500, (5000, None), None, 4800).limit == 4800  # no credit: out of it
+    assert g.gate(4800, (5000, None), None).waiting and g.remaining() == pytest.approx(1.0)
+    wall.t += 0.9
+    assert g.gate(4800, (None, None), None).limit is None  # e.g. paused
+    assert g.gate(4800, (5000, None), None).waiting and g.remaining() == pytest.approx(1.0)
 
 
 def test_watchdog_deadline_has_its_own_margin() -> None:
@@ -105,6 +137,19 @@ def test_watchdog_margin_longer_than_the_period_still_lets_time_run() -> None:
     assert g.gate(0, (None, 1000), None).limit == 500
     assert g.gate(500, (None, 1000), None).waiting
     assert g.gate(501, (None, 1501), None).limit == 1001  # fed at 501
+
+
+def test_no_underrun_hold_before_the_host_can_send_a_point() -> None:
+    # The host hears of a free slot at cycle 4600 at the earliest: the hold starts there,
+    # not at the margin (4000); with credit now (None) or earlier, at the margin.
+    g = HoldGate(HoldPolicy(True, margin_cycles=1000, watchdog_margin_cycles=100))
+    assert g.gate(0, (5000, None), None, 4600).limit == 4600
+    assert g.gate(0, (5000, None), None, 3000).limit == 4000
+    assert g.gate(0, (5000, None), None, None).limit == 4000
+    assert g.gate(4600, (5000, None), None, 4700).limit == 4700  # still none: run on
+    assert g.gate(4700, (5000, None), None, None).waiting
+    # the watchdog's hold does not wait for credit
+    assert g.gate(0, (5000, 4500), None, 4600).limit == 4400
 
 
 def test_disabled_hold_never_limits() -> None:
