@@ -11,16 +11,23 @@ import argparse
 import math
 import os
 import sys
+from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING
 
 from firmware_model.emulator.faults import FaultSpec
 from firmware_model.plant_profile import add_plant_arguments
 from protocol.errors import ConfigError
+from protocol.outfiles import output_file
 
 if TYPE_CHECKING:
     from firmware_model.emulator.device import DeviceConfig
     from firmware_model.emulator.frontend import FrontendOptions
+
+
+#: Largest numeric ``--speed``: far beyond what the model computes (about 1000x), and small
+#: enough that the pacing's cycle arithmetic stays finite (1e308 overflowed it).
+MAX_SPEED = 1e6
 
 
 def speed_value(text: str) -> float | None:
@@ -31,8 +38,10 @@ def speed_value(text: str) -> float | None:
         v = float(text)
     except ValueError as err:
         raise argparse.ArgumentTypeError(f"speed must be a number or 'max', got {text!r}") from err
-    if not (v > 0 and math.isfinite(v)):
-        raise argparse.ArgumentTypeError(f"speed must be > 0, got {text!r}")
+    if not 0 < v <= MAX_SPEED:
+        raise argparse.ArgumentTypeError(
+            f"speed must be > 0 and at most {MAX_SPEED:g} (or max), got {text!r}"
+        )
     return v
 
 
@@ -74,7 +83,21 @@ def _paper_path(text: str) -> Path:
     p = Path(text)
     if p.suffix.lower() not in (".png", ".svg"):
         raise argparse.ArgumentTypeError(f"paper output must end in .png or .svg, got {text!r}")
-    return p
+    return output_file(text)
+
+
+def _bounded(low: float, high: float, unit: str) -> Callable[[str], float]:
+    """A number in ``(low, high]``."""
+
+    def parse(text: str) -> float:
+        v = _nonneg_float(text)
+        if not low < v <= high:
+            raise argparse.ArgumentTypeError(
+                f"expected a number > {low:g} and <= {high:g} {unit}, got {text!r}"
+            )
+        return v
+
+    return parse
 
 
 #: Default of ``--hold-watchdog-margin-ms`` (the host's STATUS rate at --speed max is chosen
@@ -166,16 +189,21 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     g.add_argument(
         "--paper-res",
-        type=float,
+        type=_bounded(0.0, 100.0, "px/mm"),
         default=10.0,
         metavar="PX_PER_MM",
         help="paper resolution in pixels per mm (default 10, i.e. 254 dpi)",
     )
-    g.add_argument("--pen-width", type=float, default=0.5, metavar="MM", help="ink width (0.5)")
-    g.add_argument("--trace", type=Path, metavar="OUT.npz", help="true path, reference, times")
-    g.add_argument("--record", type=Path, metavar="FILE", help="log host bytes for replay")
-    g.add_argument("--summary", type=Path, metavar="FILE.json", help="JSON summary at exit")
-    g.add_argument("--ready-file", type=Path, metavar="FILE.json", help=argparse.SUPPRESS)
+    g.add_argument(
+        "--pen-width", type=_bounded(0.0, 10.0, "mm"), default=0.5, metavar="MM",
+        help="ink width (0.5)",
+    )  # fmt: skip
+    g.add_argument(
+        "--trace", type=output_file, metavar="OUT.npz", help="true path, reference, times"
+    )
+    g.add_argument("--record", type=output_file, metavar="FILE", help="log host bytes for replay")
+    g.add_argument("--summary", type=output_file, metavar="FILE.json", help="JSON summary at exit")
+    g.add_argument("--ready-file", type=output_file, metavar="FILE.json", help=argparse.SUPPRESS)
     g.add_argument("--quiet", action="store_true", help="print nothing")
 
 

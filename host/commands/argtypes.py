@@ -9,10 +9,12 @@ from __future__ import annotations
 
 import argparse
 import math
-import os
 from collections.abc import Callable
-from pathlib import Path
 from typing import overload
+
+from protocol.outfiles import output_file
+
+__all__ = ["number", "odd_or_zero", "output_file"]
 
 
 @overload
@@ -99,17 +101,3 @@ def odd_or_zero(text: str) -> int:
     if value < 0 or (value and value % 2 == 0):
         raise argparse.ArgumentTypeError(f"must be 0 or an odd kernel size: {text!r}")
     return value
-
-
-def output_file(text: str) -> Path:
-    """A file the command writes when it is done: its folder must exist and be writable now,
-    so a long run never ends in a failed write."""
-    path = Path(text)
-    folder = path.parent
-    if path.is_dir():
-        raise argparse.ArgumentTypeError(f"{text}: is a folder, not a file name")
-    if not folder.is_dir():
-        raise argparse.ArgumentTypeError(f"{text}: no such folder {str(folder)!r}")
-    if not os.access(folder, os.W_OK | os.X_OK):
-        raise argparse.ArgumentTypeError(f"{text}: the folder {str(folder)!r} is not writable")
-    return path

@@ -67,13 +67,22 @@ PLAN_SUFFIXES = (".json",)
 _POSITIVE = number(above=0)
 
 
+#: The emulator's largest numeric --speed (firmware_model.emulator.cli.MAX_SPEED, repeated so
+#: that parsing a command line imports no firmware model; a test checks the two agree).
+EMULATOR_MAX_SPEED = 1e6
+
+
 def speed_value(text: str) -> str:
     if text == "max":
         return text
     try:
-        _POSITIVE(text)
+        value = _POSITIVE(text)
     except argparse.ArgumentTypeError:
         raise argparse.ArgumentTypeError(f"must be a positive number or max: {text!r}") from None
+    if value > EMULATOR_MAX_SPEED:
+        raise argparse.ArgumentTypeError(
+            f"must be at most {EMULATOR_MAX_SPEED:g} (or max): {text!r}"
+        )
     return text
 
 

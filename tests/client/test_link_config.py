@@ -10,6 +10,7 @@ from host.client.drawing import (
     free_run_status_hz,
     link_config,
 )
+from host.commands.draw import EMULATOR_MAX_SPEED
 from protocol.events import LinkConfig
 
 FIXED = LinkConfig().rto_min_us  # 0: the fixed rto_us
@@ -67,7 +68,9 @@ def test_the_emulator_status_rate_keeps_a_short_watchdog_fed(
     assert free_run_status_hz(watchdog_ms) == status_hz
 
 
-def test_the_host_knows_the_emulator_free_run_rate() -> None:
+def test_the_host_knows_the_emulator_free_run_rate_and_speed_limit() -> None:
+    from firmware_model.emulator.cli import MAX_SPEED
     from firmware_model.emulator.device import FREE_RUN_STATUS_HZ
 
     assert EMULATOR_FREE_RUN_STATUS_HZ == FREE_RUN_STATUS_HZ
+    assert EMULATOR_MAX_SPEED == MAX_SPEED

@@ -128,6 +128,7 @@ def test_version_mismatch_is_a_one_line_error(
         (["--width-mm", "90"], 1, "--width-mm: planning options apply to a picture"),
         (["--speed", "fast"], 2, "argument --speed: must be a positive number or max: 'fast'"),
         (["--speed", "0"], 2, "argument --speed: must be a positive number or max: '0'"),
+        (["--speed", "1e308"], 2, "argument --speed: must be at most 1e+06 (or max): '1e308'"),
         (["--plant", "rubber"], 2,
          "argument --plant: --plant must be ideal or realistic or a FILE.toml, got 'rubber'"),
         (["--plant", "{tmp}/bad-plant.toml"], 2,
@@ -139,7 +140,7 @@ def test_version_mismatch_is_a_one_line_error(
     ],
     ids=[
         "missing-port", "refused-socket", "faults-on-a-real-port", "plan-option-on-a-plan",
-        "bad-speed", "zero-speed", "unknown-plant", "plant-value-out-of-range",
+        "bad-speed", "zero-speed", "huge-speed", "unknown-plant", "plant-value-out-of-range",
         "plant-on-a-real-port", "out-folder-under-a-file",
     ],
 )  # fmt: skip

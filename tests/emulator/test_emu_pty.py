@@ -274,16 +274,28 @@ def test_speed_1_ticks_follow_the_wall_clock_within_one_percent() -> None:
     assert abs(ticks_s - wall_s) / wall_s < 0.01
 
 
-def test_cli_rejects_bad_options_and_spawn_reports_startup_errors(tmp_path: Path) -> None:
-    for bad in (
-        ["--speed", "0"],
-        ["--speed", "fast"],
-        ["--paper", "x.jpg"],
-        ["--faults", "drop=2"],
+def test_cli_rejects_bad_options_and_spawn_reports_startup_errors(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    missing = tmp_path / "missing"
+    for bad, message in (
+        (["--speed", "0"], "speed must be > 0 and at most 1e+06 (or max), got '0'"),
+        (["--speed", "fast"], "speed must be a number or 'max', got 'fast'"),
+        # The pacing's cycle arithmetic overflowed (a traceback once the host connected):
+        (["--speed", "1e308"], "speed must be > 0 and at most 1e+06 (or max), got '1e308'"),
+        (["--paper", "x.jpg"], "paper output must end in .png or .svg, got 'x.jpg'"),
+        (["--faults", "drop=2"], "must be a probability in [0, 1]"),
+        (["--paper-res", "0"], "expected a number > 0 and <= 100 px/mm, got '0'"),
+        (["--pen-width", "nan"], "expected a number >= 0, got 'nan'"),
+        # Each was a traceback at exit, after the whole session had run:
+        (["--record", f"{missing}/run.npz"], f"run.npz: no such folder '{missing}'"),
+        (["--paper", f"{missing}/ink.png"], f"ink.png: no such folder '{missing}'"),
+        (["--trace", str(tmp_path)], f"{tmp_path}: is a folder, not a file name"),
     ):
         with pytest.raises(SystemExit) as exc:
             omnipen(["emulator", *bad])
         assert exc.value.code == 2
+        assert message in capsys.readouterr().err.strip().splitlines()[-1], bad
     with pytest.raises(PortError) as err:
         spawn(profile=tmp_path / "missing.toml", startup_timeout=60)
     assert "no such file" in str(err.value) and "\n" not in str(err.value)
