@@ -409,7 +409,7 @@ def _clamp(x: float, lo: float, hi: float) -> float:
     return hi if unlikely(hi < t) else t
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _real_ts(
     ps: NDArray[np.float64],
     fp: NDArray[np.float64],
@@ -420,7 +420,9 @@ def _real_ts(
 ) -> None:
     """:func:`_real_step` in the profile's ``fp[FP_NSUB]`` sub-steps.  The default count is
     passed as the constant it is: the compiler then unrolls the sub-steps (about 4 % faster
-    than a loop counted at run time, ``python tools/bench_pair.py --plant realistic``)."""
+    than a loop counted at run time, ``python tools/bench_pair.py --plant realistic``).  Not
+    inlined into its callers: each would compile both copies of the sub-step (a first
+    ``omnipen draw`` took 47 s instead of 31-37 s)."""
     n = int(fp[FP_NSUB])
     if n == N_SUB:
         _real_step(ps, fp, pwm1, pwm2, first1, first2, N_SUB)
