@@ -222,7 +222,9 @@ def run(args: argparse.Namespace) -> int:
 
     check_port_options(args.port, args.speed, args.faults, args.plant, args.plant_seed)
     check_input(args)
-    out = make_out_dir(args.out or Path("omnipen-out") / args.input.stem)  # before any work
+    out = args.out or Path("omnipen-out") / args.input.stem
+    if not args.resume:  # a resumed job's folder holds its journal: it must exist already
+        make_out_dir(out)  # before any work
     request = DrawRequest(
         plan=None,
         port=args.port,

@@ -321,6 +321,8 @@ def test_draw_input_errors(
     assert code == 1, err
     line = one_line_error(subprocess.CompletedProcess([], code, "", err))
     assert line.startswith("omnipen draw: error: ") and expected in line
+    if "--resume" in args:  # a refused resume leaves no empty output folder behind
+        assert not (tmp_path / "out").exists()
 
 
 def test_a_plan_error_after_the_emulator_started_leaves_no_emulator(
