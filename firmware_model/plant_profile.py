@@ -9,7 +9,8 @@ allowed range and a default with its source (:data:`PARAMETERS`); ``ideal`` sets
 imperfection to its neutral value and runs today's exact linear plant, ``realistic`` is a
 plausible small robot of the paper's size.  Both ship as TOML in ``firmware_model/plants``;
 :func:`load_plant` reads those names or a ``FILE.toml`` (keys are the field names, missing
-keys keep the ideal value), every value range-checked with a one-line
+keys keep the ideal value, or those of ``base = "realistic"`` when the file names a shipped
+plant to start from), every value range-checked with a one-line
 :class:`~protocol.errors.ConfigError`.
 
 Per-unit spread: ``*_tol`` parameters are tolerances; :meth:`PlantProfile.unit` draws this
@@ -296,6 +297,12 @@ def _from_toml(path: Path, name: str) -> PlantProfile:
     table = data.get("plant", data)
     if not isinstance(table, dict):
         raise ConfigError(f"{path}: [plant] must be a table")
+    table = dict(table)
+    base = table.pop("base", None)
+    if base is not None:  # a shipped plant, with this file's keys on top of it
+        if base not in SHIPPED:
+            raise ConfigError(f"{path}: base must be {' or '.join(SHIPPED)}, got {base!r}")
+        table = {**dataclasses.asdict(load_plant(base)), "name": name, **table}
     try:
         plant = from_mapping(PlantProfile, table, where=str(path))
     except ConfigError as err:

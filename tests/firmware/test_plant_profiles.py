@@ -154,3 +154,23 @@ def test_backlash_loses_the_dead_band_at_a_reversal() -> None:
         lag = ps[PS_TH] / gear - ps[PS_PSI]
         # The wheel trails the gear output by half the band in the direction of motion.
         assert lag == pytest.approx(math.copysign(band / 2, pwm), abs=1e-12)
+
+
+def test_a_plant_file_may_start_from_a_shipped_plant(tmp_path: Path) -> None:
+    fast = tmp_path / "fast.toml"
+    fast.write_text('[plant]\nbase = "realistic"\nsubsteps = 3\nbacklash_deg = 2.0\n')
+    assert load_plant(str(fast)) == dataclasses.replace(
+        REALISTIC, substeps=3, backlash_deg=2.0, name="fast"
+    )
+    alone = tmp_path / "alone.toml"
+    alone.write_text("[plant]\nsubsteps = 3\n")  # no base: every other key is neutral
+    assert load_plant(str(alone)).is_ideal
+    for base, message in (('"rubber"', "base must be ideal or realistic, got 'rubber'"),
+                          ("3", "base must be ideal or realistic, got 3")):  # fmt: skip
+        bad = tmp_path / "bad.toml"
+        bad.write_text(f"[plant]\nbase = {base}\n")
+        with pytest.raises(ConfigError, match=re.escape(message)):
+            load_plant(str(bad))
+    fast.write_text('[plant]\nbase = "realistic"\nbacklash_deg = 9.0\n')
+    with pytest.raises(ConfigError, match=r"backlash_deg = 9 deg is outside its range"):
+        load_plant(str(fast))
