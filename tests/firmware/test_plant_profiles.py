@@ -164,7 +164,9 @@ def test_a_plant_file_may_start_from_a_shipped_plant(tmp_path: Path) -> None:
     )
     alone = tmp_path / "alone.toml"
     alone.write_text("[plant]\nsubsteps = 3\n")  # no base: every other key is neutral
-    assert load_plant(str(alone)).is_ideal
+    assert load_plant(str(alone)).is_ideal and load_plant(str(alone)).name == "alone"  # stem
+    alone.write_text('[plant]\nname = "mine"\n')
+    assert load_plant(str(alone)).name == "mine"
     for base, message in (('"rubber"', "base must be ideal or realistic, got 'rubber'"),
                           ("3", "base must be ideal or realistic, got 3")):  # fmt: skip
         bad = tmp_path / "bad.toml"
