@@ -419,10 +419,11 @@ def _real_ts(
     first2: float,
 ) -> None:
     """:func:`_real_step` in the profile's ``fp[FP_NSUB]`` sub-steps.  The default count is
-    passed as the constant it is: the compiler then unrolls the sub-steps (about 4 % faster
-    than a loop counted at run time, ``python tools/bench_pair.py --plant realistic``).  Not
-    inlined into its callers: each would compile both copies of the sub-step (a first
-    ``omnipen draw`` took 47 s instead of 31-37 s)."""
+    passed as the constant it is, so the compiler can unroll the sub-steps: with a loop
+    counted at run time instead, ``python tools/bench_pair.py --plant realistic`` against the
+    constant loop measured 1.039 (paired CPU ratio).  Not inlined into its callers: each would
+    compile both copies of the sub-step (a cold first ``omnipen draw`` took 47 s instead of
+    31-37 s)."""
     n = int(fp[FP_NSUB])
     if n == N_SUB:
         _real_step(ps, fp, pwm1, pwm2, first1, first2, N_SUB)

@@ -1,7 +1,8 @@
 """Which omnipen wrote a file: the package version and the protocol version it speaks.
 
-Record files and drawing reports carry :func:`provenance`, so a replay that differs from
-its recording can say whether another omnipen made it, and a report names what drew it.
+Record files carry :func:`provenance`, so a replay that differs from its recording can say
+whether another omnipen made it.  (Drawing reports do not: the package metadata lookup costs
+about 0.2 s, which every ``omnipen draw`` would pay.)
 """
 
 from __future__ import annotations

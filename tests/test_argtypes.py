@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import os
 from pathlib import Path
 
 import pytest
@@ -78,8 +79,9 @@ def test_an_output_file_needs_a_writable_folder_now(
         with pytest.raises(argparse.ArgumentTypeError) as exc:
             output_file(text)
         assert str(exc.value) == f"{text}: {message}"
-    # Root may write anywhere, so the permission check is taken from os.access.
-    monkeypatch.setattr("os.access", lambda path, mode: False)
+    # Root may write anywhere, so the permission check is taken from os.access: a folder
+    # that exists but may not be written (or entered).
+    monkeypatch.setattr("os.access", lambda path, mode: mode != os.W_OK | os.X_OK)
     with pytest.raises(argparse.ArgumentTypeError, match=r"the folder '\.' is not writable"):
         output_file("plan.json")
 

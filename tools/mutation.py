@@ -125,6 +125,8 @@ OTHER_MODULES: dict[str, tuple[str, ...]] = {
     "protocol/provenance.py": _RECORD_TESTS,
     "firmware_model/plant_profile.py": _PLANT_TESTS,
     "firmware_model/plant.py": _PLANT_TESTS,
+    "protocol/outfiles.py": ("tests/test_argtypes.py",),
+    "host/planner/config.py": ("tests/planner/test_trajectory.py", "tests/e2e/test_cli.py"),
 }
 
 #: Helpers whose call can be replaced by one argument: name -> index of the passed-through

@@ -19,6 +19,7 @@ from host.planner.fidelity import ink_fidelity
 from host.planner.kinematics import wheel_rate_factor, wheel_steps
 from host.planner.motion import MotionLimits, plan_path
 from host.planner.samples import portrait
+from protocol.errors import PlanError
 
 
 def oracle_wheel_steps(
@@ -232,3 +233,11 @@ def test_a_long_gentle_stroke_runs_at_the_step_cap() -> None:
     bound = np.abs(np.diff(path, axis=0)).max(axis=1).sum() / lim.step_max_mm
     assert_within_limits(np.vstack([path[:1], samples]), 0.0, lim)
     assert len(samples) <= 1.01 * bound + 2
+
+
+def test_a_near_zero_speed_is_refused_before_its_samples_are_made() -> None:
+    # 1 m at 1e-6 mm/s (planned at PLAN_HEADROOM of it): L / (v 0.999 Tc) = 5.005e10 samples.
+    lim = MotionLimits.from_profile(DEFAULT_PROFILE)
+    path = np.column_stack([np.linspace(0.0, 1000.0, 2001), np.zeros(2001)])
+    with pytest.raises(PlanError, match=r"the plan would need 5\.01e\+10 points \(2\.78e\+05 h"):
+        plan_path(path, 0.0, lim, 1e-6)

@@ -172,6 +172,14 @@ def test_config_rejects(change: dict[str, object], message: str) -> None:
         dataclasses.replace(PlanConfig(), **change)
 
 
+def test_tc_is_one_ms_to_one_s() -> None:
+    for tc in (0.001, 1.0):  # both edges are a device's Tc
+        assert PlanConfig(tc_s=tc).tc_s == tc
+    for tc in (0.0009, 1.001):
+        with pytest.raises(ConfigError, match=r"tc_s must be 0\.001 \.\. 1 s"):
+            PlanConfig(tc_s=tc)
+
+
 def test_a_plan_is_refused_past_its_point_limit_before_allocating() -> None:
     check_plan_points(MAX_PLAN_POINTS, 0.02)  # at the limit: fine
     with pytest.raises(PlanError, match=r"4e\+06 points \(22\.2 h of robot time at Tc 20 ms\)"):
